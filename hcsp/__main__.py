@@ -1,0 +1,5 @@
+import sys
+
+from hcsp.cli import main
+
+sys.exit(main())

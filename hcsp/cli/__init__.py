@@ -1,0 +1,53 @@
+"""The ``hcsp`` command line: ``hcsp plan``, ``hcsp bench ...`` and more.
+
+Each subcommand lives in its own module exposing ``register(subparsers)``;
+it sets ``func`` on its parser, a callable ``(args) -> int`` exit code.
+Errors a user can fix (bad scene, bad flag) are :class:`UserError`: one line
+on stderr, exit 2, no traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+
+class UserError(Exception):
+    """A problem with the user's input: printed as one line, exit code 2."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from hcsp.cli import bench, plan
+
+    parser = argparse.ArgumentParser(
+        prog="hcsp",
+        description=(
+            "Hierarchical configuration-space task planning (Shapiro, CMU 2015): "
+            "plan scenes, benchmark search strategies."
+        ),
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    plan.register(sub)
+    bench.register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args.func(args) or 0)
+    except UserError as exc:
+        print(f"hcsp: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("hcsp: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

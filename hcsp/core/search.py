@@ -1,0 +1,262 @@
+"""The step-able planner: one SEARCHCONFIGURATIONSPACE iteration per step (Alg. 1).
+
+Each :meth:`Planner.step`:
+
+1. asks the policy which node to grow (CHOOSESTARTGOALSETS);
+2. picks one of the node's options — the primitive the hierarchy offers
+   there (several under a Parallel; chosen uniformly at random);
+3. the primitive generates an intermediate state (GENERATEINTERMEDIATESTATES)
+   and plans the edge to it (RUNPRIMITIVEPLANNER);
+4. adds the outcome to the tree (ADDTRAJECTORIESTOGRAPH) — a failed edge
+   becomes a red child — and resolves the hierarchy's agenda in the new state
+   (what comes next, goal reached, checkpoints);
+5. tells the policy and emits events.
+
+All randomness flows from ``seed``: the policy's generator is
+``SeedSequence([seed, 0])`` and iteration ``i`` expands with a generator from
+``SeedSequence([seed, 1, i])``, so one expansion is a function of plain data
+(source state, action, seed, iteration) and can later run elsewhere.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hcsp.core.action import (
+    Action,
+    ActionError,
+    ExpansionContext,
+    Option,
+    PlanResult,
+    Sample,
+    resolve_after,
+    resolve_root,
+)
+from hcsp.core.events import (
+    Event,
+    NodeAdded,
+    NodeSelected,
+    NodesLocked,
+    Observer,
+    SearchExhausted,
+    SearchStarted,
+    SolutionFound,
+    StepFinished,
+)
+from hcsp.core.policy import Policy, Selection
+from hcsp.core.state import State
+from hcsp.core.tree import EdgeStatus, TrajectoryTree
+
+
+@dataclass(frozen=True)
+class StepResult:
+    """What one iteration did."""
+
+    iteration: int
+    selection: Selection | None
+    node_id: int | None
+    status: EdgeStatus | None
+    solved: bool
+    exhausted: bool = False
+
+
+@dataclass(frozen=True)
+class RunResult:
+    solved: bool
+    iterations: int
+    planning_time_s: float
+    stopped_by: str  # "solved" | "budget" | "time_limit" | "exhausted"
+    solution: tuple[int, ...] = field(default=())
+
+
+def expansion_rng(seed: int, iteration: int) -> np.random.Generator:
+    """The generator iteration ``iteration`` expands with."""
+    return np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed, 1, iteration])))
+
+
+def expand_option(
+    option: Option, source: State, rng: np.random.Generator, ctx: ExpansionContext
+) -> tuple[Sample, PlanResult]:
+    """Generate an intermediate state through ``option`` and plan the edge to it.
+
+    A primitive that raises counts as a failed edge with the exception as its
+    reason: one bad IK or planner call never stops the search.
+    """
+    try:
+        sample = option.primitive.sample(source, rng, ctx)
+    except Exception as exc:  # a backend failure marks the edge failed
+        return Sample(None, f"sampling raised {type(exc).__name__}: {exc}"), PlanResult(False)
+    if sample.target is None:
+        return sample, PlanResult(False, reason=sample.reason or "no sample generated")
+    try:
+        result = option.primitive.plan(source, sample.target, rng, ctx)
+    except Exception as exc:
+        result = PlanResult(False, reason=f"planning raised {type(exc).__name__}: {exc}")
+    return sample, result
+
+
+class Planner:
+    """Grows a :class:`TrajectoryTree` for an action hierarchy, one step at a time.
+
+    Args:
+        root_action: the top of the action hierarchy.
+        start_state: the start configuration (the tree's root).
+        policy: where to grow (random, normalized, backtracking, mcts).
+        seed: the one seed all randomness flows from.
+        observers: callables receiving every :data:`Event`.
+    """
+
+    def __init__(
+        self,
+        root_action: Action,
+        start_state: State,
+        policy: Policy,
+        *,
+        seed: int = 0,
+        observers: Iterable[Observer] = (),
+    ) -> None:
+        self.root_action = root_action
+        self.policy = policy
+        self.seed = int(seed)
+        self.observers: list[Observer] = list(observers)
+        self.iteration = 0
+        self.planning_time_s = 0.0
+        res = resolve_root(root_action, start_state, ExpansionContext(node_id=0, iteration=0))
+        self.tree = TrajectoryTree(start_state, options=res.options, is_goal=res.reaches_goal)
+        self.policy.reset(
+            self.tree, np.random.Generator(np.random.PCG64(np.random.SeedSequence([self.seed, 0])))
+        )
+        self._started = False
+        self._exhausted = False
+        self._solution_announced = self.tree.solved
+
+    # -- events -------------------------------------------------------------
+    def subscribe(self, observer: Observer) -> None:
+        self.observers.append(observer)
+
+    def _emit(self, event: Event) -> None:
+        for obs in self.observers:
+            obs(event)
+
+    # -- one iteration ------------------------------------------------------
+    def step(self) -> StepResult:
+        """Perform exactly one SEARCHCONFIGURATIONSPACE iteration."""
+        if not self._started:
+            self._started = True
+            self._emit(SearchStarted(self.tree))
+        t0 = time.perf_counter()
+        self.iteration += 1
+        it = self.iteration
+        selection = self.policy.select(self.tree, it)
+        if selection is None:
+            self._exhausted = True
+            self._emit(SearchExhausted(it))
+            self._finish(it, t0)
+            return StepResult(it, None, None, None, self.tree.solved, exhausted=True)
+        self._emit(NodeSelected(it, selection))
+        parent = self.tree[selection.node_id]
+        parent.times_selected += 1
+        rng = expansion_rng(self.seed, it)
+        option = parent.options[int(rng.integers(len(parent.options)))] if len(
+            parent.options
+        ) > 1 else parent.options[0]
+        new_id = len(self.tree)
+        ctx = ExpansionContext(node_id=new_id, iteration=it)
+        t_plan = time.perf_counter()
+        sample, result = expand_option(option, parent.state, rng, ctx)
+        plan_time = time.perf_counter() - t_plan
+        node = self._add(parent.id, option, sample, result, plan_time, ctx)
+        self.policy.observe(self.tree, node.id)
+        self._emit(NodeAdded(it, node))
+        solved_now = node.is_goal and not self._solution_announced
+        if solved_now:
+            self._solution_announced = True
+            self._emit(SolutionFound(it, node.id, tuple(self.tree.path_to(node.id))))
+        self._finish(it, t0)
+        return StepResult(it, selection, node.id, node.status, self.tree.solved)
+
+    def _add(self, parent_id, option, sample, result, plan_time, ctx):
+        common = dict(action_path=option.path, planning_time_s=plan_time, iteration=ctx.iteration)
+        if not result.ok:
+            state = sample.target if sample.target is not None else self.tree[parent_id].state
+            return self.tree.add_child(
+                parent_id,
+                state=state,
+                status=EdgeStatus.FAILED,
+                reason=result.reason or sample.reason or "failed",
+                **common,
+            )
+        reached = result.reached if result.reached is not None else sample.target
+        try:
+            res = resolve_after(option.agenda, reached, ctx)
+        except ActionError as exc:
+            return self.tree.add_child(
+                parent_id, state=reached, status=EdgeStatus.FAILED, reason=str(exc), **common
+            )
+        node = self.tree.add_child(
+            parent_id,
+            state=reached,
+            status=EdgeStatus.SUCCEEDED,
+            trajectory=result.trajectory,
+            options=res.options,
+            is_goal=res.reaches_goal,
+            **common,
+        )
+        for event in res.events:
+            self._lock(event.checkpoint, event.entry_node, node.id, ctx.iteration)
+        return node
+
+    def _lock(self, checkpoint: str, entry: int, reached: int, iteration: int) -> None:
+        """Freeze the checkpoint's region: below ``entry`` but not below ``reached``."""
+        keep = set(self.tree.subtree(reached))
+        locked = [i for i in self.tree.subtree(entry) if i not in keep and not self.tree[i].locked]
+        for i in locked:
+            self.tree[i].locked = True
+        self.policy.on_locked(self.tree, locked)
+        self._emit(NodesLocked(iteration, checkpoint, reached, tuple(locked)))
+
+    def _finish(self, it: int, t0: float) -> None:
+        elapsed = time.perf_counter() - t0
+        self.planning_time_s += elapsed
+        self._emit(StepFinished(it, elapsed))
+
+    # -- loops -----------------------------------------------------------------
+    def run(
+        self,
+        *,
+        budget: int | None = None,
+        time_limit: float | None = None,
+        until_solved: bool = True,
+    ) -> RunResult:
+        """Step until solved (if ``until_solved``), ``budget`` more iterations,
+        ``time_limit`` seconds of planning, or exhaustion — whichever comes first."""
+        start_it = self.iteration
+        t_start = time.perf_counter()
+        stopped_by = "budget"
+        while True:
+            if until_solved and self.tree.solved:
+                stopped_by = "solved"
+                break
+            if self._exhausted:
+                stopped_by = "exhausted"
+                break
+            if budget is not None and self.iteration - start_it >= budget:
+                stopped_by = "budget"
+                break
+            if time_limit is not None and time.perf_counter() - t_start >= time_limit:
+                stopped_by = "time_limit"
+                break
+            if budget is None and time_limit is None and not until_solved:
+                raise ValueError("run() needs a budget, a time limit or until_solved=True")
+            self.step()
+        return RunResult(
+            solved=self.tree.solved,
+            iterations=self.iteration,
+            planning_time_s=self.planning_time_s,
+            stopped_by=stopped_by,
+            solution=tuple(self.tree.solution()),
+        )
