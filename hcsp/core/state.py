@@ -21,9 +21,36 @@ import numpy as np
 
 def _frozen_array(value: Any) -> np.ndarray:
     """Return ``value`` as a read-only float64 array (a copy when needed)."""
+    if _is_frozen(value):
+        return value
     array = np.array(value, dtype=np.float64, copy=True)
     array.setflags(write=False)
     return array
+
+
+def _is_frozen(value: Any) -> bool:
+    """Can ``value`` be shared as is: a float64 array no one can write through?
+
+    A read-only *view* of a writable array is not enough: its memory can still
+    change through the base, so every base must be read-only too.
+    """
+    if not isinstance(value, np.ndarray) or value.dtype != np.float64:
+        return False
+    arr: Any = value
+    while isinstance(arr, np.ndarray):
+        if arr.flags.writeable:
+            return False
+        arr = arr.base
+    return arr is None or isinstance(arr, bytes)
+
+
+def same_bits(a: np.ndarray, b: np.ndarray) -> bool:
+    """Bitwise equality of two arrays (shape and bytes), consistent with hashing them.
+
+    ``np.array_equal`` would call ``0.0`` and ``-0.0`` equal while their bytes (and
+    so :meth:`State.digest` and ``hash``) differ, and NaN unequal to itself.
+    """
+    return a.shape == b.shape and a.dtype == b.dtype and a.tobytes() == b.tobytes()
 
 
 @dataclass(frozen=True)
@@ -50,7 +77,7 @@ class Attachment:
         return (
             self.obj == other.obj
             and self.link == other.link
-            and np.array_equal(self.T_link_obj, other.T_link_obj)
+            and same_bits(self.T_link_obj, other.T_link_obj)
         )
 
     def __hash__(self) -> int:
@@ -63,10 +90,7 @@ class _Parts(Mapping[str, np.ndarray]):
     __slots__ = ("_data",)
 
     def __init__(self, data: Mapping[str, Any]) -> None:
-        self._data: dict[str, np.ndarray] = {
-            str(k): v if isinstance(v, np.ndarray) and not v.flags.writeable else _frozen_array(v)
-            for k, v in data.items()
-        }
+        self._data: dict[str, np.ndarray] = {str(k): _frozen_array(v) for k, v in data.items()}
 
     def __getitem__(self, key: str) -> np.ndarray:
         return self._data[key]
@@ -80,6 +104,27 @@ class _Parts(Mapping[str, np.ndarray]):
     def __repr__(self) -> str:
         inner = ", ".join(f"{k}={np.round(v, 4).tolist()}" for k, v in self._data.items())
         return f"Parts({inner})"
+
+
+class _Attachments(Mapping[str, Attachment]):
+    """A read-only mapping of object name to :class:`Attachment`."""
+
+    __slots__ = ("_data",)
+
+    def __init__(self, data: Mapping[str, Attachment]) -> None:
+        self._data: dict[str, Attachment] = dict(data)
+
+    def __getitem__(self, key: str) -> Attachment:
+        return self._data[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._data)
+
+    def __len__(self) -> int:
+        return len(self._data)
+
+    def __repr__(self) -> str:
+        return f"Attachments({self._data!r})"
 
 
 @dataclass(frozen=True, eq=False)
@@ -102,7 +147,8 @@ class State:
         if not isinstance(self.parts, _Parts):
             object.__setattr__(self, "parts", _Parts(self.parts))
         object.__setattr__(self, "facts", frozenset(self.facts))
-        object.__setattr__(self, "attachments", dict(self.attachments))
+        if not isinstance(self.attachments, _Attachments):
+            object.__setattr__(self, "attachments", _Attachments(self.attachments))
 
     # -- access -----------------------------------------------------------
     def __getitem__(self, name: str) -> np.ndarray:
@@ -146,7 +192,8 @@ class State:
             return False
         if dict(self.attachments) != dict(other.attachments):
             return False
-        return all(np.array_equal(self.parts[k], other.parts[k]) for k in self.parts)
+        # bitwise, like digest() and hash(): 0.0 != -0.0, and NaN equals itself
+        return all(same_bits(self.parts[k], other.parts[k]) for k in self.parts)
 
     def __hash__(self) -> int:
         return hash(self.digest())

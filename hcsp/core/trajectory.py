@@ -6,6 +6,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hcsp.core.state import same_bits
+
 
 @dataclass(frozen=True, eq=False)
 class Trajectory:
@@ -57,8 +59,7 @@ class Trajectory:
             self.group == other.group
             and self.virtual == other.virtual
             and self.duration_s == other.duration_s
-            and self.waypoints.shape == other.waypoints.shape
-            and np.array_equal(self.waypoints, other.waypoints)
+            and same_bits(self.waypoints, other.waypoints)
         )
 
     def __hash__(self) -> int:
