@@ -1,0 +1,343 @@
+"""``hcsp bench ...``: the thesis's experiments from the command line.
+
+Each benchmark is a function decorated with :func:`benchmark`, which receives
+the ``bench`` subparsers and adds its own parser; adding a benchmark
+(``interleave``, ``parallel``, ``record``, ...) is one more such function.
+Results go to stdout as rich tables; progress bars go to stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from hcsp.cli import UserError
+
+Register = Callable[[argparse._SubParsersAction], None]
+BENCHMARKS: list[Register] = []
+"""Functions adding one ``hcsp bench`` subcommand each, in ``--help`` order."""
+
+
+def benchmark(fn: Register) -> Register:
+    """Register ``fn(bench_subparsers)`` as a ``hcsp bench`` subcommand."""
+    BENCHMARKS.append(fn)
+    return fn
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add ``bench`` and its subcommands to the top-level subparsers."""
+    parser = sub.add_parser(
+        "bench",
+        help="benchmark search strategies (thesis ch. 5)",
+        description="Reproduce the thesis's experiments and measure the planner.",
+    )
+    _one_line_errors(parser)
+    bench_sub = parser.add_subparsers(dest="benchmark", metavar="BENCHMARK")
+    for add in BENCHMARKS:
+        add(bench_sub)
+    parser.set_defaults(func=lambda args: _missing(parser))
+
+
+def _missing(parser: argparse.ArgumentParser) -> int:
+    parser.print_help(sys.stderr)
+    return 2
+
+
+def _one_line_errors(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """Make argparse report a bad flag as one line on stderr, exit 2."""
+
+    def error(message: str):
+        parser.exit(2, f"{parser.prog}: error: {message}\n")
+
+    parser.error = error  # type: ignore[method-assign]
+    return parser
+
+
+# -- shared helpers -----------------------------------------------------------
+def _console(*, stderr: bool = False):
+    from rich.console import Console
+
+    return Console(stderr=stderr)
+
+
+def _progress(quiet: bool):
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    return Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+        console=_console(stderr=True),
+        disable=quiet,
+        transient=False,
+    )
+
+
+def _check_output(path: str | None, suffix: str | None = None) -> Path | None:
+    """Fail before a long run, not after it, when an output can't be written."""
+    if path is None:
+        return None
+    out = Path(path)
+    if not out.parent.exists():
+        raise UserError(f"cannot write {path}: directory {out.parent} does not exist")
+    if suffix and out.suffix.lower() != suffix:
+        raise UserError(f"{path}: expected a {suffix} file name")
+    return out
+
+
+def _dumps(data, indent: int = 0) -> str:
+    """JSON with one key per line but every list on one line (long per-world lists)."""
+    if isinstance(data, dict) and data:
+        pad = "  " * (indent + 1)
+        items = [f"{pad}{json.dumps(k)}: {_dumps(v, indent + 1)}" for k, v in data.items()]
+        return "{\n" + ",\n".join(items) + "\n" + "  " * indent + "}"
+    return json.dumps(data, allow_nan=False)
+
+
+def _write_json(path: Path, data: dict) -> None:
+    try:
+        path.write_text(_dumps(data) + "\n")
+    except OSError as exc:
+        raise UserError(f"cannot write {path}: {exc.strerror or exc}") from exc
+
+
+def _csv(text: str, *, what: str) -> list[str]:
+    items = [t.strip() for t in text.split(",")]
+    if not items or any(not t for t in items):
+        raise UserError(f"{what}: expected a comma-separated list, got {text!r}")
+    return items
+
+
+def _int_list(text: str, *, what: str) -> list[int]:
+    try:
+        return [int(t.replace("_", "")) for t in _csv(text, what=what)]
+    except ValueError:
+        raise UserError(f"{what}: expected comma-separated integers, got {text!r}") from None
+
+
+def _fmt(x: float | None, digits: int = 1) -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "–"
+    return f"{x:,.{digits}f}"
+
+
+def _fmt_p(p: float) -> str:
+    return f"{p:.3g}" if p >= 1e-4 else "< 0.0001" if p > 0 else "0"
+
+
+# -- hcsp bench gates ----------------------------------------------------------
+@benchmark
+def _register_gates(sub: argparse._SubParsersAction) -> None:
+    from hcsp.domains.gates import DEFAULT_C
+    from hcsp.policies import POLICIES
+
+    p = sub.add_parser(
+        "gates",
+        help="gate traversal: success rate and iterations per trial (Figs. 5.3, 5.4)",
+        description=(
+            "Run each strategy on the same randomly generated gate worlds (thesis §5.3). "
+            "World i is generate_gate_world(walls, np.random.default_rng([seed, i]), c=c); "
+            "its planner seed is the first 32-bit word of SeedSequence([seed, i, 1]), the "
+            "same for every strategy. A trial's outcome is the iteration on which the goal "
+            "was first reached, or budget + 1 when unsolved. Results do not depend on "
+            "--workers."
+        ),
+    )
+    _one_line_errors(p)
+    p.add_argument("--walls", type=int, default=3, metavar="N",
+                   help="walls per world (default 3; the thesis uses 3 and 8)")
+    p.add_argument("--worlds", type=int, default=None, metavar="N",
+                   help="worlds to generate (default: 1000 for 3 walls, 200 otherwise)")
+    p.add_argument("--strategies", default="mcts,normalized", metavar="A,B,...",
+                   help=f"comma-separated strategies, any of {', '.join(POLICIES)}; the "
+                   "z-test and ratio compare the first two (default mcts,normalized)")
+    p.add_argument("--seed", type=int, default=0, metavar="N",
+                   help="seed of worlds and planners (default 0)")
+    p.add_argument("--budget", type=int, default=10_000, metavar="N",
+                   help="maximum planner iterations per trial (default 10000)")
+    p.add_argument("--c", type=float, default=DEFAULT_C, metavar="FLOAT",
+                   help=f"transition half-width in wall units, p' ~ U[p-c, p+c] "
+                   f"(default {DEFAULT_C})")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="worker processes (default: all cores; 1 runs in-process)")
+    p.add_argument("--json", default=None, metavar="FILE",
+                   help="write the results (per-world iterations included) as JSON")
+    p.add_argument("--plot", default=None, metavar="FILE.png",
+                   help="write a PNG: success rate vs budget and mean ± std bars")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_run_gates)
+
+
+def _run_gates(args: argparse.Namespace) -> int:
+    from hcsp.bench.gates import GatesConfig, default_workers, default_worlds, run_gates
+
+    strategies = tuple(_csv(args.strategies, what="--strategies"))
+    worlds = default_worlds(args.walls) if args.worlds is None else args.worlds
+    config = GatesConfig(walls=args.walls, worlds=worlds, strategies=strategies,
+                         seed=args.seed, budget=args.budget, c=args.c)
+    try:
+        config.validate()
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    workers = default_workers() if args.workers is None else args.workers
+    if workers < 1:
+        raise UserError(f"--workers must be >= 1 (got {workers})")
+    json_path = _check_output(args.json)
+    plot_path = _check_output(args.plot, ".png")
+
+    t0 = time.perf_counter()
+    with _progress(args.quiet) as bar:
+        tasks = {name: bar.add_task(f"{name:<12}", total=worlds) for name in strategies}
+        result = run_gates(config, workers=workers,
+                           progress=lambda name, n: bar.advance(tasks[name], n))
+    elapsed = time.perf_counter() - t0
+
+    _print_gates(result, workers=workers, elapsed=elapsed)
+    if json_path:
+        _write_json(json_path, result.to_json())
+    if plot_path:
+        from hcsp.bench.plot import plot_gates
+
+        plot_gates(result, plot_path)
+    for path in (json_path, plot_path):
+        if path:
+            _console().print(f"wrote {path}")
+    return 0
+
+
+def _print_gates(result, *, workers: int, elapsed: float) -> None:
+    from rich.table import Table
+
+    cfg = result.config
+    thesis = result.thesis.get("strategies", {})
+    table = Table(
+        title=f"Gate traversal: {cfg.walls} walls, {cfg.worlds} worlds, budget {cfg.budget:,}, "
+        f"c = {cfg.c:g}, seed {cfg.seed}",
+        caption="iterations per trial; unsolved trials count as budget + 1",
+    )
+    for col in ("strategy", "mean", "std", "median", "solved", "iterations/s"):
+        table.add_column(col, justify="left" if col == "strategy" else "right")
+    if thesis:
+        table.add_column(f"thesis μ ± σ (N={result.thesis['worlds']})", justify="right")
+    for name, r in result.strategies.items():
+        s = r.summary
+        row = [name, _fmt(s.mean), _fmt(s.std), _fmt(s.median), f"{100 * s.solved:.1f} %",
+               _fmt(r.iterations_per_second, 0)]
+        if thesis:
+            t = thesis.get(name)
+            row.append(f"{t['mean_iterations']:.1f} ± {t['std_iterations']:.1f}" if t else "–")
+        table.add_row(*row)
+    out = _console()
+    out.print(table)
+    names = list(result.strategies)
+    if result.z is not None:
+        out.print(f"z-test {names[0]} vs {names[1]}: z = {result.z:.3f}, p = {_fmt_p(result.p)}"
+                  f"   ratio mean({names[1]}) / mean({names[0]}) = {result.ratio:.2f}")
+        if result.thesis:
+            tm = {k: v["mean_iterations"] for k, v in thesis.items()}
+            if names[0] in tm and names[1] in tm:
+                out.print(f"thesis: ratio {tm[names[1]] / tm[names[0]]:.2f}, "
+                          f"p {result.thesis['p']}")
+    out.print(f"{elapsed:.1f} s wall time on {workers} worker(s)")
+
+
+# -- hcsp bench mcts-scaling ---------------------------------------------------
+@benchmark
+def _register_scaling(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "mcts-scaling",
+        help="MCTS policy cost per iteration (select + observe) vs tree size",
+        description=(
+            "Grow one tree with the real planner and MCTS policy on a gate world that is "
+            "never solved, and at each size time only policy.select and policy.observe "
+            "over the next --iterations steps (domain sampling and edge planning "
+            "excluded). Target: cost at the largest size <= 3x cost at the smallest."
+        ),
+    )
+    _one_line_errors(p)
+    p.add_argument("--sizes", default="1000,10000,100000", metavar="N,N,...",
+                   help="tree sizes in nodes (default 1000,10000,100000)")
+    p.add_argument("--iterations", type=int, default=500, metavar="N",
+                   help="planner steps timed at each size (default 500)")
+    p.add_argument("--seed", type=int, default=0, metavar="N",
+                   help="seed of the world and planner (default 0)")
+    p.add_argument("--walls", type=int, default=1000, metavar="N",
+                   help="walls of the gate world, enough that it is never solved "
+                   "(default 1000)")
+    p.add_argument("--profile", action="store_true",
+                   help="after the largest size, cProfile --iterations more steps' "
+                   "select/observe calls and print the top functions")
+    p.add_argument("--json", default=None, metavar="FILE", help="write the results as JSON")
+    p.add_argument("--plot", default=None, metavar="FILE.png",
+                   help="write a PNG of µs per iteration vs tree size")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_run_scaling)
+
+
+def _run_scaling(args: argparse.Namespace) -> int:
+    from rich.table import Table
+
+    from hcsp.bench.scaling import measure_mcts_scaling
+
+    sizes = _int_list(args.sizes, what="--sizes")
+    if any(s < 1 for s in sizes):
+        raise UserError(f"--sizes must be positive (got {args.sizes})")
+    if args.iterations < 1:
+        raise UserError(f"--iterations must be >= 1 (got {args.iterations})")
+    if args.walls < 1:
+        raise UserError(f"--walls must be >= 1 (got {args.walls})")
+    if args.seed < 0:
+        raise UserError(f"--seed must be >= 0 (got {args.seed})")
+    json_path = _check_output(args.json)
+    plot_path = _check_output(args.plot, ".png")
+
+    t0 = time.perf_counter()
+    with _progress(args.quiet) as bar:
+        task = bar.add_task("starting", total=None)
+
+        def progress(done: int, total: int, what: str) -> None:
+            bar.update(task, completed=done, total=total, description=f"{what:<26}")
+
+        result = measure_mcts_scaling(sizes, iterations=args.iterations, seed=args.seed,
+                                      walls=args.walls, profile=args.profile,
+                                      progress=progress)
+    elapsed = time.perf_counter() - t0
+
+    table = Table(title=f"MCTS policy cost per iteration ({args.iterations} iterations "
+                  f"per size, {args.walls}-wall gate world, seed {args.seed})")
+    for col in ("nodes", "max depth", "select µs", "observe µs", "policy µs", "step µs"):
+        table.add_column(col, justify="right")
+    for pt in result.points:
+        table.add_row(f"{pt.nodes:,}", str(pt.max_depth), _fmt(pt.select_us),
+                      _fmt(pt.observe_us), _fmt(pt.us_per_iteration), _fmt(pt.step_us))
+    out = _console()
+    out.print(table)
+    verdict = "meets" if result.ratio <= 3.0 else "misses"
+    out.print(f"ratio largest / smallest = {result.ratio:.2f} ({verdict} the ≤ 3 target)"
+              f"   {elapsed:.1f} s wall time")
+    if result.profile:
+        out.print(result.profile, markup=False, highlight=False)
+    if json_path:
+        _write_json(json_path, result.to_json())
+    if plot_path:
+        from hcsp.bench.plot import plot_scaling
+
+        plot_scaling(result, plot_path)
+    for path in (json_path, plot_path):
+        if path:
+            out.print(f"wrote {path}")
+    return 0
