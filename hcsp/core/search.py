@@ -169,9 +169,12 @@ class Planner:
         t_plan = time.perf_counter()
         sample, result = expand_option(option, parent.state, rng, ctx)
         plan_time = time.perf_counter() - t_plan
-        node = self._add(parent.id, option, sample, result, plan_time, ctx)
+        node, checkpoints = self._add(parent.id, option, sample, result, plan_time, ctx)
         self.policy.observe(self.tree, node.id)
         self._emit(NodeAdded(it, node))
+        # checkpoints complete only after the node exists for the policy and observers
+        for event in checkpoints:
+            self._lock(event.checkpoint, event.entry_node, node.id, it)
         solved_now = node.is_goal and not self._solution_announced
         if solved_now:
             self._solution_announced = True
@@ -189,14 +192,14 @@ class Planner:
                 status=EdgeStatus.FAILED,
                 reason=result.reason or sample.reason or "failed",
                 **common,
-            )
+            ), ()
         reached = result.reached if result.reached is not None else sample.target
         try:
             res = resolve_after(option.agenda, reached, ctx)
         except ActionError as exc:
             return self.tree.add_child(
                 parent_id, state=reached, status=EdgeStatus.FAILED, reason=str(exc), **common
-            )
+            ), ()
         node = self.tree.add_child(
             parent_id,
             state=reached,
@@ -206,9 +209,7 @@ class Planner:
             is_goal=res.reaches_goal,
             **common,
         )
-        for event in res.events:
-            self._lock(event.checkpoint, event.entry_node, node.id, ctx.iteration)
-        return node
+        return node, res.events
 
     def _lock(self, checkpoint: str, entry: int, reached: int, iteration: int) -> None:
         """Freeze the checkpoint's region: below ``entry`` but not below ``reached``."""
