@@ -1,0 +1,215 @@
+"""``hcsp plan SCENE``: load a scene file, plan it, print (and save) what was found."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+from hcsp.cli import UserError
+from hcsp.core.search import RunResult
+from hcsp.core.state import State
+from hcsp.core.tree import EdgeStatus, TrajectoryTree
+from hcsp.policies import POLICIES
+
+DESCRIPTION = """\
+Plan a scene file: build its world and action hierarchy, then grow the
+trajectory tree with a search strategy until a solution is found, the
+iteration budget is spent or the time limit passes. Flags override the
+scene's `defaults:` section.
+"""
+
+EPILOG = """\
+examples:
+  hcsp plan scenes/gates_3.yaml
+  hcsp plan scenes/gates_8.yaml --strategy normalized --seed 7 --budget 5000
+  hcsp plan scenes/gates_3.yaml --time-limit 2.5 --json result.json
+
+exit status: 0 solved, 1 not solved within the budget/time limit,
+2 bad input (the scene file or a flag; one line on stderr).
+
+--json FILE writes {scene, strategy, seed, solved, iterations, planning_time_s,
+nodes, edges, failed, succeeded, solution: [{node, action_path, state}, ...]}
+(the solution runs from the root, node 0, to the goal node).
+"""
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a positive number of seconds, got {text}")
+    return value
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``plan`` subcommand to the top-level subparsers."""
+    parser = sub.add_parser(
+        "plan",
+        help="plan a scene file and print the solution",
+        description=DESCRIPTION,
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("scene", metavar="SCENE", help="a scene file, e.g. scenes/gates_3.yaml")
+    parser.add_argument(
+        "--strategy",
+        choices=list(POLICIES),
+        help="search strategy (default: the scene's, else mcts)",
+    )
+    parser.add_argument(
+        "--seed", type=_seed, metavar="N", help="planner seed, >= 0 (default: the scene's)"
+    )
+    parser.add_argument(
+        "--budget",
+        type=_positive_int,
+        metavar="N",
+        help="maximum iterations, >= 1 (default: the scene's, else 10000)",
+    )
+    parser.add_argument(
+        "--time-limit",
+        type=_seconds,
+        metavar="SECONDS",
+        help="stop after this much planning time (default: the scene's, else none)",
+    )
+    parser.add_argument(
+        "--json", metavar="FILE", type=Path, help="also write the result as JSON to FILE"
+    )
+
+    def error(message: str) -> None:  # argparse errors: one line, exit 2
+        parser.exit(2, f"{parser.prog}: error: {message}\n")
+
+    parser.error = error  # type: ignore[method-assign]
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Plan ``args.scene``; 0 when solved, 1 when not (UserError for bad input)."""
+    from hcsp.scene import SceneError, load_scene
+
+    try:
+        scene = load_scene(args.scene)
+    except SceneError as exc:
+        raise UserError(str(exc)) from None
+    strategy = args.strategy or scene.defaults.strategy
+    seed = scene.defaults.seed if args.seed is None else args.seed
+    budget = scene.defaults.budget if args.budget is None else args.budget
+    time_limit = scene.defaults.time_limit if args.time_limit is None else args.time_limit
+
+    planner = scene.planner(strategy=strategy, seed=seed)
+    result = planner.run(budget=budget, time_limit=time_limit, until_solved=True)
+    report = plan_report(planner.tree, result)
+    report = {
+        "scene": scene.name,
+        "source": scene.source,
+        "strategy": strategy,
+        "seed": seed,
+        "budget": budget,
+        "time_limit": time_limit,
+        **report,
+    }
+    if args.json is not None:
+        try:
+            args.json.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
+        except OSError as exc:
+            raise UserError(f"{args.json}: cannot write: {exc.strerror or exc}") from None
+    print(format_summary(report))
+    if args.json is not None:
+        print(f"wrote {args.json}")
+    return 0 if result.solved else 1
+
+
+def plan_report(tree: TrajectoryTree, result: RunResult) -> dict[str, Any]:
+    """The outcome of a run as plain data (the JSON of ``--json`` minus the scene part)."""
+    counts = tree.edges_by_status()
+    solution = [
+        {
+            "node": node_id,
+            "action_path": list(tree[node_id].action_path),
+            "state": tree[node_id].state.to_dict(),
+            "is_goal": tree[node_id].is_goal,
+        }
+        for node_id in result.solution
+    ]
+    return {
+        "solved": result.solved,
+        "stopped_by": result.stopped_by,
+        "iterations": result.iterations,
+        "planning_time_s": result.planning_time_s,
+        "nodes": len(tree),
+        "edges": len(tree) - 1,
+        "failed": counts[EdgeStatus.FAILED],
+        "succeeded": counts[EdgeStatus.SUCCEEDED],
+        "solution": solution,
+    }
+
+
+def _state_text(data: dict[str, Any]) -> str:
+    state = State.from_dict(data)
+    parts = []
+    for name, value in state.parts.items():
+        flat = value.reshape(-1)
+        numbers = ", ".join(f"{x:.4g}" for x in flat)
+        shown = numbers if flat.size == 1 else f"[{numbers}]"
+        parts.append(f"{name}={shown}")
+    parts.extend(sorted(state.facts))
+    parts.extend(f"holding {obj}" for obj in sorted(state.attachments))
+    return " ".join(parts)
+
+
+def format_summary(report: dict[str, Any]) -> str:
+    """A few lines for a human: outcome, counts, the solution step by step."""
+    limit = report["time_limit"]
+    lines = [
+        f"scene       {report['scene']} ({report['source']})",
+        f"strategy    {report['strategy']}, seed {report['seed']}, budget {report['budget']}"
+        + (f", time limit {limit:g} s" if limit is not None else ""),
+        f"solved      {'yes' if report['solved'] else 'no'} (stopped: {report['stopped_by']})",
+        f"iterations  {report['iterations']}",
+        f"planning    {report['planning_time_s']:.4f} s",
+        f"nodes       {report['nodes']} ({report['edges']} edges: "
+        f"{report['succeeded']} succeeded, {report['failed']} failed)",
+    ]
+    steps = report["solution"][1:]
+    if report["solved"]:
+        lines.append(f"solution    {len(steps)} steps")
+        width = max((len(str(s["node"])) for s in steps), default=1)
+        for i, step in enumerate(steps, 1):
+            path = "/".join(step["action_path"])
+            lines.append(
+                f"  {i:>2}. node {step['node']:>{width}}  {path}  -> {_state_text(step['state'])}"
+            )
+    else:
+        lines.append("solution    none")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    from hcsp.cli import main
+
+    sys.exit(main(["plan", *sys.argv[1:]]))

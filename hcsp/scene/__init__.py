@@ -1,0 +1,106 @@
+"""Scene files: a world, an action hierarchy and planning defaults, as YAML data.
+
+A scene is a YAML mapping with these top-level keys (any other key is an
+error, at every level)::
+
+    name: gates_3                    # required: a non-empty string
+    description: Three walls.        # optional: free text
+    domain:                          # required: which world to build
+      type: gates                    #   a registered domain (hcsp.scene.DOMAINS)
+      params:                        #   its parameters (schema: DomainType.params)
+        walls: 3
+        world_seed: 0
+    hierarchy:                       # required: the root action
+      type: repetition               #   a registered action type (hcsp.scene.ACTIONS)
+      name: traverse                 #   optional, unique in the scene
+      params:                        #   the type's plain parameters
+        until: passed_all_walls      #     a predicate: a registered name
+        max_repeats: 3
+      child:                         #   sub-actions sit beside params:
+        type: gate_move              #     `child:` one mapping, `children:` a list
+        name: move
+    defaults:                        # optional: how `hcsp plan` runs it
+      strategy: mcts                 #   mcts | normalized | random | backtracking
+      seed: 0                        #   the planner's seed (not the world's)
+      budget: 10000                  #   maximum iterations
+      time_limit: null               #   maximum planning seconds, null = none
+
+An action mapping has the keys ``type`` (required), ``name`` (optional),
+``params`` (optional mapping) and the sub-action keys its type declares
+(``children`` for sequence and parallel, ``child`` for repetition and
+checkpoint). An action without a name is named after its type and position:
+the root after its type (``repetition``), the others ``type@path``, e.g.
+``gate_move@child`` or ``gate_move@children[1]`` (``@`` is reserved for these
+names). Parameters left out take their defaults; required ones must be given.
+
+The built-in types (more come from other domains, see
+:mod:`hcsp.scene.registry`):
+
+* domain ``gates`` (§5.3): ``walls`` (int >= 1, required), ``world_seed``
+  (int >= 0, default 0), ``c`` (float > 0, default 0.1), ``gates_per_wall``
+  (int >= 1, default 3), ``gate_fraction`` (float in (0, 1], default 0.2);
+* actions ``sequence`` (children), ``parallel`` (children), ``repetition``
+  (child; params ``until``: predicate, ``max_repeats``: int >= 1, default
+  1000), ``checkpoint`` (child) — §3.1 — and ``gate_move`` (gates only);
+* predicate ``passed_all_walls`` (gates only).
+
+Problems raise :class:`SceneError`, whose message is one line naming the file
+and the key path, e.g. ``scenes/x.yaml: hierarchy.children[1].type: unknown
+action type 'foo' (known: checkpoint, gate_move, parallel, repetition,
+sequence)``. Files are parsed as plain data (a YAML SafeLoader) and nothing in
+them is evaluated or imported.
+
+Use::
+
+    scene = load_scene("scenes/gates_3.yaml")
+    planner = scene.planner(strategy="mcts", seed=1)
+    result = planner.run(budget=scene.defaults.budget, until_solved=True)
+"""
+
+from hcsp.scene import builtin as _builtin  # registers the built-in types
+from hcsp.scene.errors import SceneError
+from hcsp.scene.files import dump_scene, read_scene_data
+from hcsp.scene.loader import Scene, SceneDefaults, default_specs, load_scene, scene_from_dict
+from hcsp.scene.registry import (
+    ACTIONS,
+    DOMAINS,
+    PREDICATES,
+    ActionType,
+    BuildContext,
+    BuiltDomain,
+    DomainType,
+    ParamSpec,
+    PredicateType,
+    Registry,
+    register_action,
+    register_domain,
+    register_predicate,
+    schemas,
+)
+
+del _builtin
+
+__all__ = [
+    "ACTIONS",
+    "DOMAINS",
+    "PREDICATES",
+    "ActionType",
+    "BuildContext",
+    "BuiltDomain",
+    "DomainType",
+    "ParamSpec",
+    "PredicateType",
+    "Registry",
+    "Scene",
+    "SceneDefaults",
+    "SceneError",
+    "default_specs",
+    "dump_scene",
+    "load_scene",
+    "read_scene_data",
+    "register_action",
+    "register_domain",
+    "register_predicate",
+    "scene_from_dict",
+    "schemas",
+]

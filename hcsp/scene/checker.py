@@ -1,0 +1,223 @@
+"""Validation of scene data against the registries, and building the actions.
+
+:class:`Checker` walks the plain data front to back and stops at the first
+problem with a :class:`~hcsp.scene.errors.SceneError` naming the key path.
+Action mappings become :class:`ActionSpec` trees (validated, named, not yet
+built); :meth:`Checker.build` turns one into actions once the world exists.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from typing import Any, NoReturn
+
+from hcsp.core.action import Action
+from hcsp.scene.errors import SceneError
+from hcsp.scene.registry import (
+    ACTION_KEYS,
+    ACTIONS,
+    PREDICATES,
+    ActionType,
+    BuildContext,
+    ParamSpec,
+)
+
+
+@dataclass
+class ActionSpec:
+    """A validated action mapping, not yet built."""
+
+    path: str
+    type: ActionType
+    name: str
+    name_path: str
+    params: dict[str, Any]
+    sub: dict[str, ActionSpec | list[ActionSpec] | None]
+
+    def normalized(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"type": self.type.name, "name": self.name}
+        if self.params:
+            out["params"] = dict(self.params)
+        for key, value in self.sub.items():
+            if isinstance(value, list):
+                out[key] = [s.normalized() for s in value]
+            elif value is not None:
+                out[key] = value.normalized()
+        return out
+
+
+def join_path(path: str, key: str) -> str:
+    return f"{path}.{key}" if path else key
+
+
+class Checker:
+    """Validation and building of one scene, reporting against ``source``."""
+
+    def __init__(self, source: str) -> None:
+        self.source = source
+        self.domain = ""
+
+    def fail(self, path: str, message: str) -> NoReturn:
+        raise SceneError(self.source, path, message)
+
+    def mapping(self, value: Any, path: str, what: str, *, empty_ok: bool = False) -> Mapping:
+        if value is None and empty_ok:
+            return {}
+        if not isinstance(value, Mapping):
+            kind = "nothing" if value is None else type(value).__name__
+            if isinstance(value, list):
+                kind = "a list"
+            elif isinstance(value, str | int | float):
+                kind = f"{kind} {value!r}"[:60]
+            self.fail(path, f"{what} must be a mapping, got {kind}")
+        for key in value:
+            if not isinstance(key, str):
+                self.fail(path, f"keys must be strings, got {key!r}")
+        return value
+
+    def keys(
+        self,
+        given: Mapping,
+        path: str,
+        allowed: Iterable[str],
+        hints: Mapping[str, str] | None = None,
+    ) -> None:
+        allowed = list(allowed)
+        hints = hints or {}
+        for key in given:
+            if key not in allowed:
+                hint = f"; {hints[key]}" if key in hints else ""
+                shown = ", ".join(sorted(allowed)) or "none"
+                self.fail(join_path(path, key), f"unknown key {key!r} (allowed: {shown}){hint}")
+
+    def params(
+        self,
+        specs: Iterable[ParamSpec],
+        given: Mapping,
+        path: str,
+        owner: str,
+        hints: Mapping[str, str] | None = None,
+    ) -> dict[str, Any]:
+        specs = list(specs)
+        self.keys(given, path, [s.name for s in specs], hints)
+        out: dict[str, Any] = {}
+        for spec in specs:
+            key_path = join_path(path, spec.name)
+            if spec.name not in given:
+                if spec.required:
+                    self.fail(key_path, f"missing required parameter of {owner}")
+                out[spec.name] = copy.deepcopy(spec.default)
+                continue
+            try:
+                out[spec.name] = spec.check(given[spec.name])
+            except ValueError as exc:
+                self.fail(key_path, str(exc))
+            if spec.kind == "predicate" and out[spec.name] is not None:
+                self.predicate(out[spec.name], key_path)
+        return out
+
+    def predicate(self, name: str, path: str) -> None:
+        if name not in PREDICATES:
+            self.fail(path, PREDICATES.unknown_message(name))
+        owner = PREDICATES.get(name).domain
+        if owner is not None and owner != self.domain:
+            self.fail(path, f"predicate {name!r} belongs to domain {owner!r}, not {self.domain!r}")
+
+    def action(self, value: Any, path: str, names: dict[str, str]) -> ActionSpec:
+        given = self.mapping(value, path, "an action")
+        if "type" not in given:
+            self.fail(join_path(path, "type"), f"missing required key (known: {_known_actions()})")
+        tname = given["type"]
+        if not isinstance(tname, str) or tname not in ACTIONS:
+            self.fail(join_path(path, "type"), ACTIONS.unknown_message(tname))
+        atype = ACTIONS.get(tname)
+        if atype.domain is not None and atype.domain != self.domain:
+            self.fail(
+                join_path(path, "type"),
+                f"action type {tname!r} belongs to domain {atype.domain!r}, not {self.domain!r}",
+            )
+        structural = [p for p in atype.params if p.structural]
+        plain = [p for p in atype.params if not p.structural]
+        self.keys(
+            given,
+            path,
+            [*ACTION_KEYS, *(p.name for p in structural)],
+            {p.name: f"{p.name!r} belongs under 'params'" for p in plain},
+        )
+        name, name_path = self.action_name(given, path, tname)
+        if name in names:
+            self.fail(name_path, f"duplicate action name {name!r} (also used at {names[name]})")
+        names[name] = path
+        raw_params = self.mapping(
+            given.get("params"), join_path(path, "params"), "params", empty_ok=True
+        )
+        params = self.params(
+            plain,
+            raw_params,
+            join_path(path, "params"),
+            f"action type {tname!r}",
+            {p.name: f"{p.name!r} goes beside 'params', not in it" for p in structural},
+        )
+        sub: dict[str, ActionSpec | list[ActionSpec] | None] = {}
+        for spec in structural:
+            key_path = join_path(path, spec.name)
+            if spec.name not in given:
+                if spec.required:
+                    self.fail(key_path, f"missing required key of action type {tname!r}")
+                sub[spec.name] = [] if spec.kind == "actions" else None
+                continue
+            try:
+                spec.check(given[spec.name])
+            except ValueError as exc:
+                self.fail(key_path, str(exc))
+            if spec.kind == "action":
+                sub[spec.name] = self.action(given[spec.name], key_path, names)
+            else:
+                sub[spec.name] = [
+                    self.action(v, f"{key_path}[{i}]", names)
+                    for i, v in enumerate(given[spec.name])
+                ]
+        return ActionSpec(path, atype, name, name_path, params, sub)
+
+    def action_name(self, given: Mapping, path: str, tname: str) -> tuple[str, str]:
+        if "name" not in given:
+            rel = path.removeprefix("hierarchy").lstrip(".")
+            return (f"{tname}@{rel}" if rel else tname), path
+        name = given["name"]
+        name_path = join_path(path, "name")
+        if not isinstance(name, str) or not name.strip():
+            self.fail(name_path, f"expected a non-empty string, got {name!r}")
+        if "@" in name:
+            self.fail(name_path, f"'@' is reserved for automatic names, got {name!r}")
+        return name, name_path
+
+    def build(self, spec: ActionSpec, ctx: BuildContext) -> Action:
+        values = dict(spec.params)
+        for pspec in spec.type.params:
+            if pspec.kind == "predicate" and values.get(pspec.name) is not None:
+                pname = values[pspec.name]
+                try:
+                    values[pspec.name] = PREDICATES.get(pname).build(ctx)
+                except Exception as exc:
+                    where = join_path(spec.path, f"params.{pspec.name}")
+                    self.fail(where, f"cannot build predicate {pname!r}: {exc}")
+        for key, sub in spec.sub.items():
+            if isinstance(sub, list):
+                values[key] = [self.build(s, ctx) for s in sub]
+            else:
+                values[key] = None if sub is None else self.build(sub, ctx)
+        try:
+            action = spec.type.build(ctx, spec.name, values)
+        except SceneError:
+            raise
+        except Exception as exc:
+            self.fail(spec.path, f"cannot build {spec.type.name} {spec.name!r}: {exc}")
+        if not isinstance(action, Action):
+            self.fail(spec.path, f"builder of {spec.type.name!r} returned {type(action).__name__}")
+        return action
+
+
+def _known_actions() -> str:
+    return ", ".join(ACTIONS.names())
