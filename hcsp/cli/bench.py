@@ -62,7 +62,10 @@ def _one_line_errors(parser: argparse.ArgumentParser) -> argparse.ArgumentParser
 def _console(*, stderr: bool = False):
     from rich.console import Console
 
-    return Console(stderr=stderr)
+    console = Console(stderr=stderr)
+    if not console.is_terminal:  # piped: don't squeeze tables into 80 columns
+        console = Console(stderr=stderr, width=120)
+    return console
 
 
 def _progress(quiet: bool):
@@ -136,7 +139,8 @@ def _fmt(x: float | None, digits: int = 1) -> str:
 
 
 def _fmt_p(p: float) -> str:
-    return f"{p:.3g}" if p >= 1e-4 else "< 0.0001" if p > 0 else "0"
+    """``p = 0.0123`` or ``p < 0.0001``."""
+    return f"= {p:.3g}" if p >= 1e-4 else "< 0.0001"
 
 
 # -- hcsp bench gates ----------------------------------------------------------
@@ -227,31 +231,32 @@ def _print_gates(result, *, workers: int, elapsed: float) -> None:
     table = Table(
         title=f"Gate traversal: {cfg.walls} walls, {cfg.worlds} worlds, budget {cfg.budget:,}, "
         f"c = {cfg.c:g}, seed {cfg.seed}",
-        caption="iterations per trial; unsolved trials count as budget + 1",
+        caption="iterations per trial (unsolved = budget + 1); it/s per core",
     )
-    for col in ("strategy", "mean", "std", "median", "solved", "iterations/s"):
-        table.add_column(col, justify="left" if col == "strategy" else "right")
+    for col in ("strategy", "mean", "std", "median", "solved", "it/s"):
+        table.add_column(col, justify="left" if col == "strategy" else "right", no_wrap=True)
     if thesis:
-        table.add_column(f"thesis μ ± σ (N={result.thesis['worlds']})", justify="right")
+        table.add_column("thesis μ", justify="right", no_wrap=True)
+        table.add_column("thesis σ", justify="right", no_wrap=True)
     for name, r in result.strategies.items():
         s = r.summary
         row = [name, _fmt(s.mean), _fmt(s.std), _fmt(s.median), f"{100 * s.solved:.1f} %",
                _fmt(r.iterations_per_second, 0)]
         if thesis:
             t = thesis.get(name)
-            row.append(f"{t['mean_iterations']:.1f} ± {t['std_iterations']:.1f}" if t else "–")
+            row += [_fmt(t["mean_iterations"]), _fmt(t["std_iterations"])] if t else ["–", "–"]
         table.add_row(*row)
     out = _console()
     out.print(table)
     names = list(result.strategies)
     if result.z is not None:
-        out.print(f"z-test {names[0]} vs {names[1]}: z = {result.z:.3f}, p = {_fmt_p(result.p)}"
-                  f"   ratio mean({names[1]}) / mean({names[0]}) = {result.ratio:.2f}")
+        out.print(f"z-test {names[0]} vs {names[1]}: z = {result.z:.3f}, p {_fmt_p(result.p)}; "
+                  f"ratio mean({names[1]}) / mean({names[0]}) = {result.ratio:.2f}")
         if result.thesis:
             tm = {k: v["mean_iterations"] for k, v in thesis.items()}
             if names[0] in tm and names[1] in tm:
-                out.print(f"thesis: ratio {tm[names[1]] / tm[names[0]]:.2f}, "
-                          f"p {result.thesis['p']}")
+                out.print(f"thesis (N = {result.thesis['worlds']}): "
+                          f"ratio {tm[names[1]] / tm[names[0]]:.2f}, p {result.thesis['p']}")
     out.print(f"{elapsed:.1f} s wall time on {workers} worker(s)")
 
 
