@@ -60,9 +60,11 @@ class Checker:
         self.domain = ""
 
     def fail(self, path: str, message: str) -> NoReturn:
+        """Raise the :class:`SceneError` for ``path``."""
         raise SceneError(self.source, path, message)
 
     def mapping(self, value: Any, path: str, what: str, *, empty_ok: bool = False) -> Mapping:
+        """``value`` checked to be a mapping with string keys (``None`` -> {} if ``empty_ok``)."""
         if value is None and empty_ok:
             return {}
         if not isinstance(value, Mapping):
@@ -84,6 +86,7 @@ class Checker:
         allowed: Iterable[str],
         hints: Mapping[str, str] | None = None,
     ) -> None:
+        """Fail on the first key of ``given`` not in ``allowed`` (``hints``: extra advice)."""
         allowed = list(allowed)
         hints = hints or {}
         for key in given:
@@ -100,6 +103,7 @@ class Checker:
         owner: str,
         hints: Mapping[str, str] | None = None,
     ) -> dict[str, Any]:
+        """``given`` checked against ``specs``: every parameter, defaults filled in."""
         specs = list(specs)
         self.keys(given, path, [s.name for s in specs], hints)
         out: dict[str, Any] = {}
@@ -119,6 +123,7 @@ class Checker:
         return out
 
     def predicate(self, name: str, path: str) -> None:
+        """Fail unless ``name`` is a predicate registered for this scene's domain."""
         if name not in PREDICATES:
             self.fail(path, PREDICATES.unknown_message(name))
         owner = PREDICATES.get(name).domain
@@ -126,6 +131,10 @@ class Checker:
             self.fail(path, f"predicate {name!r} belongs to domain {owner!r}, not {self.domain!r}")
 
     def action(self, value: Any, path: str, names: dict[str, str]) -> ActionSpec:
+        """Validate the action mapping at ``path`` and its sub-actions, recursively.
+
+        ``names`` maps the action names seen so far to their key paths.
+        """
         given = self.mapping(value, path, "an action")
         if "type" not in given:
             self.fail(join_path(path, "type"), f"missing required key (known: {_known_actions()})")
@@ -182,6 +191,7 @@ class Checker:
         return ActionSpec(path, atype, name, name_path, params, sub)
 
     def action_name(self, given: Mapping, path: str, tname: str) -> tuple[str, str]:
+        """The action's name (given or automatic) and the key path to report it at."""
         if "name" not in given:
             rel = path.removeprefix("hierarchy").lstrip(".")
             return (f"{tname}@{rel}" if rel else tname), path
@@ -194,6 +204,7 @@ class Checker:
         return name, name_path
 
     def build(self, spec: ActionSpec, ctx: BuildContext) -> Action:
+        """Build ``spec`` bottom up; builder failures become SceneErrors at its path."""
         values = dict(spec.params)
         for pspec in spec.type.params:
             if pspec.kind == "predicate" and values.get(pspec.name) is not None:

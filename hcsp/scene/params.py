@@ -98,10 +98,10 @@ class ParamSpec:
         if kind == "int":
             if isinstance(value, bool) or not isinstance(value, int):
                 raise ValueError(f"expected an integer, got {_show(value)}")
-            self._check_range(value, value)
+            self._check_range(value)
         elif kind == "float":
             value = _as_float(value)
-            self._check_range(value, value)
+            self._check_range(value)
         elif kind == "bool":
             if not isinstance(value, bool):
                 raise ValueError(f"expected true or false, got {_show(value)}")
@@ -118,18 +118,18 @@ class ParamSpec:
         elif kind == "actions":
             if not isinstance(value, list):
                 raise ValueError(f"expected a list of action mappings, got {_show(value)}")
-            self._check_range(len(value), len(value), what="number of actions")
+            self._check_range(len(value), what="number of actions")
         return value
 
-    def _check_range(self, value: float, shown: Any, *, what: str = "") -> None:
+    def _check_range(self, value: float, *, what: str = "") -> None:
         prefix = f"{what} " if what else ""
         if self.minimum is not None:
             if self.exclusive_minimum and not value > self.minimum:
-                raise ValueError(f"{prefix}must be > {_num(self.minimum)}, got {shown}")
+                raise ValueError(f"{prefix}must be > {_num(self.minimum)}, got {value}")
             if value < self.minimum:
-                raise ValueError(f"{prefix}must be >= {_num(self.minimum)}, got {shown}")
+                raise ValueError(f"{prefix}must be >= {_num(self.minimum)}, got {value}")
         if self.maximum is not None and value > self.maximum:
-            raise ValueError(f"{prefix}must be <= {_num(self.maximum)}, got {shown}")
+            raise ValueError(f"{prefix}must be <= {_num(self.maximum)}, got {value}")
 
 
 def _num(x: float) -> str:
