@@ -199,17 +199,28 @@ class State:
         return hash(self.digest())
 
     def digest(self) -> str:
-        """A stable hex digest of the exact contents (bitwise for floats)."""
+        """A stable hex digest of the exact contents (bitwise for floats).
+
+        Every field is written with a tag and its length, and arrays with their
+        shape, so different states never produce the same byte stream.
+        """
         h = hashlib.blake2b(digest_size=12)
+
+        def field(tag: bytes, data: bytes) -> None:
+            h.update(tag + len(data).to_bytes(8, "little") + data)
+
         for name in sorted(self.parts):
-            h.update(name.encode())
-            h.update(np.ascontiguousarray(self.parts[name]).tobytes())
+            array = self.parts[name]
+            field(b"P", name.encode())
+            field(b"S", np.asarray(array.shape, dtype="<i8").tobytes())
+            field(b"D", np.ascontiguousarray(array, dtype="<f8").tobytes())
         for fact in sorted(self.facts):
-            h.update(b"F" + fact.encode())
+            field(b"F", fact.encode())
         for obj in sorted(self.attachments):
             att = self.attachments[obj]
-            h.update(b"A" + obj.encode() + att.link.encode())
-            h.update(att.T_link_obj.tobytes())
+            field(b"A", obj.encode())
+            field(b"L", att.link.encode())
+            field(b"T", np.ascontiguousarray(att.T_link_obj, dtype="<f8").tobytes())
         return h.hexdigest()
 
     def to_dict(self) -> dict[str, Any]:

@@ -266,3 +266,51 @@ def test_attachment_equal_implies_same_hash():
     a, b = Attachment("o", "l", t), Attachment("o", "l", t_neg)
     if a == b:
         assert hash(a) == hash(b)
+
+
+# -- digest: unambiguous encoding ----------------------------------------------------------
+
+
+def test_digest_distinguishes_shapes():
+    a, b = State({"x": [1.0, 2.0]}), State({"x": [[1.0, 2.0]]})
+    assert a != b
+    assert a.digest() != b.digest()
+
+
+def test_digest_does_not_run_facts_together():
+    # "AFB" and {"A", "B"} must not encode alike (a plain b"F" + fact concatenation would)
+    a = State({"x": [0.0]}, facts={"AFB"})
+    b = State({"x": [0.0]}, facts={"A", "B"})
+    assert a != b and a.digest() != b.digest()
+
+
+def test_digest_does_not_run_part_names_into_data():
+    # The float whose bytes read "bbbbbbbb", then an empty part named "bbbbbbbb":
+    # concatenating names and bytes would give both states the same stream.
+    f = float(np.frombuffer(b"bbbbbbbb", dtype="<f8")[0])
+    a = State({"a": [1.0, f]})
+    b = State({"a": [1.0], "bbbbbbbb": np.zeros(0)})
+    assert a != b and a.digest() != b.digest()
+
+
+def test_digest_distinguishes_attachment_fields():
+    t = np.eye(4)
+    a = State({"x": [0.0]}).attach(Attachment("cu", "phand", t))
+    b = State({"x": [0.0]}).attach(Attachment("cup", "hand", t))
+    assert a != b and a.digest() != b.digest()
+
+
+shapes = st.sampled_from([(1,), (2,), (1, 2), (2, 1), (0,)])
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    pa=st.dictionaries(st.sampled_from(["a", "ab", "b"]), shapes, max_size=3),
+    pb=st.dictionaries(st.sampled_from(["a", "ab", "b"]), shapes, max_size=3),
+    fa=st.frozensets(st.sampled_from(["A", "B", "AFB", "FB"])),
+    fb=st.frozensets(st.sampled_from(["A", "B", "AFB", "FB"])),
+)
+def test_digest_equal_iff_states_equal(pa, pb, fa, fb):
+    sa = State({k: np.ones(s) for k, s in pa.items()}, fa)
+    sb = State({k: np.ones(s) for k, s in pb.items()}, fb)
+    assert (sa == sb) == (sa.digest() == sb.digest())
