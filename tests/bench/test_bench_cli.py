@@ -11,6 +11,8 @@ from pathlib import Path
 
 import pytest
 
+from hcsp.domains.gates import DEFAULT_C
+
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 STRATEGY_KEYS = {
     "mean_iterations",
@@ -55,7 +57,7 @@ def test_json_shape(runs) -> None:
                          "z_test", "ratio", "thesis"}
     assert (data["domain"], data["walls"], data["worlds"], data["seed"], data["budget"]) == (
         "gates", 3, 20, 0, 500)
-    assert data["c"] == pytest.approx(0.1)
+    assert data["c"] == pytest.approx(DEFAULT_C)
     assert list(data["strategies"]) == ["mcts", "normalized"]
     for s in data["strategies"].values():
         assert set(s) == STRATEGY_KEYS
