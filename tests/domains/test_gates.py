@@ -110,7 +110,9 @@ def test_moves_sample_within_c_of_the_source_clipped(p, seed, wall):
     target = move.sample(source, np.random.default_rng(seed), CTX).target
     q = target.scalar("p")
     c = world.c
-    assert max(p - c, 0.0) <= q <= min(p + c, 1.0)
+    # U[p − c, p + c) clipped to [0, 1] (1e-12: the generator's rounding at the ends)
+    assert max(p - c, 0.0) - 1e-12 <= q <= min(p + c, 1.0) + 1e-12
+    assert 0.0 <= q <= 1.0
     assert target.scalar("wall") == wall + 1
 
 
@@ -123,7 +125,7 @@ def test_clipping_piles_samples_on_the_boundary():
     source = State({"wall": [1], "p": [0.02]})
     q = np.array([move.sample(source, rng, CTX).target.scalar("p") for _ in range(4000)])
     assert np.mean(q == 0.0) == pytest.approx(0.4, abs=0.03)
-    assert q.max() <= 0.12 + 1e-15
+    assert q.max() <= 0.12 + 1e-12
 
 
 @settings(max_examples=200, deadline=None)
