@@ -148,3 +148,18 @@ def test_nothing_expandable_selects_none():
         tree = TrajectoryTree(State({"x": [0.0]}), options=(), is_goal=False)
         policy.reset(tree, np.random.default_rng(0))
         assert policy.select(tree, 1) is None
+
+
+@pytest.mark.parametrize("cls", [RandomPolicy, NormalizedPolicy])
+def test_more_nodes_than_the_initial_capacity(cls):
+    # 1500 expandable nodes > the 1024 slots the policy starts with
+    hierarchy = RepetitionAction(
+        "r", UniformSet("u"), at_least(2.0), max_repeats=10**6
+    )
+    policy = cls()
+    planner = Planner(hierarchy, start(), policy, seed=0)
+    planner.run(budget=1500, until_solved=False)
+    tree = planner.tree
+    assert sum(n.expandable for n in tree) == 1501
+    assert all(policy.node_stats(n.id)["times_selected"] == n.times_selected for n in tree)
+    assert sum(policy.node_stats(n.id)["probability"] for n in tree) == pytest.approx(1.0)
