@@ -302,3 +302,23 @@ def test_nothing_expandable_selects_none():
     tree.root.locked = True
     policy.on_locked(tree, [0])
     assert policy.select(tree, 2) is None
+
+
+@pytest.mark.parametrize(
+    "kw", [dict(sibling_refresh=0, sweep=0), dict(sibling_refresh=1, sweep=1), dict(sweep=10**6)]
+)
+def test_refresh_budgets_change_speed_not_the_fixed_point(kw):
+    planner, policy = grow(6, 21, 300, **kw)
+    means, _ = exact_values(planner.tree)
+    settle(policy)
+    assert max(abs(mu(policy, i) - means[i]) for i in range(len(planner.tree))) < 1e-9
+
+
+def test_a_single_candidate_is_the_chosen_one():
+    world = generate_gate_world(3, np.random.default_rng(2))
+    policy = MCTSPolicy(top_candidates=1)
+    planner = Planner(gate_hierarchy(world), start_state(), policy, seed=2)
+    planner.run(budget=60, until_solved=False)
+    sel = policy.select(planner.tree, 61)
+    (cand,) = sel.candidates
+    assert cand.chosen and cand.node_id == sel.node_id
