@@ -17,7 +17,7 @@ domain:
   params:
     walls: 8            # number of walls (int >= 1)
     world_seed: 0       # seed the openings are drawn with (the world, not the planner)
-    c: 0.1              # half-width of a move's sampling interval
+    c: 0.12             # half-width of a move's sampling interval
     gates_per_wall: 3   # openings per wall
     gate_fraction: 0.2  # fraction of each wall that is open
 

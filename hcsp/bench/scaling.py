@@ -1,8 +1,11 @@
 """How the MCTS policy's own cost per iteration grows with the tree.
 
 A real :class:`~hcsp.core.search.Planner` with an
-:class:`~hcsp.policies.mcts.MCTSPolicy` grows one tree on a gate world with
-so many walls that the goal is never reached. At each requested size the
+:class:`~hcsp.policies.mcts.MCTSPolicy` grows one tree on a gate world whose
+last wall has no opening, so the goal is never reached and the tree's depth
+stays bounded by the wall count (8 by default, as in the 8-wall experiment):
+the measurement isolates the cost of tree *size*; costs that grow with depth
+(O(depth²) per update) are the same at every size. At each requested size the
 next ``iterations`` planner steps are run with ``policy.select`` and
 ``policy.observe`` wrapped by ``time.perf_counter`` accumulators: only the
 policy's selection and statistics update are timed, not the domain's
@@ -25,7 +28,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from hcsp.core.search import Planner
-from hcsp.domains.gates import DEFAULT_C, gate_hierarchy, generate_gate_world, start_state
+from hcsp.domains.gates import (
+    DEFAULT_C,
+    GateWorld,
+    gate_hierarchy,
+    generate_gate_world,
+    start_state,
+)
 from hcsp.policies.mcts import MCTSPolicy
 
 ScalingProgressFn = Callable[[int, int, str], None]
@@ -132,7 +141,7 @@ def measure_mcts_scaling(
     *,
     iterations: int = 500,
     seed: int = 0,
-    walls: int = 1000,
+    walls: int = 8,
     c: float = DEFAULT_C,
     profile: bool = False,
     progress: ScalingProgressFn | None = None,
@@ -142,7 +151,7 @@ def measure_mcts_scaling(
     Keyword Args:
         iterations: planner steps timed at each size.
         seed: seeds the world (``default_rng([seed, 0])``) and the planner.
-        walls: walls of the gate world; large enough that nothing solves.
+        walls: walls of the gate world (the last one closed): the tree's depth.
         c: the world's transition half-width (wall units).
         profile: after the largest size, profile ``iterations`` more steps'
             select/observe calls with cProfile and return the stats text.
@@ -156,6 +165,8 @@ def measure_mcts_scaling(
     if walls < 1:
         raise ValueError(f"walls must be >= 1 (got {walls})")
     world = generate_gate_world(walls, np.random.default_rng([seed, 0]), c=c)
+    closed = np.zeros((0, 2))
+    world = GateWorld((*world.openings[:-1], closed), world.c)
     policy = MCTSPolicy()
     planner = Planner(gate_hierarchy(world), start_state(), policy, seed=seed)
     select = _Timed(policy.select)

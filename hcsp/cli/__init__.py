@@ -17,6 +17,16 @@ class UserError(Exception):
     """A problem with the user's input: printed as one line, exit code 2."""
 
 
+def one_line_errors(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """Make ``parser`` report usage errors as one line (no usage dump), exit 2."""
+
+    def error(message: str) -> None:
+        parser.exit(2, f"{parser.prog}: error: {message}\n")
+
+    parser.error = error  # type: ignore[method-assign]
+    return parser
+
+
 def build_parser() -> argparse.ArgumentParser:
     from hcsp.cli import bench, plan
 
@@ -27,6 +37,7 @@ def build_parser() -> argparse.ArgumentParser:
             "plan scenes, benchmark search strategies."
         ),
     )
+    one_line_errors(parser)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     plan.register(sub)
     bench.register(sub)

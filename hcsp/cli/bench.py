@@ -280,9 +280,9 @@ def _register_scaling(sub: argparse._SubParsersAction) -> None:
                    help="planner steps timed at each size (default 500)")
     p.add_argument("--seed", type=int, default=0, metavar="N",
                    help="seed of the world and planner (default 0)")
-    p.add_argument("--walls", type=int, default=1000, metavar="N",
-                   help="walls of the gate world, enough that it is never solved "
-                   "(default 1000)")
+    p.add_argument("--walls", type=int, default=8, metavar="N",
+                   help="walls of the gate world, the last one closed so it is never "
+                   "solved; bounds the tree's depth (default 8)")
     p.add_argument("--profile", action="store_true",
                    help="after the largest size, cProfile --iterations more steps' "
                    "select/observe calls and print the top functions")

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from hcsp.cli import UserError
+from hcsp.cli import UserError, one_line_errors
 from hcsp.core.search import RunResult
 from hcsp.core.state import State
 from hcsp.core.tree import EdgeStatus, TrajectoryTree
@@ -101,10 +101,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--json", metavar="FILE", type=Path, help="also write the result as JSON to FILE"
     )
 
-    def error(message: str) -> None:  # argparse errors: one line, exit 2
-        parser.exit(2, f"{parser.prog}: error: {message}\n")
-
-    parser.error = error  # type: ignore[method-assign]
+    one_line_errors(parser)
     parser.set_defaults(func=run)
 
 

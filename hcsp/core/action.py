@@ -75,7 +75,7 @@ class ExpansionContext:
     iteration: int
 
 
-class Action(ABC):
+class Action(ABC):  # noqa: B024 (abstract methods live in the two subclasses)
     """A node of the action hierarchy (Fig. 3.1: start set, goal set)."""
 
     #: registry name of the action type (e.g. ``"sequence"``).
@@ -204,7 +204,9 @@ def _frame_names(agenda: Agenda) -> tuple[str, ...]:
 
 def _enter(action: Action, rest: Agenda, state: State, ctx: ExpansionContext, out: _Acc, d: int):
     if d > MAX_RESOLUTION_DEPTH:
-        raise ActionError(f"action {action.name!r}: hierarchy resolves without reaching a primitive")
+        raise ActionError(
+            f"action {action.name!r}: hierarchy resolves without reaching a primitive"
+        )
     if isinstance(action, PrimitiveAction):
         out.options.append(Option(action, rest, (*_frame_names(rest), action.name)))
         return

@@ -60,7 +60,8 @@ class BacktrackingPolicy(Policy):
                 return None
             cur = max(expandable, key=lambda i: (tree[i].depth, -i))
         self.current = cur
-        cand = Candidate(cur, {"failures": float(self.failures), "depth": float(tree[cur].depth)}, True)
+        weights = {"failures": float(self.failures), "depth": float(tree[cur].depth)}
+        cand = Candidate(cur, weights, chosen=True)
         return Selection(cur, "backtrack", (cand,))
 
     def node_stats(self, node_id: int) -> dict[str, float]:

@@ -33,6 +33,7 @@ import numpy as np
 from hcsp.core.policy import Candidate, Policy, Selection
 from hcsp.core.tree import TrajectoryTree
 from hcsp.policies.formulas import cousin_prior, relative_levels
+from hcsp.policies.topk import UpperBoundIndex
 
 
 class MCTSPolicy(Policy):
@@ -79,20 +80,15 @@ class MCTSPolicy(Policy):
         self._sibling_cursor: dict[int, int] = {}
         self._sweep_cursor = 0
         self._last_t = 1
-        cap = 1024
-        self._mu = np.zeros(cap)
-        self._n = np.zeros(cap)
-        self._ok = np.zeros(cap, dtype=bool)
+        self.expandable: list[bool] = []
+        self.index = UpperBoundIndex()
         self._add_node(tree, 0)
 
-    def _grow(self, size: int) -> None:
-        cap = len(self._mu)
-        if size <= cap:
-            return
-        new = max(size, 2 * cap)
-        self._mu = np.concatenate([self._mu, np.zeros(new - cap)])
-        self._n = np.concatenate([self._n, np.zeros(new - cap)])
-        self._ok = np.concatenate([self._ok, np.zeros(new - cap, dtype=bool)])
+    def _sync(self, node_id: int) -> None:
+        """Tell the score index a node's μ, σ or expandability changed."""
+        mu = self.value[node_id]
+        sigma = math.sqrt(max(mu * (1.0 - mu), 0.0) / (self.n_children[node_id] + 2.0))
+        self.index.set(node_id, mu, sigma, self.expandable[node_id])
 
     def _terminal_value(self, node) -> float | None:
         if node.is_goal:
@@ -103,7 +99,6 @@ class MCTSPolicy(Policy):
 
     def _add_node(self, tree: TrajectoryTree, node_id: int) -> None:
         node = tree[node_id]
-        self._grow(node_id + 1)
         parent = -1 if node.parent is None else node.parent
         groups: list[int] = []
         anc = parent
@@ -130,8 +125,8 @@ class MCTSPolicy(Policy):
         self.value.append(v)
         for gid in groups:
             self.g_sum[gid] += v
-        self._mu[node_id] = v
-        self._ok[node_id] = node.expandable
+        self.expandable.append(node.expandable)
+        self._sync(node_id)
 
     # -- formulas over the running sums --------------------------------------
     def _compute_prior(self, node_id: int, *, own_value: float) -> float:
@@ -153,7 +148,7 @@ class MCTSPolicy(Policy):
         if delta == 0.0:
             return
         self.value[node_id] = v
-        self._mu[node_id] = v
+        self._sync(node_id)
         for gid in self.groups[node_id]:
             self.g_sum[gid] += delta
         p = self.parent[node_id]
@@ -183,9 +178,9 @@ class MCTSPolicy(Policy):
         dirty: dict[int, float] = {}
         self.n_children[p] += 1
         self.child_sum[p] += self.value[node_id]
-        self._n[p] = self.n_children[p]
+        self.expandable[p] = tree[p].expandable
+        self._sync(p)
         dirty[p] = 0.0
-        self._ok[p] = tree[p].expandable
         # siblings: the group that changed most
         siblings = tree[p].children
         if len(siblings) > 1:
@@ -205,30 +200,25 @@ class MCTSPolicy(Policy):
 
     def on_locked(self, tree: TrajectoryTree, node_ids: Sequence[int]) -> None:
         for i in node_ids:
-            self._ok[i] = False
+            self.expandable[i] = False
+            self.index.disable(i)
 
-    def _scores(self, t: int) -> np.ndarray:
-        n = len(self.value)
-        mu = self._mu[:n]
-        var = mu * (1.0 - mu) / (self._n[:n] + 2.0)
-        score = mu + np.sqrt(2.0 * math.log(max(t, 1)) * var)
-        return np.where(self._ok[:n], score, -np.inf)
+    @staticmethod
+    def exploration_coefficient(t: int) -> float:
+        """sqrt(2 ln t): eq. 5.2's μ + sqrt(2 ln(t) σ²) is μ + coefficient·σ."""
+        return math.sqrt(2.0 * math.log(max(t, 1)))
+
+    def scores(self, t: int) -> np.ndarray:
+        """Every node's Bayes-UCT2 score at iteration t (−inf: not expandable)."""
+        return self.index.scores(self.exploration_coefficient(t))
 
     def select(self, tree: TrajectoryTree, iteration: int) -> Selection | None:
         self._last_t = iteration
-        scores = self._scores(iteration)
-        best = int(np.argmax(scores))
-        if not np.isfinite(scores[best]):
+        top = self.index.top(self.exploration_coefficient(iteration), self.top_candidates)
+        if not top:
             return None
-        k = min(self.top_candidates, len(scores))
-        top = np.argpartition(-scores, k - 1)[:k] if k < len(scores) else np.arange(len(scores))
-        top = [int(i) for i in top if np.isfinite(scores[i])]
-        top.sort(key=lambda i: (-scores[i], i))
-        if best not in top:
-            top = [best, *top[: k - 1]]
-        cands = [
-            Candidate(i, self._weights(i, float(scores[i])), chosen=(i == best)) for i in top
-        ]
+        best = top[0][1]
+        cands = [Candidate(i, self._weights(i, score), chosen=(i == best)) for score, i in top]
         return Selection(best, "bayes-ucb2", tuple(cands))
 
     def _weights(self, i: int, score: float) -> dict[str, float]:
@@ -249,7 +239,10 @@ class MCTSPolicy(Policy):
     def node_stats(self, node_id: int) -> dict[str, float]:
         if node_id >= len(self.value):
             return {}
-        scores = self._scores(self._last_t)
-        stats = self._weights(node_id, float(scores[node_id]))
+        coef = self.exploration_coefficient(self._last_t)
+        mu = self.value[node_id]
+        sigma = math.sqrt(max(mu * (1.0 - mu), 0.0) / (self.n_children[node_id] + 2.0))
+        score = mu + coef * sigma if self.expandable[node_id] else -math.inf
+        stats = self._weights(node_id, score)
         stats["visits"] = float(self.tree[node_id].times_selected)
         return stats

@@ -43,9 +43,9 @@ def test_shipped_scene_matches_the_brief(walls: int) -> None:
     assert scene.domain == "gates"
     assert isinstance(scene.world, GateWorld)
     assert scene.world.n_walls == walls
-    assert scene.world.c == DEFAULT_C == 0.1
+    assert scene.world.c == DEFAULT_C == 0.12
     # the world is the one generate_gate_world draws from world_seed 0
-    expected = generate_gate_world(walls, np.random.default_rng(0), c=0.1)
+    expected = generate_gate_world(walls, np.random.default_rng(0), c=0.12)
     for got, want in zip(scene.world.openings, expected.openings, strict=True):
         np.testing.assert_array_equal(got, want)
     assert isinstance(scene.root, RepetitionAction)
@@ -92,7 +92,7 @@ def test_defaults_filled_in_and_auto_names() -> None:
     assert params == {
         "walls": 2,
         "world_seed": 0,
-        "c": 0.1,
+        "c": 0.12,
         "gates_per_wall": 3,
         "gate_fraction": 0.2,
     }

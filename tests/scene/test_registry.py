@@ -37,7 +37,7 @@ def test_builtin_catalogue() -> None:
     ]
     assert ACTIONS.get("gate_move").domain == "gates" and ACTIONS.get("gate_move").primitive
     gates = {p.name: p for p in DOMAINS.get("gates").params}
-    assert gates["c"].default == 0.1 and gates["gates_per_wall"].default == 3
+    assert gates["c"].default == 0.12 and gates["gates_per_wall"].default == 3
     assert gates["gate_fraction"].default == 0.2 and gates["walls"].required
 
 
