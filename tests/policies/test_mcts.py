@@ -322,3 +322,54 @@ def test_a_single_candidate_is_the_chosen_one():
     sel = policy.select(planner.tree, 61)
     (cand,) = sel.candidates
     assert cand.chosen and cand.node_id == sel.node_id
+
+
+def one_step_priors(tree, means, *, stop_at_repeat=True):
+    """§5.2 priors recomputed from the *current* means (no fixed point): what a
+    node's prior should be right after its relatives changed."""
+    from hcsp.policies.formulas import cousin_prior, relative_levels
+
+    ancestors, sums, counts = {}, {}, {}
+    for node in tree:
+        anc, cur = [], node.parent
+        while cur is not None:
+            anc.append(cur)
+            cur = tree[cur].parent
+        ancestors[node.id] = anc
+        for a in anc:
+            key = (a, node.depth)
+            sums[key] = sums.get(key, 0.0) + means[node.id]
+            counts[key] = counts.get(key, 0) + 1
+    out = {}
+    for node in tree:
+        keys = [(a, node.depth) for a in ancestors[node.id]]
+        levels = relative_levels([sums[k] for k in keys], [counts[k] for k in keys],
+                                 means[node.id], stop_at_repeat=stop_at_repeat)
+        out[node.id] = cousin_prior(levels)
+    return out
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=AssertionError,
+    reason="MCTS bug (hcsp/policies/mcts.py observe): a new sample changes the cousin "
+    "groups C(k) of every node at its depth, but only its siblings and a 16-node "
+    "round-robin sweep get fresh priors. When a group stops being a repeat "
+    "(C(k) = C(k-1)), the §5.2 recursion goes a level further and a frontier node's "
+    "prior can drop several-fold, yet the stale value stays until the sweep comes "
+    "round (~nodes/16 iterations). Measured on 8-wall worlds: expandable nodes' "
+    "priors up to 0.24 off, ~4% of selections differ from the settled statistics.",
+)
+def test_new_cousins_refresh_the_priors_they_change():
+    for seed in (0, 1):
+        world = generate_gate_world(8, np.random.default_rng(100 + seed))
+        policy = MCTSPolicy()
+        planner = Planner(gate_hierarchy(world), start_state(), policy, seed=seed)
+        for _ in range(150):
+            planner.step()
+            tree = planner.tree
+            means = [mu(policy, i) for i in range(len(tree))]
+            fresh = one_step_priors(tree, means)
+            for node in tree:
+                if node.expandable:
+                    assert abs(policy.node_stats(node.id)["prior"] - fresh[node.id]) < 0.05
