@@ -16,7 +16,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from hcsp.cli import UserError
+from hcsp.cli import UserError, one_line_errors
 
 Register = Callable[[argparse._SubParsersAction], None]
 BENCHMARKS: list[Register] = []
@@ -36,7 +36,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="benchmark search strategies (thesis ch. 5)",
         description="Reproduce the thesis's experiments and measure the planner.",
     )
-    _one_line_errors(parser)
+    one_line_errors(parser)
     bench_sub = parser.add_subparsers(dest="benchmark", metavar="BENCHMARK")
     for add in BENCHMARKS:
         add(bench_sub)
@@ -46,16 +46,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _missing(parser: argparse.ArgumentParser) -> int:
     parser.print_help(sys.stderr)
     return 2
-
-
-def _one_line_errors(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    """Make argparse report a bad flag as one line on stderr, exit 2."""
-
-    def error(message: str):
-        parser.exit(2, f"{parser.prog}: error: {message}\n")
-
-    parser.error = error  # type: ignore[method-assign]
-    return parser
 
 
 # -- shared helpers -----------------------------------------------------------
@@ -161,7 +151,7 @@ def _register_gates(sub: argparse._SubParsersAction) -> None:
             "--workers."
         ),
     )
-    _one_line_errors(p)
+    one_line_errors(p)
     p.add_argument("--walls", type=int, default=3, metavar="N",
                    help="walls per world (default 3; the thesis uses 3 and 8)")
     p.add_argument("--worlds", type=int, default=None, metavar="N",
@@ -273,7 +263,7 @@ def _register_scaling(sub: argparse._SubParsersAction) -> None:
             "excluded). Target: cost at the largest size <= 3x cost at the smallest."
         ),
     )
-    _one_line_errors(p)
+    one_line_errors(p)
     p.add_argument("--sizes", default="1000,10000,100000", metavar="N,N,...",
                    help="tree sizes in nodes (default 1000,10000,100000)")
     p.add_argument("--iterations", type=int, default=500, metavar="N",
