@@ -238,6 +238,11 @@ class Planner:
         start_it = self.iteration
         t_start = time.perf_counter()
         stopped_by = "budget"
+        if not self._started:  # the start state may already be a goal
+            self._started = True
+            self._emit(SearchStarted(self.tree))
+            if self.tree.solved:
+                self._emit(SolutionFound(0, self.tree.goal_ids[0], (0,)))
         while True:
             if until_solved and self.tree.solved:
                 stopped_by = "solved"

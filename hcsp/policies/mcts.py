@@ -46,6 +46,8 @@ class MCTSPolicy(Policy):
         sibling_refresh: siblings whose priors are refreshed after each sample.
         sweep: nodes refreshed round robin per iteration.
         top_candidates: how many ranked candidates a Selection reports.
+        validate: at most this many times per selection, the winner's prior is
+            refreshed and the arg-max taken again (until the winner is fresh).
     """
 
     name = "mcts"
@@ -57,11 +59,13 @@ class MCTSPolicy(Policy):
         sibling_refresh: int = 16,
         sweep: int = 16,
         top_candidates: int = 8,
+        validate: int = 64,
     ) -> None:
         self.stop_at_repeat = stop_at_repeat
         self.sibling_refresh = sibling_refresh
         self.sweep = sweep
         self.top_candidates = top_candidates
+        self.validate = validate
 
     # -- state ---------------------------------------------------------------
     def reset(self, tree: TrajectoryTree, rng: np.random.Generator) -> None:
@@ -214,7 +218,24 @@ class MCTSPolicy(Policy):
 
     def select(self, tree: TrajectoryTree, iteration: int) -> Selection | None:
         self._last_t = iteration
-        top = self.index.top(self.exploration_coefficient(iteration), self.top_candidates)
+        coef = self.exploration_coefficient(iteration)
+        # The winner's prior may be stale (its cousins changed since its last
+        # refresh): refresh it from the current group sums and ask again until
+        # the winner is fresh, so no choice rests on an out-of-date prior.
+        self.validations = 0
+        for _ in range(self.validate):
+            top = self.index.top(coef, 1)
+            if not top:
+                return None
+            best = top[0][1]
+            before = self.value[best]
+            dirty: dict[int, float] = {}
+            self._refresh(best, dirty)
+            self._propagate(dirty)
+            self.validations += 1
+            if abs(self.value[best] - before) <= 1e-12:
+                break
+        top = self.index.top(coef, self.top_candidates)
         if not top:
             return None
         best = top[0][1]
@@ -224,8 +245,11 @@ class MCTSPolicy(Policy):
     def _weights(self, i: int, score: float) -> dict[str, float]:
         mu = self.value[i]
         n = self.n_children[i]
-        alpha = self.prior[i] + self.child_sum[i]
-        beta = (1.0 - self.prior[i]) + n - self.child_sum[i]
+        if self.terminal[i] is not None:  # failed / dead end (0) or goal (1): settled
+            alpha, beta = mu * (1.0 + n), (1.0 - mu) * (1.0 + n)
+        else:
+            alpha = self.prior[i] + self.child_sum[i]
+            beta = (1.0 - self.prior[i]) + n - self.child_sum[i]
         return {
             "alpha": alpha,
             "beta": beta,

@@ -95,7 +95,8 @@ class UpperBoundIndex:
         for b in order.tolist():
             if not np.isfinite(bound[b]):
                 break
-            if len(best) >= k and bound[b] < best[-1][0]:
+            # the slack absorbs rounding in the bound (a tie must still be seen)
+            if len(best) >= k and bound[b] < best[-1][0] - 1e-9:
                 break
             s, idx = self._evaluate(b, coef)
             finite = np.isfinite(s)

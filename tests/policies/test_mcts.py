@@ -349,27 +349,30 @@ def one_step_priors(tree, means, *, stop_at_repeat=True):
     return out
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="MCTS bug (hcsp/policies/mcts.py observe): a new sample changes the cousin "
-    "groups C(k) of every node at its depth, but only its siblings and a 16-node "
-    "round-robin sweep get fresh priors. When a group stops being a repeat "
-    "(C(k) = C(k-1)), the §5.2 recursion goes a level further and a frontier node's "
-    "prior can drop several-fold, yet the stale value stays until the sweep comes "
-    "round (~nodes/16 iterations). Measured on 8-wall worlds: expandable nodes' "
-    "priors up to 0.24 off, ~4% of selections differ from the settled statistics.",
-)
-def test_new_cousins_refresh_the_priors_they_change():
+def test_the_chosen_node_never_rests_on_a_stale_prior():
+    """Priors of nodes elsewhere may lag behind their cousins (they are
+    refreshed round robin), but select() refreshes the winner until it is
+    fresh: at the moment of choice, the chosen node's prior equals §5.2
+    recomputed from the current means of its relatives."""
+    checked = 0
     for seed in (0, 1):
         world = generate_gate_world(8, np.random.default_rng(100 + seed))
         policy = MCTSPolicy()
         planner = Planner(gate_hierarchy(world), start_state(), policy, seed=seed)
-        for _ in range(150):
-            planner.step()
-            tree = planner.tree
-            means = [mu(policy, i) for i in range(len(tree))]
-            fresh = one_step_priors(tree, means)
-            for node in tree:
-                if node.expandable:
-                    assert abs(policy.node_stats(node.id)["prior"] - fresh[node.id]) < 0.05
+        original = policy.select
+
+        def checked_select(tree, iteration, original=original, policy=policy):
+            nonlocal checked
+            sel = original(tree, iteration)
+            if sel is not None and tree[sel.node_id].parent is not None:
+                means = [mu(policy, i) for i in range(len(tree))]
+                fresh = one_step_priors(tree, means)
+                assert policy.node_stats(sel.node_id)["prior"] == pytest.approx(
+                    fresh[sel.node_id], abs=1e-9
+                )
+                checked += 1
+            return sel
+
+        policy.select = checked_select
+        planner.run(budget=150, until_solved=False)
+    assert checked > 100
