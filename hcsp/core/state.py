@@ -84,15 +84,13 @@ class Attachment:
         return hash((self.obj, self.link, self.T_link_obj.tobytes()))
 
 
-class _Parts(Mapping[str, np.ndarray]):
-    """A read-only mapping of part name to read-only float64 array."""
+class _ReadOnlyMap(Mapping[str, Any]):
+    """A read-only mapping over a private dict."""
 
     __slots__ = ("_data",)
+    _data: dict[str, Any]
 
-    def __init__(self, data: Mapping[str, Any]) -> None:
-        self._data: dict[str, np.ndarray] = {str(k): _frozen_array(v) for k, v in data.items()}
-
-    def __getitem__(self, key: str) -> np.ndarray:
+    def __getitem__(self, key: str) -> Any:
         return self._data[key]
 
     def __iter__(self) -> Iterator[str]:
@@ -100,28 +98,28 @@ class _Parts(Mapping[str, np.ndarray]):
 
     def __len__(self) -> int:
         return len(self._data)
+
+
+class _Parts(_ReadOnlyMap):
+    """A read-only mapping of part name to read-only float64 array."""
+
+    __slots__ = ()
+
+    def __init__(self, data: Mapping[str, Any]) -> None:
+        self._data = {str(k): _frozen_array(v) for k, v in data.items()}
 
     def __repr__(self) -> str:
         inner = ", ".join(f"{k}={np.round(v, 4).tolist()}" for k, v in self._data.items())
         return f"Parts({inner})"
 
 
-class _Attachments(Mapping[str, Attachment]):
+class _Attachments(_ReadOnlyMap):
     """A read-only mapping of object name to :class:`Attachment`."""
 
-    __slots__ = ("_data",)
+    __slots__ = ()
 
     def __init__(self, data: Mapping[str, Attachment]) -> None:
-        self._data: dict[str, Attachment] = dict(data)
-
-    def __getitem__(self, key: str) -> Attachment:
-        return self._data[key]
-
-    def __iter__(self) -> Iterator[str]:
-        return iter(self._data)
-
-    def __len__(self) -> int:
-        return len(self._data)
+        self._data = dict(data)
 
     def __repr__(self) -> str:
         return f"Attachments({self._data!r})"

@@ -37,7 +37,7 @@ The built-in types (more come from other domains, see
 :mod:`hcsp.scene.registry`):
 
 * domain ``gates`` (§5.3): ``walls`` (int >= 1, required), ``world_seed``
-  (int >= 0, default 0), ``c`` (float > 0, default 0.1), ``gates_per_wall``
+  (int >= 0, default 0), ``c`` (float > 0, default 0.12), ``gates_per_wall``
   (int >= 1, default 3), ``gate_fraction`` (float in (0, 1], default 0.2);
 * actions ``sequence`` (children), ``parallel`` (children), ``repetition``
   (child; params ``until``: predicate, ``max_repeats``: int >= 1, default

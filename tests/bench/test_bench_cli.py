@@ -5,13 +5,12 @@ from __future__ import annotations
 import itertools
 import json
 import statistics
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from hcsp.domains.gates import DEFAULT_C
+from tests.cli_runner import run_hcsp as hcsp
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 STRATEGY_KEYS = {
@@ -25,14 +24,6 @@ STRATEGY_KEYS = {
 }
 
 
-def hcsp(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "hcsp", *args],
-        cwd=cwd,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
 
 
 def gates(tmp: Path, name: str, *extra: str) -> dict:

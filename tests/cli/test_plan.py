@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from hcsp.cli import main
 from hcsp.scene import load_scene
+from tests.cli_runner import run_hcsp as hcsp
 
 REPO = Path(__file__).resolve().parents[2]
 GATES_3 = REPO / "scenes" / "gates_3.yaml"
@@ -21,14 +20,6 @@ FIELDS = {
 }
 
 
-def hcsp(*args: str | Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "hcsp", *map(str, args)],
-        capture_output=True,
-        text=True,
-        cwd=REPO,
-        timeout=300,
-    )
 
 
 def test_plan_gates_3_with_json(tmp_path: Path) -> None:

@@ -3,24 +3,17 @@
 from __future__ import annotations
 
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 import yaml
 
+from tests.cli_runner import run_hcsp as hcsp
+
 REPO = Path(__file__).resolve().parents[2]
 GATES_3 = REPO / "scenes" / "gates_3.yaml"
 
 
-def hcsp(*args: str | Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "hcsp", *map(str, args)],
-        capture_output=True,
-        text=True,
-        cwd=REPO,
-        timeout=120,
-    )
 
 
 def edited(tmp_path: Path, edit) -> Path:
