@@ -29,6 +29,7 @@ import numpy as np
 from hcsp.core.action import (
     Action,
     ActionError,
+    CheckpointReached,
     ExpansionContext,
     Option,
     PlanResult,
@@ -49,7 +50,7 @@ from hcsp.core.events import (
 )
 from hcsp.core.policy import Policy, Selection
 from hcsp.core.state import State
-from hcsp.core.tree import EdgeStatus, TrajectoryTree
+from hcsp.core.tree import EdgeStatus, Node, TrajectoryTree
 
 
 @dataclass(frozen=True)
@@ -161,9 +162,8 @@ class Planner:
         parent = self.tree[selection.node_id]
         parent.times_selected += 1
         rng = expansion_rng(self.seed, it)
-        option = parent.options[int(rng.integers(len(parent.options)))] if len(
-            parent.options
-        ) > 1 else parent.options[0]
+        options = parent.options
+        option = options[int(rng.integers(len(options)))] if len(options) > 1 else options[0]
         new_id = len(self.tree)
         ctx = ExpansionContext(node_id=new_id, iteration=it)
         t_plan = time.perf_counter()
@@ -182,7 +182,16 @@ class Planner:
         self._finish(it, t0)
         return StepResult(it, selection, node.id, node.status, self.tree.solved)
 
-    def _add(self, parent_id, option, sample, result, plan_time, ctx):
+    def _add(
+        self,
+        parent_id: int,
+        option: Option,
+        sample: Sample,
+        result: PlanResult,
+        plan_time: float,
+        ctx: ExpansionContext,
+    ) -> tuple[Node, tuple[CheckpointReached, ...]]:
+        """Add the edge's outcome as a child; return it and the checkpoints it completes."""
         common = dict(action_path=option.path, planning_time_s=plan_time, iteration=ctx.iteration)
         if not result.ok:
             state = sample.target if sample.target is not None else self.tree[parent_id].state
