@@ -17,9 +17,13 @@ exact update after each sample is O(nodes). Instead, statistics are kept as
 running group sums and updated incrementally: after a sample, the new node's
 ancestors are updated exactly, up to ``sibling_refresh`` of its siblings get
 fresh priors, and ``sweep`` further nodes (round robin over the tree) are
-refreshed, so every value converges to the fixed point of the equations while
-an iteration costs O(depth² · (sibling_refresh + sweep)) plus one vectorised
-arg-max. ``tests/policies/test_mcts.py`` checks convergence against a direct
+refreshed, so every value converges to the fixed point of the equations.
+Before each choice the winner is refreshed from the current sums and the
+arg-max asked again until the winner is fresh (lazy validation, as in a lazy
+greedy priority queue), so no choice rests on a stale prior. The arg-max is
+exact and sub-linear (:class:`~hcsp.policies.topk.UpperBoundIndex`). An
+iteration costs O(depth · changed nodes) plus O(nodes / 512) for the bounds.
+``tests/policies/test_mcts.py`` checks convergence against a direct
 evaluation of the equations.
 """
 
