@@ -136,6 +136,22 @@ def _plan_total(sizes: Sequence[int], iterations: int, *, profile: bool) -> int:
     return total + (iterations if profile else 0)
 
 
+def check_scaling_args(
+    sizes: Sequence[int], *, iterations: int, walls: int, seed: int
+) -> list[int]:
+    """The sorted distinct sizes; ValueError with a one-line message on a bad setting."""
+    unique = sorted({int(s) for s in sizes})
+    if not unique or unique[0] < 1:
+        raise ValueError(f"--sizes must be positive tree sizes (got {list(sizes)})")
+    if iterations < 1:
+        raise ValueError(f"--iterations must be >= 1 (got {iterations})")
+    if walls < 1:
+        raise ValueError(f"--walls must be >= 1 (got {walls})")
+    if seed < 0:
+        raise ValueError(f"--seed must be >= 0 (got {seed})")
+    return unique
+
+
 def measure_mcts_scaling(
     sizes: Sequence[int] = (1_000, 10_000, 100_000),
     *,
@@ -157,13 +173,7 @@ def measure_mcts_scaling(
             select/observe calls with cProfile and return the stats text.
         progress: called every few hundred steps (see :data:`ScalingProgressFn`).
     """
-    sizes = sorted({int(s) for s in sizes})
-    if not sizes or sizes[0] < 1:
-        raise ValueError("--sizes needs positive tree sizes")
-    if iterations < 1:
-        raise ValueError(f"--iterations must be >= 1 (got {iterations})")
-    if walls < 1:
-        raise ValueError(f"walls must be >= 1 (got {walls})")
+    sizes = check_scaling_args(sizes, iterations=iterations, walls=walls, seed=seed)
     world = generate_gate_world(walls, np.random.default_rng([seed, 0]), c=c)
     closed = np.zeros((0, 2))
     world = GateWorld((*world.openings[:-1], closed), world.c)

@@ -286,17 +286,13 @@ def _register_scaling(sub: argparse._SubParsersAction) -> None:
 def _run_scaling(args: argparse.Namespace) -> int:
     from rich.table import Table
 
-    from hcsp.bench.scaling import measure_mcts_scaling
+    from hcsp.bench.scaling import check_scaling_args, measure_mcts_scaling
 
     sizes = _int_list(args.sizes, what="--sizes")
-    if any(s < 1 for s in sizes):
-        raise UserError(f"--sizes must be positive (got {args.sizes})")
-    if args.iterations < 1:
-        raise UserError(f"--iterations must be >= 1 (got {args.iterations})")
-    if args.walls < 1:
-        raise UserError(f"--walls must be >= 1 (got {args.walls})")
-    if args.seed < 0:
-        raise UserError(f"--seed must be >= 0 (got {args.seed})")
+    try:
+        check_scaling_args(sizes, iterations=args.iterations, walls=args.walls, seed=args.seed)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
     json_path = _check_output(args.json)
     plot_path = _check_output(args.plot, ".png")
 
