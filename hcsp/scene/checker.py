@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from typing import Any, NoReturn
 
 from hcsp.core.action import Action
-from hcsp.scene.errors import SceneError
+from hcsp.scene.errors import ParamError, SceneError
 from hcsp.scene.registry import (
     ACTION_KEYS,
     ACTIONS,
@@ -118,6 +118,18 @@ class Checker:
                 out[spec.name] = spec.check(given[spec.name])
             except ValueError as exc:
                 self.fail(key_path, str(exc))
+            if spec.kind == "record":
+                out[spec.name] = self.params(spec.fields, out[spec.name], key_path, spec.name)
+            elif spec.kind == "records":
+                out[spec.name] = [
+                    self.params(
+                        spec.fields,
+                        self.mapping(item, f"{key_path}[{i}]", f"an entry of {spec.name}"),
+                        f"{key_path}[{i}]",
+                        spec.name,
+                    )
+                    for i, item in enumerate(out[spec.name])
+                ]
             if spec.kind == "predicate" and out[spec.name] is not None:
                 self.predicate(out[spec.name], key_path)
         return out
@@ -223,6 +235,8 @@ class Checker:
             action = spec.type.build(ctx, spec.name, values)
         except SceneError:
             raise
+        except ParamError as exc:
+            self.fail(join_path(spec.path, f"params.{exc.key}"), exc.message)
         except Exception as exc:
             self.fail(spec.path, f"cannot build {spec.type.name} {spec.name!r}: {exc}")
         if not isinstance(action, Action):

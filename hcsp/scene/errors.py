@@ -29,3 +29,23 @@ class SceneError(ValueError):
 
     def __reduce__(self):  # keep pickling (multiprocessing) working
         return (type(self), (self.source, self.key_path, self.message))
+
+
+class ParamError(ValueError):
+    """Raised by a domain or action builder about one of its parameters.
+
+    The loader reports it as a :class:`SceneError` at the parameter's key path
+    (e.g. ``domain.params.bodies[2].urdf``).
+
+    Attributes:
+        key: the path below the builder's ``params``, e.g. ``"bodies[2].urdf"``.
+        message: what is wrong (one line).
+    """
+
+    def __init__(self, key: str, message: str) -> None:
+        self.key = key
+        self.message = " ".join(str(message).split())
+        super().__init__(f"{key}: {self.message}")
+
+    def __reduce__(self):
+        return (type(self), (self.key, self.message))

@@ -24,6 +24,7 @@ from hcsp.core.search import Planner
 from hcsp.core.state import State
 from hcsp.policies import POLICIES, make_policy
 from hcsp.scene.checker import Checker
+from hcsp.scene.errors import ParamError
 from hcsp.scene.files import plain_data, read_scene_data
 from hcsp.scene.registry import DOMAINS, BuildContext, BuiltDomain, ParamSpec
 
@@ -165,6 +166,8 @@ def scene_from_dict(data: Any, *, source: str = "<dict>") -> Scene:
 
     try:
         built = dtype.build(dparams)
+    except ParamError as exc:
+        ck.fail(f"domain.params.{exc.key}", exc.message)
     except Exception as exc:
         ck.fail("domain", f"cannot build domain {dname!r}: {exc}")
     if not isinstance(built, BuiltDomain):

@@ -12,9 +12,13 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Literal
 
-ParamKind = Literal["int", "float", "str", "bool", "predicate", "action", "actions", "choice"]
+ParamKind = Literal[
+    "int", "float", "str", "bool", "predicate", "action", "actions", "choice", "vector", "vectors",
+    "record", "records",
+]
 PARAM_KINDS: tuple[str, ...] = (
-    "int", "float", "str", "bool", "predicate", "action", "actions", "choice"
+    "int", "float", "str", "bool", "predicate", "action", "actions", "choice", "vector", "vectors",
+    "record", "records",
 )
 #: kinds that hold sub-actions: they are keys of the action mapping itself
 #: (``child:``, ``children:``), not entries of its ``params``.
@@ -30,7 +34,10 @@ class ParamSpec:
         name: the key in the scene file.
         kind: ``int``, ``float``, ``str``, ``bool``, ``choice`` (a string out of
             ``choices``), ``predicate`` (the name of a registered predicate),
-            ``action`` (one nested action mapping) or ``actions`` (a list).
+            ``action`` (one nested action mapping), ``actions`` (a list),
+            ``vector`` (a list of numbers), ``vectors`` (a list of such lists),
+            ``record`` (a mapping whose keys are the specs in ``fields``) or
+            ``records`` (a list of such mappings).
         required: must the scene give it? (Otherwise ``default`` is used.)
         default: the value when not given (plain data, shown in forms).
         doc: one line for humans (form labels, ``--help``).
@@ -39,6 +46,9 @@ class ParamSpec:
             an ``actions`` list.
         exclusive_minimum: the bound ``minimum`` itself is not allowed.
         nullable: ``null`` (None) is an allowed value.
+        length: the number of entries of a ``vector`` (of each vector of
+            ``vectors``); None: any. ``minimum``/``maximum`` bound the
+            number of vectors of ``vectors``.
     """
 
     name: str
@@ -51,6 +61,9 @@ class ParamSpec:
     maximum: float | None = None
     exclusive_minimum: bool = False
     nullable: bool = False
+    length: int | None = None
+    #: the keys of a ``record`` / of each entry of ``records``.
+    fields: tuple[ParamSpec, ...] = ()
 
     def __post_init__(self) -> None:
         if self.kind not in PARAM_KINDS:
@@ -60,6 +73,9 @@ class ParamSpec:
         if self.structural and self.name in ACTION_KEYS:
             raise ValueError(f"parameter {self.name!r}: name is reserved")
         object.__setattr__(self, "choices", tuple(self.choices))
+        object.__setattr__(self, "fields", tuple(self.fields))
+        if self.kind in ("record", "records") and not self.fields:
+            raise ValueError(f"parameter {self.name!r}: a {self.kind} needs fields")
 
     @property
     def structural(self) -> bool:
@@ -79,6 +95,8 @@ class ParamSpec:
             "maximum": self.maximum,
             "exclusive_minimum": self.exclusive_minimum,
             "nullable": self.nullable,
+            "length": self.length,
+            "fields": [f.to_dict() for f in self.fields],
         }
 
     def check(self, value: Any) -> Any:
@@ -119,7 +137,34 @@ class ParamSpec:
             if not isinstance(value, list):
                 raise ValueError(f"expected a list of action mappings, got {_show(value)}")
             self._check_range(len(value), what="number of actions")
+        elif kind == "vector":
+            value = self._vector(value)
+        elif kind == "vectors":
+            if not isinstance(value, list):
+                raise ValueError(f"expected a list of number lists, got {_show(value)}")
+            self._check_range(len(value), what="number of vectors")
+            out = []
+            for i, item in enumerate(value):
+                try:
+                    out.append(self._vector(item))
+                except ValueError as exc:
+                    raise ValueError(f"entry {i}: {exc}") from None
+            value = out
+        elif kind == "record":
+            if not isinstance(value, Mapping):
+                raise ValueError(f"expected a mapping, got {_show(value)}")
+        elif kind == "records":
+            if not isinstance(value, list):
+                raise ValueError(f"expected a list of mappings, got {_show(value)}")
+            self._check_range(len(value), what="number of entries")
         return value
+
+    def _vector(self, value: Any) -> list[float]:
+        if not isinstance(value, list):
+            raise ValueError(f"expected a list of numbers, got {_show(value)}")
+        if self.length is not None and len(value) != self.length:
+            raise ValueError(f"expected {self.length} numbers, got {len(value)}")
+        return [_as_float(v) for v in value]
 
     def _check_range(self, value: float, *, what: str = "") -> None:
         prefix = f"{what} " if what else ""
@@ -146,6 +191,10 @@ def _kind_noun(spec: ParamSpec) -> str:
         "choice": f"one of {', '.join(spec.choices)}",
         "action": "an action mapping",
         "actions": "a list of action mappings",
+        "vector": "a list of numbers",
+        "vectors": "a list of number lists",
+        "record": "a mapping",
+        "records": "a list of mappings",
     }[spec.kind]
 
 

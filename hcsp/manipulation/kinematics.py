@@ -1,0 +1,185 @@
+"""Inverse kinematics of the arm: pybullet's solver with seeded random restarts.
+
+The solver runs in its own pybullet client holding only the fixed-base arm
+(``franka_panda/panda.urdf`` from ``pybullet_data``), so it never disturbs the
+collision world. Targets are tool poses in the arm's base frame
+(``T_arm_tool``: the tool frame in ``panda_link0``); the caller converts from
+the world frame with the base pose. Every returned solution is verified by
+forward kinematics and lies within the joint limits; collision checking is the
+caller's job.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hcsp.manipulation.transforms import invert, matrix_to_pose, pose_to_matrix, rotation_angle
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """Outcome of one IK query.
+
+    Attributes:
+        q: arm joint values (rad), shape ``(dof,)``, or None when none was found.
+        reason: why not (one line), "" on success.
+        attempts: restarts used.
+        position_error_m, rotation_error_rad: residual of the returned solution
+            (of the best attempt when none was accepted).
+    """
+
+    q: np.ndarray | None
+    reason: str = ""
+    attempts: int = 0
+    position_error_m: float = float("inf")
+    rotation_error_rad: float = float("inf")
+
+
+class ArmIK:
+    """IK for the arm's tool frame.
+
+    Args:
+        arm_urdf: absolute path of the arm-only URDF (fixed base).
+        arm_joints: names of the arm's revolute joints, in order.
+        hand_link: the link whose pose pybullet solves for.
+        T_hand_tool: 4x4 pose of the tool frame in ``hand_link``.
+        lower, upper: joint limits (rad), shape ``(dof,)``.
+    """
+
+    def __init__(
+        self,
+        arm_urdf: str,
+        arm_joints: tuple[str, ...],
+        hand_link: str,
+        T_hand_tool: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+    ) -> None:
+        import pybullet as pb
+
+        self._pb = pb
+        self._client = pb.connect(pb.DIRECT)
+        self._body = pb.loadURDF(arm_urdf, useFixedBase=True, physicsClientId=self._client)
+        names: dict[str, int] = {}
+        links: dict[str, int] = {}
+        movable: list[int] = []
+        for i in range(pb.getNumJoints(self._body, physicsClientId=self._client)):
+            info = pb.getJointInfo(self._body, i, physicsClientId=self._client)
+            names[info[1].decode()] = i
+            links[info[12].decode()] = i
+            if info[2] != pb.JOINT_FIXED:
+                movable.append(i)
+        missing = [j for j in arm_joints if j not in names]
+        if missing:
+            raise ValueError(f"{arm_urdf}: no joints {missing}")
+        if hand_link not in links:
+            raise ValueError(f"{arm_urdf}: no link {hand_link!r}")
+        self.arm_joints = arm_joints
+        self._arm_idx = [names[j] for j in arm_joints]
+        self._movable = movable  # pybullet's IK works over every movable joint
+        self._arm_pos = [movable.index(i) for i in self._arm_idx]
+        self._hand = links[hand_link]
+        self.T_hand_tool = np.asarray(T_hand_tool, dtype=float)
+        self.T_tool_hand = invert(self.T_hand_tool)
+        self.lower = np.asarray(lower, dtype=float)
+        self.upper = np.asarray(upper, dtype=float)
+        lo, hi = [], []
+        for i in movable:
+            info = pb.getJointInfo(self._body, i, physicsClientId=self._client)
+            lo.append(float(info[8]))
+            hi.append(float(info[9]))
+        self._lo_all = lo
+        self._hi_all = hi
+        self._ranges = [h - lo_ for lo_, h in zip(lo, hi, strict=True)]
+
+    def close(self) -> None:
+        if self._client is not None:
+            self._pb.disconnect(physicsClientId=self._client)
+            self._client = None  # type: ignore[assignment]
+
+    def _set(self, q: np.ndarray) -> None:
+        for i, v in zip(self._arm_idx, q, strict=True):
+            self._pb.resetJointState(self._body, i, float(v), physicsClientId=self._client)
+
+    def fk(self, q: np.ndarray) -> np.ndarray:
+        """4x4 tool pose in the arm's base frame for arm joints ``q`` (rad)."""
+        self._set(np.asarray(q, dtype=float))
+        st = self._pb.getLinkState(
+            self._body, self._hand, computeForwardKinematics=True, physicsClientId=self._client
+        )
+        T_arm_hand = pose_to_matrix([*st[4], *st[5]])
+        return T_arm_hand @ self.T_hand_tool
+
+    def _errors(self, q: np.ndarray, T_target: np.ndarray) -> tuple[float, float]:
+        T = self.fk(q)
+        return (
+            float(np.linalg.norm(T[:3, 3] - T_target[:3, 3])),
+            rotation_angle(T[:3, :3], T_target[:3, :3]),
+        )
+
+    def solve(
+        self,
+        T_arm_tool: np.ndarray,
+        rng: np.random.Generator,
+        *,
+        restarts: int = 8,
+        refinements: int = 6,
+        position_tolerance_m: float = 2e-3,
+        rotation_tolerance_rad: float = 2e-2,
+        q_seed: np.ndarray | None = None,
+    ) -> IKResult:
+        """A joint configuration putting the tool at ``T_arm_tool`` (4x4, arm base frame).
+
+        Each restart starts from a configuration drawn uniformly within the
+        limits (the first from ``q_seed`` when given) and uses it as the rest
+        pose of pybullet's null-space solver, so restarts find different
+        solutions; a solution is refined by re-solving from itself
+        ``refinements`` times and accepted when within tolerances and limits.
+        """
+        T_target_hand = np.asarray(T_arm_tool, dtype=float) @ self.T_tool_hand
+        pose = matrix_to_pose(T_target_hand)
+        pos, orn = pose[:3].tolist(), pose[3:].tolist()
+        best = (float("inf"), float("inf"))
+        n_mov = len(self._movable)
+        for attempt in range(1, restarts + 1):
+            if attempt == 1 and q_seed is not None:
+                q0 = np.clip(np.asarray(q_seed, dtype=float), self.lower, self.upper)
+            else:
+                q0 = rng.uniform(self.lower, self.upper)
+            rest = [0.0] * n_mov
+            for k, v in zip(self._arm_pos, q0, strict=True):
+                rest[k] = float(v)
+            q = q0
+            for _ in range(refinements):
+                self._set(q)
+                sol = self._pb.calculateInverseKinematics(
+                    self._body,
+                    self._hand,
+                    pos,
+                    orn,
+                    lowerLimits=self._lo_all,
+                    upperLimits=self._hi_all,
+                    jointRanges=self._ranges,
+                    restPoses=rest,
+                    maxNumIterations=100,
+                    residualThreshold=1e-6,
+                    physicsClientId=self._client,
+                )
+                q = np.array([sol[k] for k in self._arm_pos], dtype=float)
+                pe, re = self._errors(q, T_target_hand @ self.T_hand_tool)
+                if pe < position_tolerance_m and re < rotation_tolerance_rad:
+                    break
+            if (pe, re) < best:
+                best = (pe, re)
+            inside = bool(np.all(q >= self.lower - 1e-9) and np.all(q <= self.upper + 1e-9))
+            if pe < position_tolerance_m and re < rotation_tolerance_rad and inside:
+                return IKResult(np.clip(q, self.lower, self.upper), "", attempt, pe, re)
+        return IKResult(
+            None,
+            f"IK found no solution within the joint limits in {restarts} restarts "
+            f"(best residual {best[0] * 1000:.1f} mm, {best[1]:.3f} rad)",
+            restarts,
+            *best,
+        )
