@@ -42,7 +42,14 @@ The built-in types (more come from other domains, see
 * actions ``sequence`` (children), ``parallel`` (children), ``repetition``
   (child; params ``until``: predicate, ``max_repeats``: int >= 1, default
   1000), ``checkpoint`` (child) — §3.1 — and ``gate_move`` (gates only);
-* predicate ``passed_all_walls`` (gates only).
+* predicate ``passed_all_walls`` (gates only);
+* domain ``manipulation`` (§3.2, §4.1; see ``scenes/pick_and_place.yaml``):
+  ``robot`` (``base``, ``arm``, ``gripper``), ``bodies`` (a list of ``name``,
+  ``urdf``, ``pose``, ``scale``, ``movable``), ``workspace``, ``motion``
+  (``planner``, ``time_limit``, ``simplify``, ``resolution``, ``max_step``),
+  ``acm_samples``; its actions ``plan_configuration``, ``pose``,
+  ``sampled_pose_set`` (with a named pose sampler and its ``args``), ``tsr``,
+  ``hand``, ``grasp`` and ``release`` (:mod:`hcsp.scene.manipulation`).
 
 Problems raise :class:`SceneError`, whose message is one line naming the file
 and the key path, e.g. ``scenes/x.yaml: hierarchy.children[1].type: unknown
@@ -58,6 +65,7 @@ Use::
 """
 
 from hcsp.scene import builtin as _builtin  # registers the built-in types
+from hcsp.scene import manipulation as _manipulation  # the manipulation domain (lazy backends)
 from hcsp.scene.errors import SceneError
 from hcsp.scene.files import dump_scene, read_scene_data
 from hcsp.scene.loader import Scene, SceneDefaults, default_specs, load_scene, scene_from_dict

@@ -149,10 +149,15 @@ class Checker:
         """
         given = self.mapping(value, path, "an action")
         if "type" not in given:
-            self.fail(join_path(path, "type"), f"missing required key (known: {_known_actions()})")
+            self.fail(
+                join_path(path, "type"), f"missing required key (known: {self._known_actions()})"
+            )
         tname = given["type"]
         if not isinstance(tname, str) or tname not in ACTIONS:
-            self.fail(join_path(path, "type"), ACTIONS.unknown_message(tname))
+            self.fail(
+                join_path(path, "type"),
+                f"unknown action type {tname!r} (known: {self._known_actions()})",
+            )
         atype = ACTIONS.get(tname)
         if atype.domain is not None and atype.domain != self.domain:
             self.fail(
@@ -202,6 +207,10 @@ class Checker:
                 ]
         return ActionSpec(path, atype, name, name_path, params, sub)
 
+    def _known_actions(self) -> str:
+        """The action types usable in this scene's domain."""
+        return ", ".join(a.name for a in ACTIONS if a.domain in (None, self.domain))
+
     def action_name(self, given: Mapping, path: str, tname: str) -> tuple[str, str]:
         """The action's name (given or automatic) and the key path to report it at."""
         if "name" not in given:
@@ -244,5 +253,3 @@ class Checker:
         return action
 
 
-def _known_actions() -> str:
-    return ", ".join(ACTIONS.names())

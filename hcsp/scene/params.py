@@ -14,11 +14,11 @@ from typing import Any, Literal
 
 ParamKind = Literal[
     "int", "float", "str", "bool", "predicate", "action", "actions", "choice", "vector", "vectors",
-    "record", "records",
+    "record", "records", "mapping",
 ]
 PARAM_KINDS: tuple[str, ...] = (
     "int", "float", "str", "bool", "predicate", "action", "actions", "choice", "vector", "vectors",
-    "record", "records",
+    "record", "records", "mapping",
 )
 #: kinds that hold sub-actions: they are keys of the action mapping itself
 #: (``child:``, ``children:``), not entries of its ``params``.
@@ -37,7 +37,8 @@ class ParamSpec:
             ``action`` (one nested action mapping), ``actions`` (a list),
             ``vector`` (a list of numbers), ``vectors`` (a list of such lists),
             ``record`` (a mapping whose keys are the specs in ``fields``) or
-            ``records`` (a list of such mappings).
+            ``records`` (a list of such mappings), ``mapping`` (any mapping of
+            plain data, checked by the builder).
         required: must the scene give it? (Otherwise ``default`` is used.)
         default: the value when not given (plain data, shown in forms).
         doc: one line for humans (form labels, ``--help``).
@@ -153,6 +154,10 @@ class ParamSpec:
         elif kind == "record":
             if not isinstance(value, Mapping):
                 raise ValueError(f"expected a mapping, got {_show(value)}")
+        elif kind == "mapping":
+            if not isinstance(value, Mapping):
+                raise ValueError(f"expected a mapping, got {_show(value)}")
+            value = dict(value)
         elif kind == "records":
             if not isinstance(value, list):
                 raise ValueError(f"expected a list of mappings, got {_show(value)}")
@@ -194,6 +199,7 @@ def _kind_noun(spec: ParamSpec) -> str:
         "vector": "a list of numbers",
         "vectors": "a list of number lists",
         "record": "a mapping",
+        "mapping": "a mapping",
         "records": "a list of mappings",
     }[spec.kind]
 

@@ -51,7 +51,7 @@ CASES = [
     ("unknown action in list", _sequence_child_type, "hierarchy.children[1].type",
      "unknown action type 'foo'"),
     ("unknown domain", lambda d: d["domain"].update(type="mars"), "domain.type",
-     "unknown domain 'mars' (known: gates)"),
+     "unknown domain 'mars' (known: gates, manipulation)"),
     ("unknown predicate", lambda d: d["hierarchy"]["params"].update(until="never"),
      "hierarchy.params.until", "unknown predicate 'never' (known: passed_all_walls)"),
     ("unknown strategy", lambda d: d["defaults"].update(strategy="greedy"),

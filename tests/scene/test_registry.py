@@ -26,8 +26,13 @@ from hcsp.scene import (
 
 
 def test_builtin_catalogue() -> None:
-    assert ACTIONS.names() == ["checkpoint", "gate_move", "parallel", "repetition", "sequence"]
-    assert DOMAINS.names() == ["gates"]
+    general = [a.name for a in ACTIONS if a.domain is None]
+    assert general == ["checkpoint", "parallel", "repetition", "sequence"]
+    assert [a.name for a in ACTIONS if a.domain == "gates"] == ["gate_move"]
+    assert [a.name for a in ACTIONS if a.domain == "manipulation"] == [
+        "grasp", "hand", "plan_configuration", "pose", "release", "sampled_pose_set", "tsr"
+    ]
+    assert DOMAINS.names() == ["gates", "manipulation"]
     assert "passed_all_walls" in PREDICATES
     rep = ACTIONS.get("repetition")
     assert [(p.name, p.kind, p.required) for p in rep.params] == [
