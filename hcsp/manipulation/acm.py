@@ -233,3 +233,72 @@ def compute_allowed_collisions(
         }
         write_if_changed(path, json.dumps(data, indent=1) + "\n")
     return AllowedCollisions(joined, samples, seed)
+
+
+class ContactFilters:
+    """Pybullet pair filters enforcing what may touch what, in one client.
+
+    At construction: the allowed robot self-pairs are switched off, and so are
+    all pairs of two non-robot bodies (things resting on tables). While an
+    object is attached (:meth:`set_attached`), its pairs with the other bodies
+    are switched on and its pairs with the holding links off; detaching
+    reverses that. Filtering in pybullet's broadphase means the contact query
+    never computes, and Python never sees, the ignored pairs.
+
+    Args:
+        client: pybullet physics client id.
+        robot: the robot's body id.
+        link_index: robot link name -> pybullet link index.
+        allowed_pairs: robot link pairs never reported as self-collision.
+        holding_links: robot links a held object may touch.
+        body_links: body name -> (body id, its link indices, -1 for the base).
+    """
+
+    def __init__(
+        self,
+        client: int,
+        robot: int,
+        link_index: Mapping[str, int],
+        allowed_pairs: frozenset[Pair],
+        holding_links: tuple[str, ...],
+        body_links: Mapping[str, tuple[int, list[int]]],
+    ) -> None:
+        self._cid = client
+        self._robot = robot
+        self._bodies = dict(body_links)
+        self._holding = [link_index[n] for n in holding_links if n in link_index]
+        self.attached: frozenset[str] = frozenset()
+        for a, b in allowed_pairs:
+            if a in link_index and b in link_index:
+                pb.setCollisionFilterPair(
+                    robot, robot, link_index[a], link_index[b], 0, physicsClientId=client
+                )
+        names = list(self._bodies)
+        for i, a in enumerate(names):
+            for b in names[i + 1 :]:
+                self._pair(a, b, enable=False)
+
+    def _pair(self, a: str, b: str, *, enable: bool) -> None:
+        (ia, links_a), (ib, links_b) = self._bodies[a], self._bodies[b]
+        for la in links_a:
+            for lb in links_b:
+                pb.setCollisionFilterPair(ia, ib, la, lb, int(enable), physicsClientId=self._cid)
+
+    def set_attached(self, attached: frozenset[str]) -> None:
+        """Make ``attached`` the set of held objects (names of bodies)."""
+        unknown = sorted(n for n in attached if n not in self._bodies)
+        if unknown:
+            raise KeyError(f"attached objects {unknown} are not bodies of the world")
+        changed = attached ^ self.attached
+        self.attached = attached
+        for obj in changed:
+            held = obj in attached
+            for other in self._bodies:
+                if other != obj:
+                    self._pair(obj, other, enable=held or other in attached)
+            body, links = self._bodies[obj]
+            for li in self._holding:
+                for lo in links:
+                    pb.setCollisionFilterPair(
+                        self._robot, body, li, lo, int(not held), physicsClientId=self._cid
+                    )

@@ -15,6 +15,14 @@ pybullet's pair filters, so the hot path filters almost nothing in Python:
 
 An attached object does collide with the rest of the robot and the world.
 
+The robot is loaded with ``useFixedBase=True`` and ``URDF_USE_SELF_COLLISION``
+alone, which checks every link pair except direct parent/child; the
+``..._EXCLUDE_ALL_PARENTS`` variant would also skip e.g. ``panda_hand`` against
+``base_link`` (an ancestor), so it is not used. Bullet's default contact
+breaking threshold is kept: it makes the reported contacts match
+``getClosestPoints`` exactly and independent of the order of queries (a zero
+threshold misses penetrations after teleporting).
+
 State parts read (all optional): ``"base"`` = ``(x, y, theta)`` (m, m, rad);
 ``"arm"`` = 7 joint angles (rad); ``"gripper"`` = ``(w,)``, the opening of
 *each* finger (m, both finger joints set to ``w``); ``<body name>`` = the
@@ -34,7 +42,7 @@ import numpy as np
 import pybullet as pb
 
 from hcsp.core.state import Attachment, State
-from hcsp.manipulation.acm import compute_allowed_collisions
+from hcsp.manipulation.acm import ContactFilters, compute_allowed_collisions
 from hcsp.manipulation.assets import urdf_mesh_files
 from hcsp.manipulation.robot import RobotModel
 from hcsp.manipulation.transforms import matrix_to_pose, pose_to_matrix
@@ -166,18 +174,6 @@ class PybulletWorld:
         self._group_idx["gripper"] = [self.joint_index[j] for j in robot.finger_joints]
         self._last: dict[str, bytes | None] = dict.fromkeys(GROUPS)
 
-        for a, b in self.allowed_pairs:
-            if a in self.link_index and b in self.link_index:
-                pb.setCollisionFilterPair(
-                    self._robot,
-                    self._robot,
-                    self.link_index[a],
-                    self.link_index[b],
-                    0,
-                    physicsClientId=cid,
-                )
-        self._holding = [self.link_index[n] for n in robot.gripper_links if n in self.link_index]
-
         self.bodies: dict[str, BodySpec] = {}
         self.body_ids: dict[str, int] = {}
         self._body_links: dict[str, list[int]] = {}
@@ -198,18 +194,17 @@ class PybulletWorld:
         self._body_name = {i: name for name, i in self.body_ids.items()}
         self.movable: tuple[str, ...] = tuple(s.name for s in bodies if s.movable)
         self._last_pose: dict[str, bytes | None] = dict.fromkeys(self.movable)
-        for i, a in enumerate(self.bodies):
-            for b in list(self.bodies)[i + 1 :]:
-                self._filter_bodies(a, b, enable=False)
+        self._filters = ContactFilters(
+            cid,
+            self._robot,
+            self.link_index,
+            self.allowed_pairs,
+            robot.gripper_links,
+            {n: (self.body_ids[n], self._body_links[n]) for n in self.bodies},
+        )
         self._attached: frozenset[str] = frozenset()
         self._current: object | None = None  # token of the group checker last in charge
         self._att_cache: dict[int, tuple[Attachment, tuple, tuple]] = {}
-
-    def _filter_bodies(self, a: str, b: str, *, enable: bool) -> None:
-        ia, ib = self.body_ids[a], self.body_ids[b]
-        for la in self._body_links[a]:
-            for lb in self._body_links[b]:
-                pb.setCollisionFilterPair(ia, ib, la, lb, int(enable), physicsClientId=self._cid)
 
     # -- lifetime ----------------------------------------------------------------
 
@@ -299,7 +294,14 @@ class PybulletWorld:
 
     def _place_attached(self, atts: Mapping[str, Attachment]) -> None:
         if frozenset(atts) != self._attached:
-            self._sync_attachment_filters(frozenset(atts))
+            unknown = sorted(n for n in atts if n not in self._last_pose)
+            if unknown:
+                raise KeyError(
+                    f"attached objects {unknown} are not movable bodies (movable: "
+                    f"{', '.join(self.movable) or 'none'})"
+                )
+            self._filters.set_attached(frozenset(atts))
+            self._attached = self._filters.attached
         cid = self._cid
         for name, att in atts.items():
             entry = self._att_cache.get(id(att))
@@ -322,30 +324,6 @@ class PybulletWorld:
             wpos, worn = pb.multiplyTransforms(pos, orn, entry[1], entry[2])
             pb.resetBasePositionAndOrientation(self.body_ids[name], wpos, worn, physicsClientId=cid)
             self._last_pose[name] = None
-
-    def _sync_attachment_filters(self, attached: frozenset[str]) -> None:
-        unknown = [n for n in attached if n not in self._last_pose]
-        if unknown:
-            raise KeyError(
-                f"attached objects {unknown} are not movable bodies (movable: {list(self.movable)})"
-            )
-        changed = attached ^ self._attached
-        self._attached = attached
-        for obj in changed:
-            held = obj in attached
-            for other in self.bodies:
-                if other != obj:
-                    self._filter_bodies(obj, other, enable=held or other in attached)
-            for li in self._holding:
-                for lo in self._body_links[obj]:
-                    pb.setCollisionFilterPair(
-                        self._robot,
-                        self.body_ids[obj],
-                        li,
-                        lo,
-                        int(not held),
-                        physicsClientId=self._cid,
-                    )
 
     # -- queries -------------------------------------------------------------------
 
