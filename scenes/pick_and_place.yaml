@@ -57,7 +57,7 @@ hierarchy:
             args: {object: glass}
         - type: hand                # §3.2.5: close the fingers onto the glass
           name: close_hand
-          params: {opening: 0.031}
+          params: {opening: 0.034}
         - type: grasp               # virtual: the glass is held from here on
           name: grasp_glass
           params: {object: glass}

@@ -84,7 +84,7 @@ class ConfigurationPlanner:
             simplify=s.simplify,
             max_step=s.max_step,
             constraint=constraint,
-            constraint_tolerance=constraint_tolerance,
+            constraint_tol=constraint_tolerance,
         )
         if not result.ok or result.path is None:
             return PlanResult(False, reason=result.reason)

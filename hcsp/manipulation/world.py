@@ -175,6 +175,8 @@ class PybulletWorld:
         self._last: dict[str, bytes | None] = dict.fromkeys(GROUPS)
 
         self.bodies: dict[str, BodySpec] = {}
+        #: body name -> (position, orientation) of its COM frame in its URDF frame
+        self._com: dict[str, tuple[tuple[float, ...], tuple[float, ...]]] = {}
         self.body_ids: dict[str, int] = {}
         self._body_links: dict[str, list[int]] = {}
         for spec in bodies:
@@ -189,6 +191,10 @@ class PybulletWorld:
                 raise ValueError(f"movable body {spec.name!r} has zero mass in {spec.urdf}")
             self.bodies[spec.name] = spec
             self.body_ids[spec.name] = body
+            # pybullet's base pose is the base link's inertial (COM) frame, not
+            # the URDF link frame: keep the offset to convert every pose we set
+            dyn = pb.getDynamicsInfo(body, -1, physicsClientId=cid)
+            self._com[spec.name] = (tuple(dyn[3]), tuple(dyn[4]))
             links = list(range(-1, pb.getNumJoints(body, physicsClientId=cid)))
             self._body_links[spec.name] = links
         self._body_name = {i: name for name, i in self.body_ids.items()}
@@ -282,12 +288,7 @@ class PybulletWorld:
             if self._last_pose[name] != key:
                 if pose.shape != (7,):
                     raise ValueError(f"pose of {name!r} needs 7 numbers, got shape {pose.shape}")
-                pb.resetBasePositionAndOrientation(
-                    self.body_ids[name],
-                    pose[:3].tolist(),
-                    pose[3:].tolist(),
-                    physicsClientId=self._cid,
-                )
+                self._set_body_pose(name, pose[:3].tolist(), pose[3:].tolist())
                 self._last_pose[name] = key
         if atts or self._attached:
             self._place_attached(atts)
@@ -322,8 +323,16 @@ class PybulletWorld:
                 )
                 pos, orn = ls[4], ls[5]
             wpos, worn = pb.multiplyTransforms(pos, orn, entry[1], entry[2])
-            pb.resetBasePositionAndOrientation(self.body_ids[name], wpos, worn, physicsClientId=cid)
+            self._set_body_pose(name, wpos, worn)
             self._last_pose[name] = None
+
+    def _set_body_pose(self, name: str, pos: Sequence[float], orn: Sequence[float]) -> None:
+        """Place a body's URDF frame at ``pos``, ``orn`` (world; pybullet wants the COM)."""
+        com_pos, com_orn = self._com[name]
+        cpos, corn = pb.multiplyTransforms(pos, orn, com_pos, com_orn)
+        pb.resetBasePositionAndOrientation(
+            self.body_ids[name], cpos, corn, physicsClientId=self._cid
+        )
 
     # -- queries -------------------------------------------------------------------
 
@@ -345,7 +354,12 @@ class PybulletWorld:
         """Current 7-vector world pose of a body's base frame."""
         if name not in self.body_ids:
             raise KeyError(f"unknown body {name!r} (bodies: {list(self.bodies)})")
-        pos, orn = pb.getBasePositionAndOrientation(self.body_ids[name], physicsClientId=self._cid)
+        cpos, corn = pb.getBasePositionAndOrientation(
+            self.body_ids[name], physicsClientId=self._cid
+        )
+        com_pos, com_orn = self._com[name]
+        ipos, iorn = pb.invertTransform(com_pos, com_orn)
+        pos, orn = pb.multiplyTransforms(cpos, corn, ipos, iorn)
         return np.array([*pos, *orn])
 
     def body_aabb(self, name: str) -> tuple[np.ndarray, np.ndarray]:
@@ -446,7 +460,7 @@ class PybulletWorld:
             try:
                 if fixed_reason is not None:
                     return fixed_reason
-                q = np.asarray(q, dtype=np.float64)
+                q = np.atleast_1d(np.asarray(q, dtype=np.float64))
                 bad = self._group_limits(group, q)
                 if bad is not None:
                     return bad
@@ -489,6 +503,8 @@ class PybulletWorld:
         W = np.asarray(waypoints, dtype=np.float64)
         if W.ndim == 1:
             W = W[:, None]
+        if W.ndim != 2 or len(W) == 0:
+            raise ValueError(f"waypoints need shape (k, d) with k >= 1, got {W.shape}")
         check = self.group_checker(state, group)
         reason = check(W[0])
         if reason:
@@ -503,22 +519,29 @@ class PybulletWorld:
         return None
 
 
-def raw_query_rate(world: PybulletWorld, configs: np.ndarray) -> float:
+def raw_query_rate(world: PybulletWorld, configs: np.ndarray, *, batched: bool = False) -> float:
     """Checks per second of a bare loop on ``world``'s client (a baseline for benches).
 
-    Each iteration sets the 7 arm joints with ``resetJointState`` one by one,
-    then runs ``performCollisionDetection`` and ``getContactPoints`` with no
-    filtering. ``configs`` has shape (n, 7) (rad).
+    Each iteration sets the 7 arm joints with ``resetJointState`` one by one
+    (``batched=True``: one ``resetJointStatesMultiDof`` call, as
+    :class:`PybulletWorld` does), then runs ``performCollisionDetection`` and
+    ``getContactPoints`` with no filtering. ``configs`` has shape (n, 7) (rad).
     """
     cid, body = world.client_id, world.robot_id
     idx = world._group_idx["arm"]
     configs = np.asarray(configs, dtype=float).tolist()
     t0 = time.perf_counter()
-    for q in configs:
-        for j, v in zip(idx, q, strict=True):
-            pb.resetJointState(body, j, v, physicsClientId=cid)
-        pb.performCollisionDetection(physicsClientId=cid)
-        pb.getContactPoints(physicsClientId=cid)
+    if batched:
+        for q in configs:
+            pb.resetJointStatesMultiDof(body, idx, [[v] for v in q], physicsClientId=cid)
+            pb.performCollisionDetection(physicsClientId=cid)
+            pb.getContactPoints(physicsClientId=cid)
+    else:
+        for q in configs:
+            for j, v in zip(idx, q, strict=True):
+                pb.resetJointState(body, j, v, physicsClientId=cid)
+            pb.performCollisionDetection(physicsClientId=cid)
+            pb.getContactPoints(physicsClientId=cid)
     elapsed = time.perf_counter() - t0
     world._last = dict.fromkeys(GROUPS)
     world._current = None
