@@ -274,6 +274,9 @@ def test_path_collision_steps_at_the_resolution(robot: RobotModel, world: Pybull
     assert reason is not None and "self-collision" in reason
     reason = world.path_collision(state, "gripper", np.array([0.04, 0.0]))
     assert reason is None
+    assert world.group_checker(state, "gripper")(0.02) is None  # a bare opening works too
+    with pytest.raises(ValueError, match="waypoints"):
+        world.path_collision(state, "arm", np.zeros((0, 7)))
 
 
 def test_group_checker_agrees_with_collision_and_survives_interleaving(
@@ -304,8 +307,11 @@ def test_query_rates(robot: RobotModel, world: PybulletWorld) -> None:
     configs = rng.uniform(lo, hi, size=(1000, 7))
     states = [start(robot, arm=q) for q in configs]
     raw = max(raw_query_rate(world, configs) for _ in range(2))
+    batched = max(raw_query_rate(world, configs, batched=True) for _ in range(2))
     checked = max(checked_query_rate(world, states) for _ in range(2))
     assert raw > 1000 and checked >= 0.8 * raw
+    assert checked >= 0.5 * batched  # the Python overhead over a bare batched loop is small
+    assert world.collision(start(robot)) is None  # the world is consistent after raw loops
 
 
 # -- bad input -------------------------------------------------------------------------------
