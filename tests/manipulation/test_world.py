@@ -184,6 +184,27 @@ def test_objects_resting_on_tables_are_not_collisions(
     np.testing.assert_allclose(world.body_pose("glass"), sunk, atol=1e-6)
 
 
+def test_body_poses_are_urdf_frames_not_centres_of_mass(
+    robot: RobotModel, world: PybulletWorld
+) -> None:
+    # the glass's origin is its bottom centre; its centre of mass is 4.8 cm higher
+    with PybulletWorld(robot, scene_bodies(), acm_samples=ACM_SAMPLES) as fresh:
+        lo, hi = fresh.body_aabb("glass")  # as loaded
+        np.testing.assert_allclose(fresh.body_pose("glass"), GLASS_ON_TABLE, atol=1e-6)
+    assert lo[2] == pytest.approx(0.625, abs=0.005) and hi[2] == pytest.approx(0.745, abs=0.005)
+    moved = (0.2, -1.5, 0.3, 0.0, 0.0, 0.0, 1.0)
+    world.apply(start(robot, glass=moved))
+    np.testing.assert_allclose(world.body_pose("glass"), moved, atol=1e-6)
+    lo, hi = world.body_aabb("glass")
+    np.testing.assert_allclose(lo, [0.17, -1.53, 0.3], atol=0.005)
+    np.testing.assert_allclose(hi, [0.23, -1.47, 0.42], atol=0.005)
+    # tipped over onto its side (+90 deg about x): the glass extends along -y from its origin
+    tipped = (0.2, -1.5, 0.3, *matrix_to_pose(xyzrpy_to_matrix((0, 0, 0, math.pi / 2, 0, 0)))[3:])
+    world.apply(start(robot, glass=tipped))
+    lo, hi = world.body_aabb("glass")
+    np.testing.assert_allclose([lo[1], hi[1]], [-1.62, -1.5], atol=0.005)
+
+
 def test_the_hand_hitting_a_free_glass_is_reported(robot: RobotModel, world: PybulletWorld) -> None:
     world.apply(start(robot))
     T_glass = world.link_transform("hcsp_tool") @ xyzrpy_to_matrix((0, 0, 0.06, math.pi, 0, 0))
@@ -207,6 +228,10 @@ def test_attached_glass_moves_with_the_hand(robot: RobotModel, world: PybulletWo
         world.apply(state)
         expected = world.link_transform("hcsp_tool") @ T_TOOL_GLASS
         np.testing.assert_allclose(pose_to_matrix(world.body_pose("glass")), expected, atol=1e-6)
+        # the geometry is there too: the glass's centre is 6 cm up its axis from its origin
+        lo, hi = world.body_aabb("glass")
+        centre = expected[:3, 3] + 0.06 * expected[:3, 2]
+        np.testing.assert_allclose((lo + hi) / 2, centre, atol=2e-3)
         assert np.linalg.norm(world.body_pose("glass")[:3] - GLASS_ON_TABLE[:3]) > 0.5
 
 
