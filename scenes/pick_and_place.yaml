@@ -63,7 +63,7 @@ hierarchy:
           params: {object: glass}
     - type: plan_configuration      # §3.2.1: arm to a carrying configuration
       name: tuck_arm
-      params: {group: arm, goal: carry}
+      params: {group: arm, goal: carry_side}   # holds the glass upright
     - type: sampled_pose_set
       name: drive_to_table
       params:

@@ -27,6 +27,7 @@ examples:
   hcsp plan scenes/gates_3.yaml
   hcsp plan scenes/gates_8.yaml --strategy normalized --seed 7 --budget 5000
   hcsp plan scenes/gates_3.yaml --time-limit 2.5 --json result.json
+  hcsp plan scenes/pick_and_place.yaml --seed 3 --json pick.json
 
 exit status: 0 solved, 1 not solved within the budget/time limit,
 2 bad input (the scene file or a flag; one line on stderr).
@@ -34,6 +35,13 @@ exit status: 0 solved, 1 not solved within the budget/time limit,
 --json FILE writes {scene, strategy, seed, solved, iterations, planning_time_s,
 nodes, edges, failed, succeeded, solution: [{node, action_path, state}, ...]}
 (the solution runs from the root, node 0, to the goal node).
+
+For manipulation scenes `solution` is instead a record an outside program can
+replay: {robot_urdf, world: [{name, urdf, pose, scale, movable}], waypoints:
+[{t, joints: {urdf joint: value}, objects: {name: pose}, attached: {name:
+link or null}}], segments: [{action, action_path, node, start, end}]} (poses
+[x, y, z, qx, qy, qz, qw] in the world frame; paths repo-relative, or absolute
+for generated files), and the node list moves to `solution_nodes`.
 """
 
 
@@ -130,8 +138,13 @@ def run(args: argparse.Namespace) -> int:
         **report,
     }
     if args.json is not None:
+        saved = dict(report)
+        export = getattr(scene.world, "export_solution", None)
+        if export is not None:
+            saved["solution_nodes"] = report["solution"]
+            saved["solution"] = export(planner.tree, result.solution) if result.solved else None
         try:
-            args.json.write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
+            args.json.write_text(json.dumps(saved, indent=2) + "\n", encoding="utf-8")
         except OSError as exc:
             raise UserError(f"{args.json}: cannot write: {exc.strerror or exc}") from None
     print(format_summary(report))

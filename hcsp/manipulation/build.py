@@ -20,7 +20,7 @@ from hcsp.scene.errors import ParamError
 from hcsp.scene.registry import BuiltDomain
 
 #: named arm configuration sets a ``plan_configuration`` goal may use.
-NAMED_ARM_GOALS: tuple[str, ...] = ("tuck", "ready", "carry")
+NAMED_ARM_GOALS: tuple[str, ...] = ("tuck", "ready", "carry", "carry_side", "carry_top")
 
 
 def named_arm_configs(robot: Any, name: str) -> list[list[float]]:
@@ -29,6 +29,8 @@ def named_arm_configs(robot: Any, name: str) -> list[list[float]]:
         "tuck": [robot.tuck_arm],
         "ready": [robot.ready_arm],
         "carry": list(robot.carry_arms),
+        "carry_side": [robot.carry_arms[0]],  # an upright object held from the side
+        "carry_top": [robot.carry_arms[1]],  # an upright object held from above
     }
     if name not in table:
         raise KeyError(f"unknown arm goal {name!r} (known: {', '.join(table)})")

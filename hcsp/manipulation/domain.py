@@ -23,10 +23,12 @@ import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from hcsp.core.state import State
+from hcsp.core.tree import TrajectoryTree
 from hcsp.manipulation.kinematics import ArmIK
 from hcsp.manipulation.motion import JointSpace
 from hcsp.manipulation.robot import RobotModel
@@ -241,6 +243,12 @@ class ManipulationWorld:
                 if abs(lx) <= half and abs(ly) <= half:
                     return False
         return True
+
+    def export_solution(self, tree: TrajectoryTree, node_ids: list[int]) -> dict[str, Any]:
+        """The replayable solution record (see :mod:`hcsp.manipulation.solution`)."""
+        from hcsp.manipulation.solution import export_solution
+
+        return export_solution(self, tree, node_ids)
 
     def close(self) -> None:
         self.collision.close()

@@ -113,9 +113,10 @@ def side_grasp(
     yaw = _approach_yaw(mw, state, T_world_obj[:2, 3]) + rng.uniform(
         -params["spread"], params["spread"]
     )
-    # tool z (approach) horizontal along yaw, tool x pointing down, fingers close along y
+    # tool z (approach) horizontal along yaw, tool x along the object's axis (up for an
+    # upright object), fingers closing along tool y
     z = np.array([math.cos(yaw), math.sin(yaw), 0.0])
-    x = np.array([0.0, 0.0, -1.0])
+    x = np.array([0.0, 0.0, 1.0])
     y = np.cross(z, x)
     T = np.eye(4)
     T[:3, :3] = np.column_stack([x, y, z])

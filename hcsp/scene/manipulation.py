@@ -106,7 +106,8 @@ def _settings(ctx: BuildContext, params: Mapping[str, Any]):
     primitive=True,
     params=(
         ParamSpec("group", "choice", choices=("arm", "base"), required=True),
-        ParamSpec("goal", "choice", choices=("tuck", "ready", "carry", "configs"),
+        ParamSpec("goal", "choice",
+                  choices=("tuck", "ready", "carry", "carry_side", "carry_top", "configs"),
                   default="configs", doc="a named configuration set of the robot, or `configs`"),
         ParamSpec("configs", "vectors", default=None, nullable=True, minimum=1,
                   doc="the goal set when goal is `configs` (one list per configuration)"),
