@@ -121,10 +121,11 @@ class _PlannedAction(PrimitiveAction):
                     rng: np.random.Generator) -> Sample:
         """IK for a world tool pose with the base fixed, then a collision check."""
         T_arm_tool = invert(self.world.T_world_arm(source)) @ T_world_tool
-        ik = self.world.ik.solve(T_arm_tool, rng, q_seed=np.asarray(source["arm"]))
+        check = self.world.checker(source, self.group)
+        ik = self.world.ik.solve(T_arm_tool, rng, q_seed=np.asarray(source["arm"]), accept=check)
         if ik.q is None:
             return Sample(None, ik.reason)
-        return self._target(source, ik.q)
+        return Sample(self.world.with_group(source, self.group, ik.q))
 
     def plan(self, source: State, target: State, rng: np.random.Generator,
              ctx: ExpansionContext) -> PlanResult:

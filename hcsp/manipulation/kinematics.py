@@ -11,6 +11,7 @@ caller's job.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -119,6 +120,41 @@ class ArmIK:
             rotation_angle(T[:3, :3], T_target[:3, :3]),
         )
 
+    def _newton(
+        self, q: np.ndarray, T_target_hand: np.ndarray, *, steps: int = 8, damping: float = 1e-3
+    ) -> np.ndarray:
+        """Damped least-squares refinement of ``q`` towards the hand pose (pybullet's
+        solver stalls a few millimetres short; this converges quadratically)."""
+        pb, cid = self._pb, self._client
+        zeros = [0.0] * len(self._movable)
+        for _ in range(steps):
+            self._set(q)
+            st = pb.getLinkState(self._body, self._hand, computeForwardKinematics=True,
+                                 physicsClientId=cid)
+            T = pose_to_matrix([*st[4], *st[5]])
+            e_pos = T_target_hand[:3, 3] - T[:3, 3]
+            R_err = T_target_hand[:3, :3] @ T[:3, :3].T
+            angle = rotation_angle(np.eye(3), R_err)
+            if angle < 1e-9:
+                e_rot = np.zeros(3)
+            else:
+                axis = np.array([R_err[2, 1] - R_err[1, 2], R_err[0, 2] - R_err[2, 0],
+                                 R_err[1, 0] - R_err[0, 1]]) / (2 * np.sin(angle))
+                e_rot = axis * angle
+            if np.linalg.norm(e_pos) < 1e-5 and angle < 1e-4:
+                break
+            joints = [0.0] * len(self._movable)
+            for k, v in zip(self._arm_pos, q, strict=True):
+                joints[k] = float(v)
+            # the Jacobian at the link frame's origin (st[2] is that origin in the COM frame)
+            jl, ja = pb.calculateJacobian(self._body, self._hand, list(st[2]), joints, zeros,
+                                          zeros, physicsClientId=cid)
+            J = np.vstack([np.asarray(jl)[:, self._arm_pos], np.asarray(ja)[:, self._arm_pos]])
+            e = np.concatenate([e_pos, e_rot])
+            dq = J.T @ np.linalg.solve(J @ J.T + damping**2 * np.eye(6), e)
+            q = np.clip(q + dq, self.lower, self.upper)  # projected onto the limits
+        return q
+
     def solve(
         self,
         T_arm_tool: np.ndarray,
@@ -129,6 +165,7 @@ class ArmIK:
         position_tolerance_m: float = 2e-3,
         rotation_tolerance_rad: float = 2e-2,
         q_seed: np.ndarray | None = None,
+        accept: Callable[[np.ndarray], str | None] | None = None,
     ) -> IKResult:
         """A joint configuration putting the tool at ``T_arm_tool`` (4x4, arm base frame).
 
@@ -142,6 +179,7 @@ class ArmIK:
         pose = matrix_to_pose(T_target_hand)
         pos, orn = pose[:3].tolist(), pose[3:].tolist()
         best = (float("inf"), float("inf"))
+        rejected = ""
         n_mov = len(self._movable)
         for attempt in range(1, restarts + 1):
             if attempt == 1 and q_seed is not None:
@@ -168,6 +206,7 @@ class ArmIK:
                     physicsClientId=self._client,
                 )
                 q = np.array([sol[k] for k in self._arm_pos], dtype=float)
+                q = self._newton(q, T_target_hand)
                 pe, re = self._errors(q, T_target_hand @ self.T_hand_tool)
                 if pe < position_tolerance_m and re < rotation_tolerance_rad:
                     break
@@ -175,7 +214,16 @@ class ArmIK:
                 best = (pe, re)
             inside = bool(np.all(q >= self.lower - 1e-9) and np.all(q <= self.upper + 1e-9))
             if pe < position_tolerance_m and re < rotation_tolerance_rad and inside:
-                return IKResult(np.clip(q, self.lower, self.upper), "", attempt, pe, re)
+                q = np.clip(q, self.lower, self.upper)
+                why = None if accept is None else accept(q)
+                if why is None:
+                    return IKResult(q, "", attempt, pe, re)
+                rejected = why
+        if rejected:
+            return IKResult(
+                None, f"IK solutions in {restarts} restarts all invalid, e.g. {rejected}",
+                restarts, *best,
+            )
         return IKResult(
             None,
             f"IK found no solution within the joint limits in {restarts} restarts "

@@ -31,7 +31,9 @@ class SampleFailure(RuntimeError):
     """A sampler could not propose a pose (the message says why)."""
 
 
-SamplerFn = Callable[["ManipulationWorld", State, np.random.Generator, Mapping[str, Any]], np.ndarray]
+SamplerFn = Callable[
+    ["ManipulationWorld", State, np.random.Generator, Mapping[str, Any]], np.ndarray
+]
 
 
 @dataclass(frozen=True)
@@ -183,7 +185,8 @@ def place_on_surface(
             break
     else:
         raise SampleFailure(
-            f"no place on {top.name} within {params['reach']} m of the arm in {params['tries']} tries"
+            f"no place on {top.name} within {params['reach']} m of the arm "
+            f"in {params['tries']} tries"
         )
     T_world_obj = se2_to_matrix(p[0], p[1], rng.uniform(-math.pi, math.pi), z=p[2])
     T_world_obj[:3, :3] = top.T_world_top[:3, :3] @ T_world_obj[:3, :3]

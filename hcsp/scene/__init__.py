@@ -65,7 +65,7 @@ Use::
 """
 
 from hcsp.scene import builtin as _builtin  # registers the built-in types
-from hcsp.scene import manipulation as _manipulation  # the manipulation domain (lazy backends)
+from hcsp.scene import manipulation as _manipulation  # registers (lazy backends)
 from hcsp.scene.errors import SceneError
 from hcsp.scene.files import dump_scene, read_scene_data
 from hcsp.scene.loader import Scene, SceneDefaults, default_specs, load_scene, scene_from_dict
@@ -86,7 +86,7 @@ from hcsp.scene.registry import (
     schemas,
 )
 
-del _builtin
+del _builtin, _manipulation
 
 __all__ = [
     "ACTIONS",

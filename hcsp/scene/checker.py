@@ -113,12 +113,14 @@ class Checker:
                 if spec.required:
                     self.fail(key_path, f"missing required parameter of {owner}")
                 out[spec.name] = copy.deepcopy(spec.default)
+                if spec.kind == "record" and out[spec.name] is not None:  # fill its fields
+                    out[spec.name] = self.params(spec.fields, out[spec.name], key_path, spec.name)
                 continue
             try:
                 out[spec.name] = spec.check(given[spec.name])
             except ValueError as exc:
                 self.fail(key_path, str(exc))
-            if spec.kind == "record":
+            if spec.kind == "record" and out[spec.name] is not None:
                 out[spec.name] = self.params(spec.fields, out[spec.name], key_path, spec.name)
             elif spec.kind == "records":
                 out[spec.name] = [

@@ -116,7 +116,7 @@ def main(result_path: str) -> dict:
         prev = wp
     final = {}
     for name, pose in wps[-1]["objects"].items():
-        qx, qy, qz, qw = pose[3:]
+        qx, qy = pose[3], pose[4]
         # angle between the object's z axis and world z
         zz = 1 - 2 * (qx * qx + qy * qy)
         final[name] = {

@@ -187,7 +187,8 @@ def _delete(path: str):
 BAD = [
     (_set("hierarchy.child.type", "foo"), "hierarchy.child.type",
      "unknown action type 'foo' (known: checkpoint, gate_move, parallel, repetition, sequence)"),
-    (_set("domain.type", "mars"), "domain.type", "unknown domain 'mars' (known: gates, manipulation)"),
+    (_set("domain.type", "mars"), "domain.type",
+     "unknown domain 'mars' (known: gates, manipulation)"),
     (_set("hierarchy.params.until", "never"), "hierarchy.params.until",
      "unknown predicate 'never' (known: passed_all_walls)"),
     (_set("defaults", {"strategy": "greedy"}), "defaults.strategy", "unknown strategy 'greedy'"),
