@@ -24,6 +24,7 @@ edges with their reason, never exceptions out of the search.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
 from typing import Any
@@ -72,6 +73,7 @@ class ConfigurationPlanner:
     ) -> PlanResult:
         s = self.settings
         space = self.world.space(self.group)
+        t0 = time.perf_counter()
         result = plan_motion(
             space,
             np.asarray(source[self.group], dtype=float),
@@ -86,6 +88,8 @@ class ConfigurationPlanner:
             constraint=constraint,
             constraint_tol=constraint_tolerance,
         )
+        self.world.stats.motion_calls += 1
+        self.world.stats.motion_seconds += time.perf_counter() - t0
         if not result.ok or result.path is None:
             return PlanResult(False, reason=result.reason)
         traj = Trajectory(self.group, result.path, duration_s=_duration(result.path))
@@ -122,7 +126,10 @@ class _PlannedAction(PrimitiveAction):
         """IK for a world tool pose with the base fixed, then a collision check."""
         T_arm_tool = invert(self.world.T_world_arm(source)) @ T_world_tool
         check = self.world.checker(source, self.group)
+        t0 = time.perf_counter()
         ik = self.world.ik.solve(T_arm_tool, rng, q_seed=np.asarray(source["arm"]), accept=check)
+        self.world.stats.ik_calls += 1
+        self.world.stats.ik_seconds += time.perf_counter() - t0
         if ik.q is None:
             return Sample(None, ik.reason)
         return Sample(self.world.with_group(source, self.group, ik.q))

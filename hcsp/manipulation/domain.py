@@ -90,6 +90,27 @@ class Surface:
 
 
 @dataclass
+class BackendStats:
+    """Where planning time goes (accumulated; :meth:`reset` to start over).
+
+    Attributes:
+        motion_calls, motion_seconds: OMPL planner calls and wall time inside
+            them (s), path simplification and re-checking included.
+        ik_calls, ik_seconds: IK queries and wall time (s), their collision
+            checks included.
+    """
+
+    motion_calls: int = 0
+    motion_seconds: float = 0.0
+    ik_calls: int = 0
+    ik_seconds: float = 0.0
+
+    def reset(self) -> None:
+        self.motion_calls = self.ik_calls = 0
+        self.motion_seconds = self.ik_seconds = 0.0
+
+
+@dataclass
 class ManipulationWorld:
     """A mobile manipulator among static bodies and movable objects.
 
@@ -110,6 +131,7 @@ class ManipulationWorld:
     motion: MotionSettings = field(default_factory=MotionSettings)
     workspace: tuple[float, float, float, float] = (-5.0, 5.0, -5.0, 5.0)
     source: str = ""
+    stats: BackendStats = field(default_factory=BackendStats)
     _objects: dict[str, ObjectInfo] = field(default_factory=dict)
     _surfaces: dict[str, Surface] = field(default_factory=dict)
 
