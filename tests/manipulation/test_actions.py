@@ -53,7 +53,7 @@ def arm_scene() -> Scene:
 
 
 def test_configuration_planning_reaches_a_goal_of_its_set(arm_scene: Scene) -> None:
-    sample, result = _expand(arm_scene, arm_scene.start_state, 0)
+    _, result = _expand(arm_scene, arm_scene.start_state, 0)
     robot = arm_scene.world.robot
     assert np.allclose(result.reached["arm"], robot.ready_arm)
     assert result.trajectory.group == "arm" and len(result.trajectory.waypoints) > 2
@@ -168,7 +168,8 @@ def test_hand_closing_onto_nothing_succeeds_and_into_an_obstacle_fails() -> None
     scene = small_scene({"type": "hand", "name": "close", "params": {"opening": 0.0}})
     _, result = _expand(scene, scene.start_state, 0, tries=1)
     path = result.trajectory.waypoints
-    assert path[0, 0] == 0.04 and path[-1, 0] == 0.0 and np.abs(np.diff(path[:, 0])).max() <= 5e-3 + 1e-12
+    assert path[0, 0] == 0.04 and path[-1, 0] == 0.0
+    assert np.abs(np.diff(path[:, 0])).max() <= 5e-3 + 1e-12
     # the hand around the glass (a side grasp) closing fully squeezes the glass
     grasp = small_scene(
         {"type": "sampled_pose_set", "name": "reach",
@@ -205,7 +206,7 @@ def test_grasp_attaches_and_the_glass_moves_with_the_hand() -> None:
     # the glass did not move when grasped
     assert np.allclose(w.object_pose(held, "glass"), held["glass"], atol=1e-9)
     # move the shoulder: the glass follows the tool rigidly
-    moved = w.with_group(held, "arm", np.asarray(held["arm"]) + [0.3, 0, 0, 0, 0, 0, 0])
+    moved = w.with_group(held, "arm", np.asarray(held["arm"]) + np.array([0.3, 0, 0, 0, 0, 0, 0]))
     T_tool = w.T_world_tool(moved)
     T_glass = pose_to_matrix(moved["glass"])
     assert np.allclose(T_tool @ att.T_link_obj, T_glass, atol=1e-9)
@@ -224,7 +225,8 @@ def test_grasp_far_from_the_object_fails_with_the_distance() -> None:
 def test_release_leaves_the_object_where_the_hand_holds_it() -> None:
     scene, held = _grasped()
     release = small_scene({"type": "release", "name": "release", "params": {"object": "glass"}})
-    moved = scene.world.with_group(held, "arm", np.asarray(held["arm"]) + [0.2, 0, 0, 0, 0, 0, 0])
+    q = np.asarray(held["arm"]) + np.array([0.2, 0, 0, 0, 0, 0, 0])
+    moved = scene.world.with_group(held, "arm", q)
     sample = release.root.sample(moved, np.random.default_rng(0), CTX)
     assert "glass" not in sample.target.attachments
     assert np.allclose(sample.target["glass"], moved["glass"])
