@@ -32,7 +32,8 @@ domain:
         movable: true
     motion:                     # defaults for every planned edge
       planner: rrtconnect       # any OMPL geometric planner: rrt, prm, bitrrt, kpiece1, ...
-      time_limit: 1.0           # seconds per planner call
+      max_checks: 20000         # collision checks per planner call (a deterministic budget)
+      time_limit: 5.0           # seconds per planner call (a safety net)
       simplify: true
       resolution: 0.02          # collision-check step along edges (rad or m)
       max_step: 0.05            # largest joint change between waypoints (rad or m)

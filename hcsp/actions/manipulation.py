@@ -85,6 +85,7 @@ class ConfigurationPlanner:
             resolution=s.resolution,
             simplify=s.simplify,
             max_step=s.max_step,
+            max_checks=s.max_checks,
             constraint=constraint,
             constraint_tol=constraint_tolerance,
         )

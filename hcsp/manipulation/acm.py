@@ -33,8 +33,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pybullet as pb
 
+from hcsp.manipulation.quiet_pybullet import pb
 from hcsp.manipulation.robot import RobotModel, cache_dir, write_if_changed
 
 #: Bump when the computation changes, so cached files are recomputed.

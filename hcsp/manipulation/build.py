@@ -121,6 +121,7 @@ def build_world(params: Mapping[str, Any]) -> BuiltDomain:
         simplify=motion["simplify"],
         resolution=motion["resolution"],
         max_step=motion["max_step"],
+        max_checks=motion["max_checks"],
     )
     bodies: dict[str, BodySpec] = {}
     for i, entry in enumerate(params["bodies"]):

@@ -49,13 +49,17 @@ class MotionSettings:
         resolution: edge collision-checking resolution: no joint moves more
             than this (rad or m) between checked configurations.
         max_step: trajectory waypoints are at most this far apart per joint.
+        max_checks: validity checks one planner call may make: a budget that,
+            unlike the time limit, does not depend on the machine's speed, so
+            a failure is the same failure in every run (None: time only).
     """
 
     planner: str = "rrtconnect"
-    time_limit_s: float = 1.0
+    time_limit_s: float = 5.0
     simplify: bool = True
     resolution: float = 0.02
     max_step: float = 0.05
+    max_checks: int | None = 20000
 
 
 @dataclass(frozen=True)

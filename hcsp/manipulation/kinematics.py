@@ -58,7 +58,7 @@ class ArmIK:
         lower: np.ndarray,
         upper: np.ndarray,
     ) -> None:
-        import pybullet as pb
+        from hcsp.manipulation.quiet_pybullet import pb
 
         self._pb = pb
         self._client = pb.connect(pb.DIRECT)

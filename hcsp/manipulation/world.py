@@ -39,11 +39,11 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as pb
 
 from hcsp.core.state import Attachment, State
 from hcsp.manipulation.acm import ContactFilters, compute_allowed_collisions
 from hcsp.manipulation.assets import urdf_mesh_files
+from hcsp.manipulation.quiet_pybullet import pb
 from hcsp.manipulation.robot import RobotModel
 from hcsp.manipulation.transforms import matrix_to_pose, pose_to_matrix
 

@@ -46,8 +46,10 @@ _ROBOT_FIELDS = (
 )
 _MOTION_FIELDS = (
     ParamSpec("planner", "str", default="rrtconnect", doc="OMPL geometric planner"),
-    ParamSpec("time_limit", "float", default=1.0, minimum=0.0, exclusive_minimum=True,
-              doc="seconds per planner call"),
+    ParamSpec("time_limit", "float", default=5.0, minimum=0.0, exclusive_minimum=True,
+              doc="seconds per planner call (a safety net; max_checks decides first)"),
+    ParamSpec("max_checks", "int", default=20000, minimum=1, nullable=True,
+              doc="validity checks per planner call: a machine-independent budget"),
     ParamSpec("simplify", "bool", default=True, doc="shorten paths after planning"),
     ParamSpec("resolution", "float", default=0.02, minimum=0.0, exclusive_minimum=True,
               doc="edge collision-check step (rad or m)"),
