@@ -162,3 +162,17 @@ def test_bad_scene_is_one_line_with_the_key_path(tmp_path, edit, where, message)
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1, proc.stderr
     assert f": {where}: " in lines[0] and message in lines[0], lines[0]
+
+
+def test_an_unreachable_goal_fails_edges_not_the_search(tmp_path) -> None:
+    # the base may not leave x, y < 1.2: table_2 (x from 1.85) is out of reach
+    def fence(d):
+        d["domain"]["params"]["workspace"] = [-3.0, 1.2, -3.0, 1.2]
+
+    out = tmp_path / "r.json"
+    proc = run_hcsp("plan", _edited(tmp_path, fence), "--budget", "40", "--json", out)
+    assert proc.returncode == 1, proc.stdout + proc.stderr
+    assert "Traceback" not in proc.stderr
+    result = json.loads(out.read_text())
+    assert not result["solved"] and result["solution"] is None
+    assert result["iterations"] == 40 and result["failed"] > 0
