@@ -2,7 +2,8 @@
 
 Each benchmark is a function decorated with :func:`benchmark`, which receives
 the ``bench`` subparsers and adds its own parser; adding a benchmark
-(``interleave``, ``parallel``, ``record``, ...) is one more such function.
+(``interleave``, ``parallel``, ``record``, ...) is one more such function, here or
+in its own module imported by :func:`register` (``pick-place``: :mod:`hcsp.cli.bench_pick_place`).
 Results go to stdout as rich tables; progress bars go to stderr.
 """
 
@@ -38,6 +39,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     one_line_errors(parser)
     bench_sub = parser.add_subparsers(dest="benchmark", metavar="BENCHMARK")
+    from hcsp.cli import bench_pick_place  # noqa: F401  (registers ``pick-place``)
+
     for add in BENCHMARKS:
         add(bench_sub)
     parser.set_defaults(func=lambda args: _missing(parser))
@@ -133,11 +136,40 @@ def _fmt_p(p: float) -> str:
     return f"= {p:.3g}" if p >= 1e-4 else "< 0.0001"
 
 
+def _add_strategies(p: argparse.ArgumentParser) -> None:
+    """The ``--strategies A,B,...`` flag (parse it with :func:`_csv`)."""
+    from hcsp.policies import POLICIES
+
+    p.add_argument("--strategies", default="mcts,normalized", metavar="A,B,...",
+                   help=f"comma-separated strategies, any of {', '.join(POLICIES)}; the "
+                   "z-test and ratio compare the first two (default mcts,normalized)")
+
+
+def _validated(config):
+    """``config`` after ``config.validate()``; its ValueError becomes a one-line UserError."""
+    try:
+        config.validate()
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    return config
+
+
+def _print_z_test(out, names: list[str], z: float | None, p: float, ratio: float | None,
+                  thesis: dict, *, n_key: str) -> None:
+    """The z-test of the first two strategies, and the thesis's (``thesis[n_key]`` = its N)."""
+    z_text = "inf" if z is None else f"{z:.3f}"
+    out.print(f"z-test {names[0]} vs {names[1]}: z = {z_text}, p {_fmt_p(p)}; "
+              f"ratio mean({names[1]}) / mean({names[0]}) = {_fmt(ratio, 2)}")
+    tm = {k: v["mean_iterations"] for k, v in thesis.get("strategies", {}).items()}
+    if names[0] in tm and names[1] in tm:
+        out.print(f"thesis (N = {thesis[n_key]}): "
+                  f"ratio {tm[names[1]] / tm[names[0]]:.2f}, p {thesis['p']}")
+
+
 # -- hcsp bench gates ----------------------------------------------------------
 @benchmark
 def _register_gates(sub: argparse._SubParsersAction) -> None:
     from hcsp.domains.gates import DEFAULT_C
-    from hcsp.policies import POLICIES
 
     p = sub.add_parser(
         "gates",
@@ -156,9 +188,7 @@ def _register_gates(sub: argparse._SubParsersAction) -> None:
                    help="walls per world (default 3; the thesis uses 3 and 8)")
     p.add_argument("--worlds", type=int, default=None, metavar="N",
                    help="worlds to generate (default: 1000 for 3 walls, 200 otherwise)")
-    p.add_argument("--strategies", default="mcts,normalized", metavar="A,B,...",
-                   help=f"comma-separated strategies, any of {', '.join(POLICIES)}; the "
-                   "z-test and ratio compare the first two (default mcts,normalized)")
+    _add_strategies(p)
     p.add_argument("--seed", type=int, default=0, metavar="N",
                    help="seed of worlds and planners (default 0)")
     p.add_argument("--budget", type=int, default=10_000, metavar="N",
@@ -181,12 +211,8 @@ def _run_gates(args: argparse.Namespace) -> int:
 
     strategies = tuple(_csv(args.strategies, what="--strategies"))
     worlds = default_worlds(args.walls) if args.worlds is None else args.worlds
-    config = GatesConfig(walls=args.walls, worlds=worlds, strategies=strategies,
-                         seed=args.seed, budget=args.budget, c=args.c)
-    try:
-        config.validate()
-    except ValueError as exc:
-        raise UserError(str(exc)) from None
+    config = _validated(GatesConfig(walls=args.walls, worlds=worlds, strategies=strategies,
+                                    seed=args.seed, budget=args.budget, c=args.c))
     workers = default_workers() if args.workers is None else args.workers
     if workers < 1:
         raise UserError(f"--workers must be >= 1 (got {workers})")
@@ -238,15 +264,9 @@ def _print_gates(result, *, workers: int, elapsed: float) -> None:
         table.add_row(*row)
     out = _console()
     out.print(table)
-    names = list(result.strategies)
     if result.z is not None:
-        out.print(f"z-test {names[0]} vs {names[1]}: z = {result.z:.3f}, p {_fmt_p(result.p)}; "
-                  f"ratio mean({names[1]}) / mean({names[0]}) = {result.ratio:.2f}")
-        if result.thesis:
-            tm = {k: v["mean_iterations"] for k, v in thesis.items()}
-            if names[0] in tm and names[1] in tm:
-                out.print(f"thesis (N = {result.thesis['worlds']}): "
-                          f"ratio {tm[names[1]] / tm[names[0]]:.2f}, p {result.thesis['p']}")
+        _print_z_test(out, list(result.strategies), result.z, result.p, result.ratio,
+                      result.thesis, n_key="worlds")
     out.print(f"{elapsed:.1f} s wall time on {workers} worker(s)")
 
 
@@ -332,3 +352,4 @@ def _run_scaling(args: argparse.Namespace) -> int:
         if path:
             out.print(f"wrote {path}")
     return 0
+

@@ -1,0 +1,397 @@
+"""The pick and place benchmark of thesis §5.4 (Figs. 5.6 and 5.7).
+
+Every strategy plans the same scene (``scenes/pick_and_place.yaml``, thesis
+§4.1) from the same planner seeds: trial ``i`` of every strategy uses
+:func:`~hcsp.bench.gates.planner_seed` ``(seed, i)``, the first 32-bit word of
+``np.random.SeedSequence([seed, i, 1])``. A trial's outcome is its iterations
+to solve (``budget + 1`` when unsolved, :func:`~hcsp.bench.stats.iterations_to_solve`).
+
+Trials run on a :class:`~concurrent.futures.ProcessPoolExecutor` (``spawn``
+processes: pybullet and OMPL state is never forked). Each worker loads the
+scene once (~1 s) and plans many trials on it; planners are independent and
+the world keeps no state between calls apart from its counters, which are
+reset before each trial. Results are sorted by trial index, so they do not
+depend on the number of workers (only measured times do).
+
+After the trials, in the calling process, :func:`measure_collision_rates`
+compares our collision checker with a bare pybullet loop on the same random
+arm configurations.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing
+import os
+import time
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hcsp.bench.gates import default_workers, planner_seed
+from hcsp.bench.stats import (
+    budget_grid,
+    compare,
+    iterations_to_solve,
+    success_by_budget,
+    summarize,
+)
+from hcsp.policies import make_policy
+
+DEFAULT_SCENE = Path(__file__).resolve().parents[2] / "scenes" / "pick_and_place.yaml"
+"""The repository's pick and place scene (thesis §4.1)."""
+
+THESIS_PICK_PLACE: dict[str, Any] = {
+    "trials": 30,
+    "p": "= .0431",
+    "strategies": {
+        "mcts": {"mean_iterations": 260.5, "std_iterations": 178.5},
+        "normalized": {"mean_iterations": 245.6, "std_iterations": 178.5},
+    },
+    "note": "as printed in §5.4; a two-sample z-test of these means and stds with N = 30 "
+    "each gives z = 0.32, p = 0.75, not .0431",
+}
+"""Thesis §5.4 figures (iterations per trial, unsolved as budget + 1)."""
+
+COLLISION_TASK = "collision rates"
+"""The name :data:`ProgressFn` is called with during the collision-rate measurement."""
+
+ProgressFn = Callable[[str, int], None]
+"""``progress(strategy, trials_just_finished)`` in the calling process; during the
+collision-rate measurement ``progress(COLLISION_TASK, repeats_just_finished)``."""
+
+
+@dataclass(frozen=True)
+class PickPlaceConfig:
+    """What to run.
+
+    Attributes:
+        trials: trials per strategy (trial ``i`` has the same seed for all).
+        strategies: policy names; the z-test compares the first two.
+        budget: maximum planner iterations per trial.
+        time_limit_s: maximum planning seconds per trial (unsolved when reached).
+        seed: the benchmark seed planner seeds derive from.
+        scene: the scene file.
+        workers: worker processes (None: all cores; 1 runs in-process).
+        collision_configs: random arm configurations of the collision-rate
+            comparison (0 skips it).
+        collision_repeats: times each collision rate is measured (the best is kept).
+    """
+
+    trials: int = 30
+    strategies: tuple[str, ...] = ("mcts", "normalized")
+    budget: int = 2000
+    time_limit_s: float = 60.0
+    seed: int = 0
+    scene: str = str(DEFAULT_SCENE)
+    workers: int | None = None
+    collision_configs: int = 3000
+    collision_repeats: int = 5
+
+    def validate(self) -> None:
+        """Raise ValueError with a one-line message on a bad setting."""
+        for flag, value in (("--trials", self.trials), ("--budget", self.budget)):
+            if value < 1:
+                raise ValueError(f"{flag} must be >= 1 (got {value})")
+        if not self.time_limit_s > 0.0:
+            raise ValueError(f"--time-limit must be > 0 (got {self.time_limit_s})")
+        if self.seed < 0:
+            raise ValueError(f"--seed must be >= 0 (got {self.seed})")
+        if self.workers is not None and self.workers < 1:
+            raise ValueError(f"--workers must be >= 1 (got {self.workers})")
+        if self.collision_configs < 0:
+            raise ValueError(f"--rate-configs must be >= 0 (got {self.collision_configs})")
+        if self.collision_repeats < 1:
+            raise ValueError(f"--rate-repeats must be >= 1 (got {self.collision_repeats})")
+        if not self.strategies:
+            raise ValueError("--strategies needs at least one strategy")
+        for name in self.strategies:
+            make_policy(name)  # ValueError naming the known strategies
+        if len(set(self.strategies)) != len(self.strategies):
+            raise ValueError("--strategies lists a strategy twice")
+        if not Path(self.scene).is_file():
+            raise ValueError(f"--scene: no such file {self.scene}")
+
+
+@dataclass(frozen=True)
+class PickPlaceTrial:
+    """One strategy on one seed. Times in seconds (wall clock, one core).
+
+    Attributes:
+        index: trial index; ``seed`` its planner seed.
+        iterations: iterations to solve (``budget + 1`` when unsolved).
+        steps: planner iterations actually performed.
+        stopped_by: ``"solved"``, ``"budget"``, ``"time_limit"`` or ``"exhausted"``.
+        planning_time_s: the planner's own time (``RunResult.planning_time_s``).
+        nodes: tree nodes at the end (root and failed samples included).
+        failed_edges: edges that could not be planned (red nodes).
+        checks, check_seconds: collision queries and the time inside them.
+        motion_calls, motion_seconds: OMPL planning calls and the time inside
+            them (their collision checks included).
+        ik_calls, ik_seconds: IK queries and the time inside them.
+    """
+
+    index: int
+    seed: int
+    solved: bool
+    iterations: int
+    steps: int
+    stopped_by: str
+    planning_time_s: float
+    nodes: int
+    failed_edges: int
+    checks: int
+    check_seconds: float
+    motion_calls: int
+    motion_seconds: float
+    ik_calls: int
+    ik_seconds: float
+
+
+_SCENES: dict[str, Any] = {}
+"""Scenes loaded in this process, by path (one per worker, reused across trials)."""
+
+
+def _scene(path: str):
+    if path not in _SCENES:
+        from hcsp.scene import load_scene
+
+        _SCENES[path] = load_scene(path)
+    return _SCENES[path]
+
+
+def run_trial(strategy: str, index: int, config: PickPlaceConfig) -> PickPlaceTrial:
+    """Plan the scene with ``strategy`` from trial ``index``'s seed."""
+    scene = _scene(config.scene)
+    world = scene.world
+    seed = planner_seed(config.seed, index)
+    planner = scene.planner(strategy=strategy, seed=seed)
+    world.collision.reset_counters()
+    world.stats.reset()
+    result = planner.run(budget=config.budget, time_limit=config.time_limit_s, until_solved=True)
+    stats, col = world.stats, world.collision
+    return PickPlaceTrial(
+        index=index,
+        seed=seed,
+        solved=result.solved,
+        iterations=iterations_to_solve(result.solved, result.iterations, budget=config.budget),
+        steps=result.iterations,
+        stopped_by=result.stopped_by,
+        planning_time_s=result.planning_time_s,
+        nodes=len(planner.tree),
+        failed_edges=planner.tree.failed_count,
+        checks=col.checks,
+        check_seconds=col.check_seconds,
+        motion_calls=stats.motion_calls,
+        motion_seconds=stats.motion_seconds,
+        ik_calls=stats.ik_calls,
+        ik_seconds=stats.ik_seconds,
+    )
+
+
+def _collect(
+    config: PickPlaceConfig, workers: int, progress: ProgressFn | None
+) -> dict[str, list[PickPlaceTrial]]:
+    """Every (strategy, trial) job, in-process or on ``workers`` spawned processes."""
+    jobs = [(name, i) for i in range(config.trials) for name in config.strategies]
+    out: dict[str, list[PickPlaceTrial]] = {name: [] for name in config.strategies}
+    if workers <= 1:
+        for name, i in jobs:
+            out[name].append(run_trial(name, i, config))
+            if progress:
+                progress(name, 1)
+        return out
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_scene,
+                             initargs=(config.scene,)) as pool:
+        futures = {pool.submit(run_trial, name, i, config): name for name, i in jobs}
+        try:
+            for fut in as_completed(futures):
+                out[futures[fut]].append(fut.result())
+                if progress:
+                    progress(futures[fut], 1)
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+    return out
+
+
+def _ratio(num: float, den: float) -> float | None:
+    return num / den if den > 0 else None
+
+
+def _distribution(values: list[float]) -> dict[str, float]:
+    """min, median, p90 (linear interpolation), max and mean of ``values``."""
+    v = np.asarray(values, dtype=np.float64)
+    return {
+        "min": float(v.min()),
+        "median": float(np.median(v)),
+        "p90": float(np.percentile(v, 90)),
+        "max": float(v.max()),
+        "mean": float(v.mean()),
+    }
+
+
+def _strategy_json(trials: list[PickPlaceTrial], budget: int, grid: list[int]) -> dict[str, Any]:
+    its = [t.iterations for t in trials]
+    s = summarize(its, budget=budget)
+    planning = sum(t.planning_time_s for t in trials)
+    return {
+        "solved": sum(t.solved for t in trials),
+        "n": s.n,
+        "solved_fraction": s.solved,
+        "mean_iterations": s.mean,
+        "std_iterations": s.std,
+        "median_iterations": s.median,
+        "success_by_budget": success_by_budget(its, grid),
+        "planning_time_s": _distribution([t.planning_time_s for t in trials]),
+        "checks_per_second": _ratio(sum(t.checks for t in trials),
+                                    sum(t.check_seconds for t in trials)),
+        "check_share": _ratio(sum(t.check_seconds for t in trials), planning),
+        "ompl_share": _ratio(sum(t.motion_seconds for t in trials), planning),
+        "ik_share": _ratio(sum(t.ik_seconds for t in trials), planning),
+        "iterations": its,
+        "trials": {f.name: [getattr(t, f.name) for t in trials] for f in fields(PickPlaceTrial)},
+    }
+
+
+def measure_collision_rates(
+    scene: Any, *, configs: int = 3000, repeats: int = 5, seed: int = 0,
+    progress: ProgressFn | None = None,
+) -> dict[str, Any]:
+    """Collision queries per second: a bare pybullet loop vs our checker.
+
+    ``configs`` arm configurations are drawn uniformly within the arm's joint
+    limits (``np.random.default_rng([seed, 2])``); the rest of the robot and
+    the bodies are as in the scene's start state. On the same configurations:
+
+    * ``raw``: :func:`~hcsp.manipulation.world.raw_query_rate` (joints set one
+      by one, ``performCollisionDetection`` + ``getContactPoints``, no
+      filtering); ``raw_batched``: the same with one batched joint reset;
+    * ``checked``: :func:`~hcsp.manipulation.world.checked_query_rate` on
+      states (limits, placement, allowed-collision filtering);
+    * ``group_checker``: ``PybulletWorld.group_checker(start, "arm")``, what
+      the motion planner calls.
+
+    Each rate is measured ``repeats`` times, interleaved, and the best (largest)
+    is reported, because the machine is noisy; every repeat is kept too.
+    """
+    from hcsp.manipulation.world import checked_query_rate, raw_query_rate
+
+    world = scene.world
+    col = world.collision
+    space = world.space("arm")
+    rng = np.random.default_rng([seed, 2])
+    Q = rng.uniform(space.lower, space.upper, size=(configs, space.lower.size))
+    start = scene.start_state
+    states = [start.with_parts(arm=q) for q in Q]
+    rows = list(Q)
+
+    def group_rate() -> float:
+        check = col.group_checker(start, "arm")
+        t0 = time.perf_counter()
+        for q in rows:
+            check(q)
+        return len(rows) / (time.perf_counter() - t0)
+
+    measures: dict[str, Callable[[], float]] = {
+        "raw": lambda: raw_query_rate(col, Q),
+        "raw_batched": lambda: raw_query_rate(col, Q, batched=True),
+        "checked": lambda: checked_query_rate(col, states),
+        "group_checker": group_rate,
+    }
+    runs: dict[str, list[float]] = {k: [] for k in measures}
+    colliding = sum(col.collision(s) is not None for s in states)  # also warms up
+    for _ in range(repeats):
+        for key, fn in measures.items():
+            runs[key].append(fn())
+        if progress:
+            progress(COLLISION_TASK, 1)
+    col.reset_counters()
+    best = {k: max(v) for k, v in runs.items()}
+    return {
+        "configs": configs,
+        "seed": [seed, 2],
+        "colliding_fraction": colliding / configs,
+        "repeats": repeats,
+        "statistic": f"best (largest) of {repeats} interleaved repeats per rate, because "
+        "the machine is noisy; all repeats in 'runs'",
+        "raw_per_s": best["raw"],
+        "raw_batched_per_s": best["raw_batched"],
+        "checked_per_s": best["checked"],
+        "group_checker_per_s": best["group_checker"],
+        "checked_vs_raw": best["checked"] / best["raw"],
+        "group_checker_vs_raw": best["group_checker"] / best["raw"],
+        "checked_vs_raw_batched": best["checked"] / best["raw_batched"],
+        "group_checker_vs_raw_batched": best["group_checker"] / best["raw_batched"],
+        "target_ratio": 0.8,
+        "runs": runs,
+    }
+
+
+def _display_path(path: str) -> str:
+    """``path`` relative to the repository when inside it (stable across machines)."""
+    p = Path(path).resolve()
+    try:
+        return str(p.relative_to(DEFAULT_SCENE.parents[1]))
+    except ValueError:
+        return str(p)
+
+
+def run_pick_place(
+    config: PickPlaceConfig, *, progress: ProgressFn | None = None, grid_points: int = 40
+) -> dict[str, Any]:
+    """Run every strategy for every trial, then the collision-rate comparison.
+
+    Keyword Args:
+        progress: called as trials (and collision repeats) finish (:data:`ProgressFn`).
+        grid_points: how many log-spaced budgets ``success_by_budget`` reports.
+
+    Returns:
+        Plain JSON-able data: the configuration, per strategy the statistics
+        and per-trial columns, the z-test of the first two strategies, the
+        thesis's figures, the collision rates and wall times (s).
+    """
+    config.validate()
+    workers = default_workers() if config.workers is None else int(config.workers)
+    workers = min(workers, config.trials * len(config.strategies))
+    t0 = time.perf_counter()
+    raw = _collect(config, workers, progress)
+    trials_wall = time.perf_counter() - t0
+    grid = budget_grid(config.budget, points=grid_points)
+    strategies = {
+        name: _strategy_json(sorted(raw[name], key=lambda t: t.index), config.budget, grid)
+        for name in config.strategies
+    }
+    names = list(config.strategies)
+    z_test = ratio = None
+    if len(names) >= 2:
+        a, b = (summarize(strategies[n]["iterations"], budget=config.budget) for n in names[:2])
+        z, p = compare(a, b)
+        z_test = {"z": z if math.isfinite(z) else None, "p": p, "a": names[0], "b": names[1]}
+        ratio = _ratio(b.mean, a.mean)
+    rates = None
+    t1 = time.perf_counter()
+    if config.collision_configs:
+        rates = measure_collision_rates(
+            _scene(config.scene), configs=config.collision_configs,
+            repeats=config.collision_repeats, seed=config.seed, progress=progress,
+        )
+    settings = asdict(config)
+    del settings["strategies"]  # their names are the keys of "strategies" below
+    settings.update(scene=_display_path(config.scene), workers=workers)
+    return {
+        "domain": "pick_and_place",
+        **settings,
+        "cpu_count": os.cpu_count(),
+        "strategies": strategies,
+        "z_test": z_test,
+        "ratio": ratio,
+        "thesis": THESIS_PICK_PLACE,
+        "collision_rate": rates,
+        "wall_time_s": {"trials": trials_wall, "collision_rate": time.perf_counter() - t1},
+    }
