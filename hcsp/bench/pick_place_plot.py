@@ -23,6 +23,19 @@ def _leading(v: float) -> bool:
     return bool(np.isclose(mantissa, 2.0) or np.isclose(mantissa, 5.0))
 
 
+def _plain_log(ax) -> None:
+    """Log y with plain tick labels (1, 2, 5, 10, ...) instead of powers of ten."""
+    ax.set_yscale("log")
+    ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    ax.yaxis.set_minor_formatter(FuncFormatter(lambda v, _: f"{v:g}" if _leading(v) else ""))
+
+
+def _log_err(s: dict[str, float]) -> list[list[float]]:
+    """± std as errorbar ``yerr``, the lower arm clipped to stay above 0 (log axis)."""
+    mean, std = s["mean_iterations"], s["std_iterations"]
+    return [[min(std, 0.95 * mean)], [std]]
+
+
 def _strip(ax, k: int, values: list[float], color: str, *, unsolved: list[bool]) -> None:
     """A box of ``values`` at x = ``k`` with every trial as a jittered dot (x: unsolved)."""
     ax.boxplot([values], positions=[k], widths=0.45, showfliers=False,
@@ -44,7 +57,8 @@ def plot_pick_place(data: dict[str, Any], path: str | Path, *, dpi: int = 120) -
     Left (Fig. 5.6): success rate vs iteration budget (log x) per strategy.
     Middle (Fig. 5.7): iterations per trial (unsolved = budget + 1) as a box
     with every trial, our mean ± std beside it (filled) and the thesis's
-    (hollow). Right: planning time per trial (s, log y).
+    (hollow), log y (a lower arm reaching 0 is clipped). Right: planning time
+    per trial (s, log y).
     """
     names = list(data["strategies"])
     thesis = data.get("thesis", {}).get("strategies", {})
@@ -60,12 +74,12 @@ def plot_pick_place(data: dict[str, Any], path: str | Path, *, dpi: int = 120) -
 
         unsolved = [not x for x in s["trials"]["solved"]]
         _strip(ax_it, k, s["iterations"], color, unsolved=unsolved)
-        ax_it.errorbar(k + 0.33, s["mean_iterations"], yerr=s["std_iterations"], fmt="o",
+        ax_it.errorbar(k + 0.33, s["mean_iterations"], yerr=_log_err(s), fmt="o",
                        color=color, capsize=4, label="ours: mean ± std" if k == 0 else None)
         _label(ax_it, k + 0.33, s["mean_iterations"])
         if name in thesis:
             t = thesis[name]
-            ax_it.errorbar(k - 0.33, t["mean_iterations"], yerr=t["std_iterations"], fmt="o",
+            ax_it.errorbar(k - 0.33, t["mean_iterations"], yerr=_log_err(t), fmt="o",
                            mfc="white", color=color, capsize=4, ls="none",
                            label="thesis: mean ± std" if k == 0 else None)
             _label(ax_it, k - 0.33, t["mean_iterations"])
@@ -78,15 +92,15 @@ def plot_pick_place(data: dict[str, Any], path: str | Path, *, dpi: int = 120) -
     ax_rate.set_ylim(0.0, 1.02)
     ax_rate.set_xlabel("iteration budget")
     ax_rate.set_ylabel("success rate")
-    ax_rate.set_title(f"Success rate vs budget ({data['trials']} trials)")
+    ax_rate.set_title(f"Success rate vs budget, Fig. 5.6 ({data['trials']} trials)", fontsize=11)
     ax_rate.grid(True, which="both", alpha=0.3)
     ax_rate.legend(loc="lower right")
 
     ax_it.set_xticks(range(len(names)), names)
     ax_it.set_xlim(-0.7, len(names) - 0.3)
-    ax_it.set_ylim(bottom=0.0)
+    _plain_log(ax_it)
     ax_it.set_ylabel("iterations per trial")
-    ax_it.set_title("Iterations per trial (unsolved = budget + 1)")
+    ax_it.set_title("Iterations per trial, Fig. 5.7 (unsolved = budget + 1)", fontsize=11)
     ax_it.grid(True, axis="y", alpha=0.3)
     handles, labels = ax_it.get_legend_handles_labels()
     unique = dict(zip(labels, handles, strict=True))
@@ -94,12 +108,9 @@ def plot_pick_place(data: dict[str, Any], path: str | Path, *, dpi: int = 120) -
 
     ax_t.set_xticks(range(len(names)), names)
     ax_t.set_xlim(-0.5, len(names) - 0.3)
-    ax_t.set_yscale("log")
-    plain = FuncFormatter(lambda v, _: f"{v:g}")
-    ax_t.yaxis.set_major_formatter(plain)
-    ax_t.yaxis.set_minor_formatter(FuncFormatter(lambda v, _: f"{v:g}" if _leading(v) else ""))
+    _plain_log(ax_t)
     ax_t.set_ylabel("planning time per trial (s)")
-    ax_t.set_title("Planning time per trial (median labelled)")
+    ax_t.set_title("Planning time per trial (median labelled)", fontsize=11)
     ax_t.grid(True, axis="y", which="both", alpha=0.3)
 
     fig.suptitle(f"Pick and place (thesis §5.4): budget {data['budget']:,} iterations, "
