@@ -46,7 +46,6 @@ are serialized by a lock.
 from __future__ import annotations
 
 import math
-import threading
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -82,7 +81,6 @@ __all__ = [
     "plan_motion",
     "planner_table",
 ]
-_LOCK = threading.Lock()
 
 
 @dataclass(frozen=True, eq=False)
@@ -301,46 +299,40 @@ def plan_motion(
             return False
         try:
             return reason_of(q) is None
-        except Exception as exc:  # re-raised below, after OMPL has returned
+        except BaseException as exc:  # incl. KeyboardInterrupt: re-raised once OMPL returned
             budget.error = exc
             return False
 
-    with _LOCK:
-        backend.seed_ompl(seed)
-        problem = backend.build_problem(
-            kind=space.kind,
-            lower=space.lower,
-            upper=space.upper,
-            q_start=qs,
-            q_goal=qg,
-            is_valid=ompl_valid,
-            resolution=resolution,
-            constraint=constraint if constraint_mode == "project" else None,
-            constraint_tol=constraint_tol,
-        )
-        t0 = time.perf_counter()
-        budget.deadline = t0 + time_limit_s
-        try:
-            path, status = backend.solve(problem, key, budget)
-        except RuntimeError as exc:  # an OMPL exception (e.g. a planner/space mismatch)
-            return fail(f"{name}: OMPL error: {str(exc).splitlines()[0]}", time.perf_counter() - t0)
-        t_plan = time.perf_counter() - t0
-        if budget.error is not None:
-            raise budget.error
-        if path is None:
-            if budget.hit == "checks":
-                return fail(f"{name} found no path within {max_checks} validity checks", t_plan)
-            if budget.hit == "time":
-                return fail(f"{name} found no path in {time_limit_s:g} s", t_plan)
-            return fail(f"{name} found no path ({status}, {t_plan:.2f} s)", t_plan)
-        t1 = time.perf_counter()
-        candidates = [backend.waypoints(problem, path)]
-        if simplify:
-            short = backend.simplify(problem, path, time_budget_s=simplify_time_s)
-            candidates.insert(0, backend.waypoints(problem, short))
-        del problem, path  # no OMPL object outlives the call
+    outcome = backend.plan(
+        kind=space.kind,
+        lower=space.lower,
+        upper=space.upper,
+        q_start=qs,
+        q_goal=qg,
+        is_valid=ompl_valid,
+        resolution=resolution,
+        constraint=constraint if constraint_mode == "project" else None,
+        constraint_tol=constraint_tol,
+        planner_key=key,
+        seed=seed,
+        budget=budget,
+        time_limit_s=time_limit_s,
+        simplify_time_s=simplify_time_s if simplify else None,
+    )
+    if budget.error is not None:
+        raise _released(budget.error)
+    t_plan = outcome.planning_time_s
+    if outcome.error:
+        return fail(f"{name}: OMPL error: {outcome.error}", t_plan)
+    if not outcome.candidates:
+        if budget.hit == "checks":
+            return fail(f"{name} found no path within {max_checks} validity checks", t_plan)
+        if budget.hit == "time":
+            return fail(f"{name} found no path in {time_limit_s:g} s", t_plan)
+        return fail(f"{name} found no path ({outcome.status}, {t_plan:.2f} s)", t_plan)
+    t1 = time.perf_counter() - outcome.simplify_time_s
     reason = ""
-    for waypoints in candidates:
+    for waypoints in outcome.candidates:
         waypoints[0], waypoints[-1] = qs, qg
         rows, to_check = densify_checked(
             space, unwrap(space, waypoints), resolution=resolution, max_step=max_step
@@ -351,3 +343,25 @@ def plan_motion(
             t_simp = time.perf_counter() - t1
             return MotionResult(True, rows, "", name, t_plan, t_simp, budget.checks)
     return fail(f"{name} path failed the re-check: {reason}", t_plan, time.perf_counter() - t1)
+
+
+def _released(exc: BaseException) -> BaseException:
+    """``exc`` after clearing the locals of the finished frames between OMPL and the user's code.
+
+    The exception was caught in our validity wrapper, called back from inside
+    OMPL; its traceback's frames reach (via ``f_back``) our frames holding OMPL
+    objects, and the wrapper's closure closes a reference cycle. If that cycle
+    is kept (e.g. by a test framework holding the exception), the garbage
+    collector later frees those OMPL objects in arbitrary order, which crashed
+    the next plan (segfault) or gave it wrong state values. Clearing stops at
+    the first frame still running (this call); the user's own frames are kept.
+    """
+    tb = exc.__traceback__
+    frame = tb.tb_frame.f_back if tb is not None else None
+    while frame is not None:
+        try:
+            frame.clear()
+        except RuntimeError:  # still executing
+            break
+        frame = frame.f_back
+    return exc

@@ -28,6 +28,7 @@ What this module knows about OMPL 2.0.1's nanobind bindings (verified):
 from __future__ import annotations
 
 import math
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -54,6 +55,7 @@ PLANNER_CLASSES: dict[str, str] = {n.lower(): n for n in _WISHLIST if hasattr(og
 _ROADMAP_PLANNERS = {"PRM", "PRMstar"}
 _PRM_CHUNK_CHECKS = 200  # validity calls per roadmap-growing chunk between queries
 _TWO_PI = 2.0 * math.pi
+_LOCK = threading.Lock()  # OMPL's seed generator is process-global
 
 
 def wrap_angle(a: float) -> float:
@@ -209,10 +211,10 @@ def build_problem(
         si = ob.SpaceInformation(space)
         keep.append(space)
 
-    problem = OmplProblem(si, si.allocState(), si.allocState(), dof, kind, projected, keep)
     to_array = state_reader(kind, dof, projected)
     si.setStateValidityChecker(lambda s: is_valid(to_array(s)))
     si.setup()
+    problem = OmplProblem(si, si.allocState(), si.allocState(), dof, kind, projected, keep)
     _set(kind, projected, problem.start, q_start)
     _set(kind, projected, problem.goal, q_goal)
     return problem
@@ -275,15 +277,16 @@ def simplify(
 
     Up to ``rounds`` rounds of ``reduceVertices``, ``partialShortcutPath`` and
     ``collapseCloseVertices`` (default, state-count based step counts) until
-    nothing changes; then the path is subdivided at the checking resolution and
-    shortened the same way again (about 5-10 % shorter, for 2-3x the checks).
+    nothing changes; then (not on a constraint manifold, where subdivided
+    geodesics only fragment) the path is subdivided at the checking resolution
+    and shortened the same way again (about 5-10 % shorter, for 2-3x the checks).
     The time budget (s) is only looked at between rounds, so the result
     depends on timing only when the budget runs out.
     """
     out = og.PathGeometric(path)
     simplifier = og.PathSimplifier(problem.si)
     t_end = time.perf_counter() + time_budget_s
-    for phase in range(2):
+    for phase in range(1 if problem.projected else 2):
         if phase == 1:
             out.interpolate()
         for _ in range(rounds):
@@ -308,3 +311,56 @@ def waypoints(problem: OmplProblem, path: og.PathGeometric) -> np.ndarray:
         path = og.PathGeometric(path)
         path.interpolate()
     return problem.path_array(path)
+
+
+@dataclass
+class Outcome:
+    """What :func:`plan` found: numpy only, so no OMPL object outlives the call.
+
+    ``candidates``: waypoint arrays ``(k, dof)`` to try in order (simplified
+    first, then the planner's own path); empty when no path was found.
+    ``status``: OMPL's status text. ``error``: first line of an OMPL exception.
+    Times in s.
+    """
+
+    candidates: list[np.ndarray]
+    status: str
+    planning_time_s: float
+    simplify_time_s: float = 0.0
+    error: str = ""
+
+
+def plan(
+    *,
+    planner_key: str,
+    seed: int,
+    budget: Budget,
+    time_limit_s: float,
+    simplify_time_s: float | None,
+    **problem_args: object,
+) -> Outcome:
+    """Seed, build the problem (``problem_args`` go to :func:`build_problem`), solve, simplify.
+
+    ``budget.deadline`` is set to now + ``time_limit_s``; ``simplify_time_s``
+    None skips simplification. Serialized by a lock (global seed generator).
+    """
+    with _LOCK:
+        seed_ompl(seed)
+        t0 = time.perf_counter()
+        try:
+            problem = build_problem(**problem_args)  # type: ignore[arg-type]
+            t0 = time.perf_counter()
+            budget.deadline = t0 + time_limit_s
+            path, status = solve(problem, planner_key, budget)
+        except RuntimeError as exc:  # an OMPL exception (e.g. a planner/space mismatch)
+            first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+            return Outcome([], "error", time.perf_counter() - t0, error=first)
+        t_plan = time.perf_counter() - t0
+        if path is None or budget.error is not None:
+            return Outcome([], status, t_plan)
+        t1 = time.perf_counter()
+        candidates = [waypoints(problem, path)]
+        if simplify_time_s is not None:
+            short = simplify(problem, path, time_budget_s=simplify_time_s)
+            candidates.insert(0, waypoints(problem, short))
+        return Outcome(candidates, status, t_plan, time.perf_counter() - t1)
