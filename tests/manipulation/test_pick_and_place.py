@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import subprocess
 import sys
@@ -72,7 +73,7 @@ def test_the_record_names_urdfs_poses_and_segments(planned) -> None:
     ]
     ends = [(s["start"], s["end"]) for s in sol["segments"]]
     assert ends[0][0] == 0 and ends[-1][1] == len(sol["waypoints"]) - 1
-    assert all(a[1] == b[0] for a, b in zip(ends, ends[1:], strict=False))
+    assert all(a[1] == b[0] for a, b in itertools.pairwise(ends))
     held = [wp["attached"]["glass"] for wp in sol["waypoints"]]
     grasp = sol["segments"][3]
     assert held[grasp["start"]] is None and held[grasp["end"]] == "hcsp_tool"
@@ -141,7 +142,8 @@ def _action_planner(d):
 @pytest.mark.parametrize(
     ("edit", "where", "message"),
     [
-        (_unknown_sampler, "hierarchy.children[0].params.sampler", "unknown pose sampler 'levitate'"),
+        (_unknown_sampler, "hierarchy.children[0].params.sampler",
+         "unknown pose sampler 'levitate'"),
         (_unknown_planner, "domain.params.motion.planner", "unknown planner 'teleport'"),
         (_action_planner, "hierarchy.children[0].params.planner", "unknown planner 'nope'"),
         (_unknown_object, "hierarchy.children[1].children[0].params.args.object",
