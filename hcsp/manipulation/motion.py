@@ -33,14 +33,23 @@ for theta). The re-check tests exactly those points on the final path's
 edges, and the output rows are chosen among them, so a path that grazes an
 obstacle between OMPL's points is not turned into invalid rows.
 
-**Determinism**: same inputs and seed => bitwise the same path, for planners
-that stop at their first solution (rrtconnect, rrt, kpiece1, prm, ...) as long
-as no limit is reached: a planner stopped by ``time_limit_s`` (or
-simplification stopped by ``simplify_time_s``) gives a timing-dependent
-result. ``max_checks`` is a deterministic budget. The anytime optimizers
-(rrtstar, bitstar, aorrtc, ...) always run to a limit: give them ``max_checks``
-to make them reproducible. OMPL's seed generator is process-global, so calls
-are serialized by a lock.
+**Planners** (:data:`PLANNERS`): the OMPL geometric planners that
+``ompl.geometric`` exposes (OMPL 2.0.1 has no BiTRRT, EST, SBL, LazyPRM, ...).
+Most stop at their first solution; the anytime optimizers (rrtstar,
+informedrrtstar, sorrtstar, aorrtc, bitstar) use the whole budget; fmt/bfmt
+sample a fixed 1000 states and may give up early. PRM and PRM* are driven
+here (roadmap grown in check-count chunks, queried after each) because
+OMPL's own ``PRM.solve`` answers from a timing-dependent thread.
+
+**Determinism**: same inputs and seed => bitwise the same path (also across
+processes) as long as no limit is reached: a planner stopped by
+``time_limit_s`` (or simplification stopped by ``simplify_time_s``) gives a
+timing-dependent result. ``max_checks`` is a deterministic budget; give it to
+the anytime optimizers to make them reproducible. OMPL's seed generator is
+process-global, so calls are serialized by a lock.
+
+A constraint in ``"project"`` mode yields rows about ``resolution`` apart (the
+manifold's geodesic states are all kept, the path bends between them).
 """
 
 from __future__ import annotations
@@ -282,7 +291,8 @@ def plan_motion(
         return reason
 
     def fail(reason: str, t_plan: float = 0.0, t_simp: float = 0.0) -> MotionResult:
-        return MotionResult(False, None, reason, name, t_plan, t_simp, budget.checks)
+        one_line = " ".join(reason.split())
+        return MotionResult(False, None, one_line, name, t_plan, t_simp, budget.checks)
 
     for what, q in (("start", qs), ("goal", qg)):
         out = space.bounds_violation(q)

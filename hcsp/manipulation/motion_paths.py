@@ -124,5 +124,5 @@ def first_invalid(checks: np.ndarray, reason_of: Callable[[np.ndarray], str | No
     for q in checks:
         bad = reason_of(q)
         if bad is not None:
-            return f"{bad} at q = {np.array2string(q, precision=4)}"
+            return f"{bad} at q = {np.array2string(q, precision=4, max_line_width=10**6)}"
     return ""

@@ -22,7 +22,13 @@ What this module knows about OMPL 2.0.1's nanobind bindings (verified):
   PRM's checker thread does that, and it only ever sees C++ conditions here.
 * OMPL objects are kept local to one call and callbacks never reference them,
   so no reference cycle through C++ keeps them alive until interpreter exit
-  (that is what produces nanobind's "leaked instances" report).
+  (that is what produces nanobind's "leaked instances" report). Cycles are also
+  unsafe: OMPL objects freed by the garbage collector while another plan runs
+  crashed it or corrupted its state values (see ``motion._released``).
+* A Python ``MotionValidator`` subclass is not an option: the bindings'
+  trampoline never fills ``lastValid``, which the KPIECE planners read.
+* ``ob.Constraint`` can be subclassed (``function(x, out)``; numeric Jacobian)
+  and ``ProjectedStateSpace`` + ``ConstrainedSpaceInformation`` plan with it.
 """
 
 from __future__ import annotations
@@ -53,7 +59,7 @@ _WISHLIST = (
 ).split()
 PLANNER_CLASSES: dict[str, str] = {n.lower(): n for n in _WISHLIST if hasattr(og, n)}
 _ROADMAP_PLANNERS = {"PRM", "PRMstar"}
-_PRM_CHUNK_CHECKS = 200  # validity calls per roadmap-growing chunk between queries
+_PRM_CHUNK_CHECKS = 200  # least validity calls per roadmap-growing chunk between queries
 _TWO_PI = 2.0 * math.pi
 _LOCK = threading.Lock()  # OMPL's seed generator is process-global
 
@@ -223,7 +229,10 @@ def build_problem(
 def _prm_solve(
     planner: og.PRM, pdef: ob.ProblemDefinition, problem: OmplProblem, budget: Budget
 ) -> og.PathGeometric | None:
-    """Grow PRM's roadmap in check-count chunks (2 grow : 1 expand) and query after each."""
+    """Grow PRM's roadmap in check-count chunks (2 grow : 1 expand) and query after each.
+
+    Chunk sizes depend only on the check count, so the result is deterministic.
+    """
     never = ob.plannerAlwaysTerminatingCondition()
     grow = 0
     while True:
@@ -235,7 +244,8 @@ def _prm_solve(
                 return og.PathGeometric(path)
         if budget.exhausted():
             return None
-        chunk_end = budget.checks + _PRM_CHUNK_CHECKS
+        # chunks grow with the roadmap, so the A* queries stay a fixed fraction of the work
+        chunk_end = budget.checks + max(_PRM_CHUNK_CHECKS, budget.checks // 4)
         ptc = ob.PlannerTerminationCondition(
             lambda end=chunk_end: budget.checks >= end or budget.exhausted()
         )
