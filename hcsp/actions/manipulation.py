@@ -84,6 +84,9 @@ class ConfigurationPlanner:
             seed=_seed(rng),
             resolution=s.resolution,
             simplify=s.simplify,
+            # simplification runs a bounded number of rounds; a generous clock keeps
+            # its result independent of the machine's speed (determinism)
+            simplify_time_s=10.0,
             max_step=s.max_step,
             max_checks=s.max_checks,
             constraint=constraint,

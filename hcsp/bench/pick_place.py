@@ -269,10 +269,10 @@ def measure_collision_rates(
     limits (``np.random.default_rng([seed, 2])``); the rest of the robot and
     the bodies are as in the scene's start state. On the same configurations:
 
-    * ``raw``: :func:`~hcsp.manipulation.world.raw_query_rate` (joints set one
+    * ``raw``: :func:`~hcsp.bench.collision_rates.raw_query_rate` (joints set one
       by one, ``performCollisionDetection`` + ``getContactPoints``, no
       filtering); ``raw_batched``: the same with one batched joint reset;
-    * ``checked``: :func:`~hcsp.manipulation.world.checked_query_rate` on
+    * ``checked``: :func:`~hcsp.bench.collision_rates.checked_query_rate` on
       states (limits, placement, allowed-collision filtering);
     * ``group_checker``: ``PybulletWorld.group_checker(start, "arm")``, what
       the motion planner calls.
@@ -280,7 +280,7 @@ def measure_collision_rates(
     Each rate is measured ``repeats`` times, interleaved, and the best (largest)
     is reported, because the machine is noisy; every repeat is kept too.
     """
-    from hcsp.manipulation.world import checked_query_rate, raw_query_rate
+    from hcsp.bench.collision_rates import checked_query_rate, raw_query_rate
 
     world = scene.world
     col = world.collision

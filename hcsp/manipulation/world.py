@@ -32,7 +32,6 @@ State parts read (all optional): ``"base"`` = ``(x, y, theta)`` (m, m, rad);
 
 from __future__ import annotations
 
-import math
 import time
 import weakref
 from collections.abc import Callable, Mapping, Sequence
@@ -43,6 +42,7 @@ import numpy as np
 from hcsp.core.state import Attachment, State
 from hcsp.manipulation.acm import ContactFilters, compute_allowed_collisions
 from hcsp.manipulation.assets import urdf_mesh_files
+from hcsp.manipulation.edges import check_path
 from hcsp.manipulation.quiet_pybullet import pb
 from hcsp.manipulation.robot import RobotModel
 from hcsp.manipulation.transforms import matrix_to_pose, pose_to_matrix
@@ -498,59 +498,4 @@ class PybulletWorld:
             None when every checked configuration is free, else a reason naming
             the waypoint or segment, the fraction along it, and what collided.
         """
-        if resolution <= 0:
-            raise ValueError(f"resolution must be > 0, got {resolution}")
-        W = np.asarray(waypoints, dtype=np.float64)
-        if W.ndim == 1:
-            W = W[:, None]
-        if W.ndim != 2 or len(W) == 0:
-            raise ValueError(f"waypoints need shape (k, d) with k >= 1, got {W.shape}")
-        check = self.group_checker(state, group)
-        reason = check(W[0])
-        if reason:
-            return f"waypoint 0: {reason}"
-        for i in range(len(W) - 1):
-            a, b = W[i], W[i + 1]
-            steps = max(1, math.ceil(float(np.max(np.abs(b - a))) / resolution))
-            for k in range(1, steps + 1):
-                reason = check(a + (b - a) * (k / steps))
-                if reason:
-                    return f"segment {i} (waypoint {i} -> {i + 1}) at {k / steps:.2f}: {reason}"
-        return None
-
-
-def raw_query_rate(world: PybulletWorld, configs: np.ndarray, *, batched: bool = False) -> float:
-    """Checks per second of a bare loop on ``world``'s client (a baseline for benches).
-
-    Each iteration sets the 7 arm joints with ``resetJointState`` one by one
-    (``batched=True``: one ``resetJointStatesMultiDof`` call, as
-    :class:`PybulletWorld` does), then runs ``performCollisionDetection`` and
-    ``getContactPoints`` with no filtering. ``configs`` has shape (n, 7) (rad).
-    """
-    cid, body = world.client_id, world.robot_id
-    idx = world._group_idx["arm"]
-    configs = np.asarray(configs, dtype=float).tolist()
-    t0 = time.perf_counter()
-    if batched:
-        for q in configs:
-            pb.resetJointStatesMultiDof(body, idx, [[v] for v in q], physicsClientId=cid)
-            pb.performCollisionDetection(physicsClientId=cid)
-            pb.getContactPoints(physicsClientId=cid)
-    else:
-        for q in configs:
-            for j, v in zip(idx, q, strict=True):
-                pb.resetJointState(body, j, v, physicsClientId=cid)
-            pb.performCollisionDetection(physicsClientId=cid)
-            pb.getContactPoints(physicsClientId=cid)
-    elapsed = time.perf_counter() - t0
-    world._last = dict.fromkeys(GROUPS)
-    world._current = None
-    return len(configs) / elapsed
-
-
-def checked_query_rate(world: PybulletWorld, states: Sequence[State]) -> float:
-    """Checks per second of :meth:`PybulletWorld.collision` over ``states``."""
-    t0 = time.perf_counter()
-    for s in states:
-        world.collision(s)
-    return len(states) / (time.perf_counter() - t0)
+        return check_path(self.group_checker(state, group), waypoints, resolution=resolution)

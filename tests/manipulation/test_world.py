@@ -10,17 +10,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from hcsp.bench.collision_rates import checked_query_rate, raw_query_rate
 from hcsp.core.state import Attachment, State
 from hcsp.manipulation.acm import adjacent_pairs, compute_allowed_collisions
 from hcsp.manipulation.assets import REPO_ROOT, asset_urdf, resolve_urdf
 from hcsp.manipulation.robot import RobotModel, mobile_panda
 from hcsp.manipulation.transforms import matrix_to_pose, pose_to_matrix, xyzrpy_to_matrix
-from hcsp.manipulation.world import (
-    BodySpec,
-    PybulletWorld,
-    checked_query_rate,
-    raw_query_rate,
-)
+from hcsp.manipulation.world import BodySpec, PybulletWorld
 
 TABLE = resolve_urdf("pybullet_data:table/table.urdf", repo_root=REPO_ROOT)
 GLASS_ON_TABLE = (1.0, 0.3, 0.625, 0.0, 0.0, 0.0, 1.0)
