@@ -24,7 +24,7 @@ from hcsp.manipulation.transforms import invert, pose_to_matrix, rpy_to_matrix, 
 from hcsp.scene.params import ParamSpec
 
 if TYPE_CHECKING:
-    from hcsp.manipulation.domain import ManipulationWorld
+    from hcsp.manipulation.domain import ManipulationWorld, Surface
 
 
 class SampleFailure(RuntimeError):
@@ -151,6 +151,16 @@ def top_grasp(
 # -- placements -------------------------------------------------------------------
 
 
+def _point_on_top(
+    top: Surface, rng: np.random.Generator, *, margin: float, height: float = 0.0
+) -> np.ndarray:
+    """A world point (homogeneous 4-vector) uniform on ``top`` shrunk by ``margin``,
+    ``height`` above it; the centre line where the top is narrower than the margin."""
+    lx = rng.uniform(-top.half_x + margin, top.half_x - margin) if top.half_x > margin else 0.0
+    ly = rng.uniform(-top.half_y + margin, top.half_y - margin) if top.half_y > margin else 0.0
+    return top.T_world_top @ np.array([lx, ly, height, 1.0])
+
+
 @register_sampler(
     "place_on_surface",
     kind="hand",
@@ -176,11 +186,8 @@ def place_on_surface(
         raise SampleFailure(f"{name} is not held")
     top = mw.surface(params["surface"])
     arm = mw.T_world_arm(state)[:3, 3]
-    m = params["margin"]
     for _ in range(params["tries"]):
-        lx = rng.uniform(-top.half_x + m, top.half_x - m) if top.half_x > m else 0.0
-        ly = rng.uniform(-top.half_y + m, top.half_y - m) if top.half_y > m else 0.0
-        p = top.T_world_top @ np.array([lx, ly, params["clearance"], 1.0])
+        p = _point_on_top(top, rng, margin=params["margin"], height=params["clearance"])
         if np.linalg.norm(p[:2] - arm[:2]) <= params["reach"]:
             break
     else:
@@ -223,11 +230,7 @@ def base_near(
         if target in mw.movable:
             goal_xy = np.asarray(mw.object_pose(state, target)[:2])
         else:
-            top = mw.surface(target)
-            m = params["margin"]
-            lx = rng.uniform(-top.half_x + m, top.half_x - m) if top.half_x > m else 0.0
-            ly = rng.uniform(-top.half_y + m, top.half_y - m) if top.half_y > m else 0.0
-            goal_xy = (top.T_world_top @ np.array([lx, ly, 0.0, 1.0]))[:2]
+            goal_xy = _point_on_top(mw.surface(target), rng, margin=params["margin"])[:2]
         phi = rng.uniform(-math.pi, math.pi)
         d = rng.uniform(lo, hi)
         x, y = goal_xy + d * np.array([math.cos(phi), math.sin(phi)])

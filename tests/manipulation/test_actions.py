@@ -136,21 +136,22 @@ def test_base_sampler_faces_the_target_from_outside_the_table() -> None:
     assert not (abs(x) < 0.75 + 0.28 and abs(y) < 0.5 + 0.28)  # the footprint is off the table
 
 
-def test_tsr_action_samples_inside_and_keeps_the_path_region() -> None:
-    # goal: tool above the table edge, pointing down, anywhere in a 10 x 10 cm square;
-    # path: the tool may never go below z = 0.7 m (pointing anywhere)
-    big = [-10, 10]
-    angles = [-math.pi, math.pi]
-    scene = small_scene(
+def _tsr_scene(z_min: float) -> Scene:
+    """Goal: the tool above the table edge, pointing down, anywhere in a 10 x 10 cm
+    square; path: the tool never below ``z_min`` (m), pointing anywhere."""
+    big, angles = [-10, 10], [-math.pi, math.pi]
+    return small_scene(
         {"type": "tsr", "name": "tsr",
          "params": {
              "T0_w": [0.75, 0.25, 0.85, math.pi, 0, 0],
              "Bw": [[-0.05, 0.05], [-0.05, 0.05], [0, 0], [0, 0], [0, 0], [-0.5, 0.5]],
-             "path_tsr": {"T0_w": [0, 0, 0, 0, 0, 0],
-                          "Bw": [big, big, [0.7, 10], angles, angles, angles]},
-             "time_limit": 5.0,
+             "path_tsr": {"Bw": [big, big, [z_min, 10], angles, angles, angles]},
          }}
     )
+
+
+def test_tsr_action_samples_inside_and_keeps_the_path_region() -> None:
+    scene = _tsr_scene(0.7)
     action = scene.root
     start = scene.start_state
     start_z = scene.world.T_world_tool(start)[2, 3]
@@ -241,16 +242,7 @@ def test_start_base_is_where_the_scene_puts_it() -> None:
 
 
 def test_tsr_path_region_the_start_violates_fails_the_edge() -> None:
-    big = [-10, 10]
-    angles = [-math.pi, math.pi]
-    scene = small_scene(
-        {"type": "tsr", "name": "tsr",
-         "params": {
-             "T0_w": [0.75, 0.25, 0.85, math.pi, 0, 0],
-             "Bw": [[-0.05, 0.05], [-0.05, 0.05], [0, 0], [0, 0], [0, 0], [-0.5, 0.5]],
-             "path_tsr": {"Bw": [big, big, [2.0, 10], angles, angles, angles]},
-         }}
-    )
+    scene = _tsr_scene(2.0)
     rng = np.random.default_rng(0)
     for _ in range(20):
         sample = scene.root.sample(scene.start_state, rng, CTX)

@@ -15,22 +15,9 @@ import pytest
 import yourdfpy
 
 from hcsp.core.state import State
-from hcsp.manipulation.robot import RobotModel, build_urdf, mobile_panda
+from hcsp.manipulation.robot import RobotModel, build_urdf
 from hcsp.manipulation.transforms import invert, se2_to_matrix
 from hcsp.manipulation.world import PybulletWorld
-
-
-@pytest.fixture(scope="module")
-def cache(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
-    path = tmp_path_factory.mktemp("hcsp_cache")
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("HCSP_CACHE", str(path))
-        yield path
-
-
-@pytest.fixture(scope="module")
-def robot(cache: Path) -> RobotModel:
-    return mobile_panda()
 
 
 @pytest.fixture(scope="module")

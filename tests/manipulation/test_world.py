@@ -14,7 +14,7 @@ from hcsp.bench.collision_rates import checked_query_rate, raw_query_rate
 from hcsp.core.state import Attachment, State
 from hcsp.manipulation.acm import adjacent_pairs, compute_allowed_collisions
 from hcsp.manipulation.assets import REPO_ROOT, asset_urdf, resolve_urdf
-from hcsp.manipulation.robot import RobotModel, mobile_panda
+from hcsp.manipulation.robot import RobotModel
 from hcsp.manipulation.transforms import matrix_to_pose, pose_to_matrix, xyzrpy_to_matrix
 from hcsp.manipulation.world import BodySpec, PybulletWorld
 
@@ -22,19 +22,6 @@ TABLE = resolve_urdf("pybullet_data:table/table.urdf", repo_root=REPO_ROOT)
 GLASS_ON_TABLE = (1.0, 0.3, 0.625, 0.0, 0.0, 0.0, 1.0)
 FOLDED_INTO_BASE = (0.0, 1.5, 0.0, -2.5, 0.0, 0.5, 0.0)
 ACM_SAMPLES = 300
-
-
-@pytest.fixture(scope="module")
-def cache(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
-    path = tmp_path_factory.mktemp("hcsp_cache")
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("HCSP_CACHE", str(path))
-        yield path
-
-
-@pytest.fixture(scope="module")
-def robot(cache: Path) -> RobotModel:
-    return mobile_panda()
 
 
 def scene_bodies() -> list[BodySpec]:
