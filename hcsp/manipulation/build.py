@@ -95,12 +95,15 @@ def tsr_from(params: Mapping[str, Any], prefix: str) -> TSR:
 
 
 def _resolve(ref: str, key: str) -> str:
-    from hcsp.manipulation.assets import resolve_urdf
+    """Absolute path of a model reference whose URDF and meshes all exist."""
+    from hcsp.manipulation.assets import resolve_urdf, urdf_mesh_files
 
     try:
-        return resolve_urdf(ref, repo_root=repo_root())
+        path = resolve_urdf(ref, repo_root=repo_root())
+        urdf_mesh_files(path)
     except (FileNotFoundError, ValueError) as exc:
         raise ParamError(key, str(exc)) from None
+    return path
 
 
 def build_world(params: Mapping[str, Any]) -> BuiltDomain:

@@ -178,3 +178,22 @@ def test_an_unreachable_goal_fails_edges_not_the_search(tmp_path) -> None:
     result = json.loads(out.read_text())
     assert not result["solved"] and result["solution"] is None
     assert result["iterations"] == 40 and result["failed"] > 0
+
+
+def test_a_missing_mesh_is_one_line_naming_it(tmp_path) -> None:
+    urdf = tmp_path / "vase.urdf"
+    urdf.write_text(
+        '<robot name="vase"><link name="base_link"><inertial><mass value="0.1"/>'
+        '<inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial>'
+        '<collision><geometry><mesh filename="vase.obj"/></geometry></collision>'
+        "</link></robot>"
+    )
+
+    def vase(d):
+        d["domain"]["params"]["bodies"][2]["urdf"] = str(urdf)
+
+    proc = run_hcsp("plan", _edited(tmp_path, vase))
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert ": domain.params.bodies[2].urdf: " in lines[0] and "vase.obj" in lines[0], lines[0]
