@@ -4,6 +4,10 @@
 * :mod:`hcsp.bench.gates` — the gate traversal benchmark (§5.3).
 * :mod:`hcsp.bench.scaling` — the MCTS policy's cost per iteration vs tree size.
 * :mod:`hcsp.bench.plot` — PNG figures (imports matplotlib; import it explicitly).
+* :mod:`hcsp.bench.pick_place` — the pick and place benchmark (§5.4, Figs. 5.6,
+  5.7), with :mod:`hcsp.bench.pick_place_plot` and
+  :mod:`hcsp.bench.collision_rates` (they import pybullet and OMPL: import them
+  explicitly).
 
 Nothing here prints: the ``hcsp bench`` CLI renders the results.
 """
