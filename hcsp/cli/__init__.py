@@ -41,7 +41,20 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     plan.register(sub)
     bench.register(sub)
+    for entry in _plugin_commands():
+        entry.load()(sub)
     return parser
+
+
+def _plugin_commands() -> list:
+    """Subcommands other installed packages declare (entry point group ``hcsp.commands``).
+
+    This is how the web workbench (``app/``) adds ``hcsp app`` while ``hcsp``
+    itself never imports it.
+    """
+    from importlib.metadata import entry_points
+
+    return sorted(entry_points(group="hcsp.commands"), key=lambda e: e.name)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

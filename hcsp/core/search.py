@@ -139,6 +139,11 @@ class Planner:
     def subscribe(self, observer: Observer) -> None:
         self.observers.append(observer)
 
+    @property
+    def exhausted(self) -> bool:
+        """Did the last step find nothing expandable (the tree cannot grow)?"""
+        return self._exhausted
+
     def _emit(self, event: Event) -> None:
         for obs in self.observers:
             obs(event)

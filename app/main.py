@@ -1,0 +1,45 @@
+"""Arguments and entry of ``hcsp app``."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+DEFAULT_SCENE = REPO / "scenes" / "pick_and_place.yaml"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "scene",
+        nargs="?",
+        type=Path,
+        default=None,
+        help=f"scene file to open (default: {DEFAULT_SCENE.relative_to(REPO)})",
+    )
+    parser.add_argument(
+        "--host",
+        default="127.0.0.1",
+        help="address to listen on (default 127.0.0.1: this machine only; "
+        "0.0.0.0 exposes the workbench to the network)",
+    )
+    parser.add_argument("--port", type=int, default=8080, help="port (default 8080)")
+    parser.add_argument(
+        "--seed", type=int, default=None, help="planner seed (default: the scene's)"
+    )
+    parser.add_argument(
+        "--strategy", default=None, help="search strategy (default: the scene's)"
+    )
+    parser.add_argument(
+        "--scenes",
+        type=Path,
+        default=None,
+        help="folder whose *.yaml files the Scene dropdown lists (default: the scene's folder)",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Start the workbench and serve until interrupted."""
+    from app.workbench import serve
+
+    return serve(args)

@@ -1,0 +1,259 @@
+"""A planning session: one scene's planner stepped in a background thread.
+
+The workbench's GUI callbacks never plan themselves: they send commands
+(:meth:`PlanningSession.run`, :meth:`pause`, :meth:`step`, :meth:`reset`) to
+the session, whose worker thread calls :meth:`hcsp.core.search.Planner.step`.
+Readers take :attr:`PlanningSession.lock` to look at the tree consistently and
+watch :attr:`PlanningSession.version`, which grows after every change, to know
+when to redraw. One session serves every browser tab.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from hcsp.core.events import Event, NodeSelected
+from hcsp.core.policy import Selection
+from hcsp.core.search import Planner
+from hcsp.scene import Scene, load_scene
+
+STRATEGIES: tuple[str, ...] = ("mcts", "normalized", "random", "backtracking")
+
+
+@dataclass(frozen=True)
+class HistoryPoint:
+    """The tree after one iteration, for the charts.
+
+    Attributes:
+        iteration: planner iteration (1-based).
+        nodes: nodes in the tree.
+        failed: failed edges.
+        root_success: the policy's estimate that the root leads to a solution
+            (MCTS's posterior mean; NaN for policies without one).
+    """
+
+    iteration: int
+    nodes: int
+    failed: int
+    root_success: float
+
+
+@dataclass
+class SessionSettings:
+    """What a session plans: a scene file, a strategy, a seed, an iteration budget."""
+
+    scene_path: Path
+    strategy: str
+    seed: int
+    budget: int
+
+
+@dataclass
+class _Status:
+    running: bool = False
+    steps_wanted: int = 0
+    error: str = ""
+    history: list[HistoryPoint] = field(default_factory=list)
+
+
+class PlanningSession:
+    """Owns a scene and its planner and steps it on a worker thread.
+
+    Args:
+        scene_path: the scene file to plan.
+        strategy, seed, budget: None takes the scene's defaults.
+        on_error: called (from the worker thread) with a one-line message when
+            a step raises; the session pauses and keeps its tree.
+    """
+
+    def __init__(
+        self,
+        scene_path: str | Path,
+        *,
+        strategy: str | None = None,
+        seed: int | None = None,
+        budget: int | None = None,
+        on_error: Callable[[str], None] | None = None,
+    ) -> None:
+        self.lock = threading.RLock()
+        self.version = 0
+        self.on_error = on_error
+        self._wake = threading.Condition(self.lock)
+        self._closed = False
+        self._status = _Status()
+        self.last_selection: Selection | None = None
+        self.scene: Scene
+        self.planner: Planner
+        self.settings: SessionSettings
+        self._load(Path(scene_path), strategy, seed, budget)
+        self._worker = threading.Thread(target=self._loop, name="hcsp-planner", daemon=True)
+        self._worker.start()
+
+    # -- commands (any thread) ----------------------------------------------------
+
+    def run(self) -> None:
+        """Plan until solved, the budget is spent, or :meth:`pause`."""
+        with self.lock:
+            self._status.running = True
+            self._wake.notify_all()
+
+    def pause(self) -> None:
+        """Stop after the iteration in progress."""
+        with self.lock:
+            self._status.running = False
+            self._status.steps_wanted = 0
+
+    def step(self, n: int = 1) -> None:
+        """Plan ``n`` more iterations (then pause); ignored while running."""
+        if n < 1:
+            raise ValueError(f"steps must be >= 1, got {n}")
+        with self.lock:
+            if not self._status.running:
+                self._status.steps_wanted += int(n)
+                self._wake.notify_all()
+
+    def reset(
+        self,
+        *,
+        scene_path: str | Path | None = None,
+        strategy: str | None = None,
+        seed: int | None = None,
+        budget: int | None = None,
+    ) -> None:
+        """A fresh tree, optionally for another scene, strategy, seed or budget.
+
+        The new scene is loaded before anything is replaced, so a scene with
+        errors raises :class:`hcsp.scene.SceneError` and leaves the session as
+        it was. ``budget`` and ``seed`` are validated the same way (ValueError).
+        """
+        s = self.settings
+        path = Path(scene_path) if scene_path is not None else s.scene_path
+        same_scene = path == s.scene_path
+        self._load(
+            path,
+            strategy if strategy is not None else s.strategy,
+            seed if seed is not None else s.seed,
+            budget if budget is not None else s.budget,
+            reuse=self.scene if same_scene else None,
+        )
+
+    def close(self) -> None:
+        """Stop the worker thread (the planner is left as it is)."""
+        with self.lock:
+            self._closed = True
+            self._status.running = False
+            self._wake.notify_all()
+        self._worker.join(timeout=30)
+
+    # -- reading (take ``lock`` for a consistent view) ---------------------------
+
+    @property
+    def running(self) -> bool:
+        return self._status.running or self._status.steps_wanted > 0
+
+    @property
+    def history(self) -> list[HistoryPoint]:
+        return self._status.history
+
+    @property
+    def iteration(self) -> int:
+        return self.planner.iteration
+
+    @property
+    def solved(self) -> bool:
+        return self.planner.tree.solved
+
+    @property
+    def done(self) -> bool:
+        """Nothing more to plan: solved, budget spent, or nothing expandable."""
+        p = self.planner
+        return p.tree.solved or p.iteration >= self.settings.budget or p.exhausted
+
+    # -- internals ------------------------------------------------------------------
+
+    def _load(
+        self,
+        path: Path,
+        strategy: str | None,
+        seed: int | None,
+        budget: int | None,
+        *,
+        reuse: Scene | None = None,
+    ) -> None:
+        if strategy is not None and strategy not in STRATEGIES:
+            raise ValueError(f"unknown strategy {strategy!r} (known: {', '.join(STRATEGIES)})")
+        if seed is not None and (isinstance(seed, bool) or int(seed) != seed or seed < 0):
+            raise ValueError(f"seed must be an integer >= 0, got {seed}")
+        if budget is not None and (isinstance(budget, bool) or int(budget) != budget or budget < 1):
+            raise ValueError(f"budget must be an integer >= 1, got {budget}")
+        scene = reuse if reuse is not None else load_scene(path)  # may raise SceneError
+        d = scene.defaults
+        settings = SessionSettings(
+            path,
+            strategy if strategy is not None else d.strategy,
+            int(seed) if seed is not None else d.seed,
+            int(budget) if budget is not None else d.budget,
+        )
+        with self.lock:
+            old = getattr(self, "scene", None)
+            planner = scene.planner(
+                strategy=settings.strategy, seed=settings.seed, observers=[self._observe]
+            )
+            self.scene, self.planner, self.settings = scene, planner, settings
+            self._status.running = False
+            self._status.steps_wanted = 0
+            self._status.history = []
+            self.last_selection = None
+            self.version += 1
+        if old is not None and old is not scene:
+            close = getattr(old.world, "close", None)
+            if close is not None:
+                close()
+
+    def _observe(self, event: Event) -> None:
+        if isinstance(event, NodeSelected):
+            self.last_selection = event.selection
+
+    def _loop(self) -> None:
+        while True:
+            with self.lock:
+                while not self._closed and not (
+                    (self._status.running or self._status.steps_wanted > 0) and not self.done
+                ):
+                    if self.done:
+                        self._status.running = False
+                        self._status.steps_wanted = 0
+                    self._wake.wait(timeout=0.5)
+                if self._closed:
+                    return
+                planner = self.planner
+                try:
+                    planner.step()
+                except Exception as exc:  # a bug, not an edge failure: report and pause
+                    self._status.running = False
+                    self._status.steps_wanted = 0
+                    self._status.error = f"planning stopped: {type(exc).__name__}: {exc}"
+                    if self.on_error is not None:
+                        self.on_error(self._status.error)
+                    continue
+                if self._status.steps_wanted > 0:
+                    self._status.steps_wanted -= 1
+                self._record(planner)
+                self.version += 1
+            time.sleep(0)  # let readers take the lock between iterations
+
+    def _record(self, planner: Planner) -> None:
+        tree = planner.tree
+        stats = planner.policy.node_stats(0)
+        self._status.history.append(
+            HistoryPoint(
+                planner.iteration,
+                len(tree),
+                tree.failed_count,
+                float(stats.get("mu", float("nan"))),
+            )
+        )
