@@ -68,6 +68,9 @@ class PlanningSession:
         strategy, seed, budget: None takes the scene's defaults.
         on_error: called (from the worker thread) with a one-line message when
             a step raises; the session pauses and keeps its tree.
+        on_change: called (with :attr:`lock` held, from whichever thread made
+            the change) each time :attr:`version` grows; keep it short, e.g.
+            set an event that wakes a render loop.
     """
 
     def __init__(
@@ -78,10 +81,12 @@ class PlanningSession:
         seed: int | None = None,
         budget: int | None = None,
         on_error: Callable[[str], None] | None = None,
+        on_change: Callable[[], None] | None = None,
     ) -> None:
         self.lock = threading.RLock()
         self.version = 0
         self.on_error = on_error
+        self.on_change = on_change
         self._wake = threading.Condition(self.lock)
         self._closed = False
         self._status = _Status()
@@ -98,14 +103,18 @@ class PlanningSession:
     def run(self) -> None:
         """Plan until solved, the budget is spent, or :meth:`pause`."""
         with self.lock:
-            self._status.running = True
+            if not self._status.running:
+                self._status.running = True
+                self._changed()
             self._wake.notify_all()
 
     def pause(self) -> None:
         """Stop after the iteration in progress."""
         with self.lock:
-            self._status.running = False
-            self._status.steps_wanted = 0
+            if self.running:
+                self._status.running = False
+                self._status.steps_wanted = 0
+                self._changed()
 
     def step(self, n: int = 1) -> None:
         """Plan ``n`` more iterations (then pause); ignored while running."""
@@ -208,11 +217,17 @@ class PlanningSession:
             self._status.steps_wanted = 0
             self._status.history = []
             self.last_selection = None
-            self.version += 1
+            self._changed()
         if old is not None and old is not scene:
             close = getattr(old.world, "close", None)
             if close is not None:
                 close()
+
+    def _changed(self) -> None:
+        """Bump :attr:`version` and tell the listener (caller holds :attr:`lock`)."""
+        self.version += 1
+        if self.on_change is not None:
+            self.on_change()
 
     def _observe(self, event: Event) -> None:
         if isinstance(event, NodeSelected):
@@ -224,9 +239,10 @@ class PlanningSession:
                 while not self._closed and not (
                     (self._status.running or self._status.steps_wanted > 0) and not self.done
                 ):
-                    if self.done:
+                    if self.done and self.running:
                         self._status.running = False
                         self._status.steps_wanted = 0
+                        self._changed()
                     self._wake.wait(timeout=0.5)
                 if self._closed:
                     return
@@ -237,13 +253,14 @@ class PlanningSession:
                     self._status.running = False
                     self._status.steps_wanted = 0
                     self._status.error = f"planning stopped: {type(exc).__name__}: {exc}"
+                    self._changed()
                     if self.on_error is not None:
                         self.on_error(self._status.error)
                     continue
                 if self._status.steps_wanted > 0:
                     self._status.steps_wanted -= 1
                 self._record(planner)
-                self.version += 1
+                self._changed()
             time.sleep(0)  # let readers take the lock between iterations
 
     def _record(self, planner: Planner) -> None:
