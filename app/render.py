@@ -1,0 +1,259 @@
+"""The workbench's render loop: snapshot the session under its lock, draw outside it.
+
+One thread redraws the page when woken — by the session after every change
+(:attr:`app.session.PlanningSession.on_change`) or by a GUI callback — at
+most ``fps`` times a second. A frame copies what it needs under
+``session.lock`` (the tree's new nodes into :class:`app.tree_view.TreeArrays`,
+markdown text, the state to show, the history's length) and then sends to
+viser with the lock released, so the planner never waits on the browser.
+
+What is shown (``shown``): the node the user selected, else the solution's
+goal, else the newest node. The 3-D world shows the newest node's state while
+the planner runs, ``shown``'s otherwise, and nothing new while the user
+scrubs (:attr:`RenderLoop.scrubbing`).
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from app.controls import StatusLine
+from app.inspector import node_markdown, selection_markdown
+from app.tree_view import Panel, TreeArrays, TreeSnapshot, policy_shading
+
+if TYPE_CHECKING:
+    from app.workbench import Workbench
+    from hcsp.core.state import State
+    from hcsp.scene import Scene
+
+log = logging.getLogger(__name__)
+
+try:  # a colleague's modules; without them the page has no 3-D world and no Scrub frames
+    from app.scene_view import SceneView
+except ImportError:  # pragma: no cover
+    SceneView = None  # type: ignore[assignment,misc]
+try:
+    from app.scrub import path_frames
+except ImportError:  # pragma: no cover
+    path_frames = None  # type: ignore[assignment]
+
+
+@dataclass
+class _Snapshot:
+    """What one frame draws, copied under the session lock."""
+
+    status: StatusLine
+    tree: TreeSnapshot | None
+    solution: tuple[int, ...]
+    shown: int
+    shade: np.ndarray | None
+    shade_key: object
+    inspector: str | None
+    candidates: str | None
+    view_state: State | None
+    history: Any
+    history_len: int
+    strategy: str
+    scrub: tuple[tuple[int, ...], list, str] | None
+
+
+class RenderLoop:
+    """Redraws a :class:`Workbench`'s page from its session.
+
+    Keyword Args:
+        wake: the event that wakes the loop (the session sets it on changes).
+        fps: most frames per second.
+    """
+
+    def __init__(self, bench: Workbench, *, wake: threading.Event, fps: float = 20.0) -> None:
+        self.bench = bench
+        self.period = 1.0 / fps
+        self.scene_view: Any = None
+        self.scrubbing = False
+        self.updates = 0
+        self.frame_ms: deque[float] = deque(maxlen=200)
+        self._wake = wake
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._scene: Scene | None = None
+        self._arrays = TreeArrays()
+        self._seen: dict[str, object] = {}
+        self._scrub_at = 0.0
+        self._aimed = False
+
+    # -- thread ---------------------------------------------------------------------------
+
+    def wake(self) -> None:
+        self._wake.set()
+
+    def start(self) -> None:
+        self._thread = threading.Thread(target=self._loop, name="hcsp-render", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._wake.set()
+        if self._thread is not None:
+            self._thread.join(timeout=10)
+
+    @property
+    def alive(self) -> bool:
+        return self._thread is not None and self._thread.is_alive()
+
+    def _loop(self) -> None:
+        last = 0.0
+        self._wake.set()  # the first frame
+        while not self._stop.is_set():
+            woken = self._wake.wait(timeout=0.1 if self.bench.charts.pending else 0.5)
+            if self._stop.is_set():
+                return
+            if not woken and not self.bench.charts.pending:
+                continue
+            wait = last + self.period - time.monotonic()
+            if wait > 0 and self._stop.wait(wait):
+                return
+            self._wake.clear()
+            try:
+                self.frame()
+            except Exception:  # a drawing bug must not stop the page updating
+                log.exception("render frame failed")
+            last = time.monotonic()
+
+    # -- the world ------------------------------------------------------------------------
+
+    def rebuild_scene(self, scene: Scene) -> None:
+        """Draw ``scene``'s world (replacing the last one) and place the tree beside it."""
+        if self.scene_view is not None:
+            self.scene_view.remove()
+            self.scene_view = None
+        lo, hi = np.array([-1.0, -1.0, 0.0]), np.array([1.0, 1.0, 1.0])
+        if SceneView is not None:
+            self.scene_view = SceneView(self.bench.server, scene)
+            lo, hi = self.scene_view.bounds()
+        self._scene = scene
+        self.bench.tree_view.place(lo, hi)
+        self._seen.pop("view", None)
+        self._aim_cameras(lo, hi, self.bench.tree_view.panel, first=not self._aimed)
+        self._aimed = True
+
+    def _aim_cameras(self, lo: np.ndarray, hi: np.ndarray, panel: Panel, *, first: bool) -> None:
+        """Frame the world and the tree: the initial camera, and every open tab's on a change."""
+        box_lo = np.minimum(lo, panel.origin - np.array([0.0, 0.0, panel.height]))
+        box_hi = np.maximum(hi, panel.origin + np.array([panel.width, 0.0, 0.0]))
+        centre = (box_lo + box_hi) / 2
+        half_w = float(box_hi[0] - box_lo[0]) / 2
+        half_h = float(max(box_hi[2] - box_lo[2], 0.5)) / 2
+        # vertical fov 75°, a canvas about 1.6 wide: fit the width and the height, with margin
+        tan = np.tan(np.radians(37.5))
+        dist = 1.25 * max(half_w / (tan * 1.6), half_h / tan)
+        look_at = centre + np.array([0.0, 0.0, -0.1 * half_h])
+        position = look_at + dist * np.array([0.0, -0.92, 0.4])
+        cam = self.bench.server.initial_camera
+        cam.look_at, cam.position = look_at, position
+        if not first:
+            for client in list(self.bench.server.get_clients().values()):
+                try:
+                    client.camera.look_at, client.camera.position = look_at, position
+                except Exception:  # a tab that closed, or has not reported a camera yet
+                    pass
+
+    # -- one frame ------------------------------------------------------------------------
+
+    def frame(self) -> None:
+        """Snapshot the session and redraw what changed (one GUI update)."""
+        t0 = time.perf_counter()
+        session = self.bench.session
+        with session.lock:
+            scene = session.scene
+        if scene is not self._scene:
+            self.rebuild_scene(scene)
+        with session.lock:
+            snap = self._snapshot()
+        self._draw(snap)
+        self.frame_ms.append((time.perf_counter() - t0) * 1e3)
+
+    def _changed(self, key: str, value: object) -> bool:
+        if self._seen.get(key, self) == value:
+            return False
+        self._seen[key] = value
+        return True
+
+    def _snapshot(self) -> _Snapshot:
+        b, s = self.bench, self.bench.session
+        planner, tree = s.planner, s.planner.tree
+        self._arrays.sync(tree)
+        n = len(tree)
+        version = s.version
+        selected = b.selected if b.selected is not None and b.selected < n else None
+        solution = tuple(tree.solution())
+        shown = selected if selected is not None else (solution[-1] if solution else n - 1)
+        mode = str(b.shading.value)
+        status = StatusLine(s.running, planner.iteration, n, tree.failed_count, s.solved,
+                            s.done, self.updates + 1, s.settings.budget)
+        tree_key = (id(tree), version, shown, mode, id(b.tree_view.panel))
+        tree_snap = self._arrays.snapshot() if self._changed("tree", tree_key) else None
+        shade = policy_shading(planner.policy, n, mode) if tree_snap is not None else None
+        objects = getattr(s.scene.world, "movable", ())
+        inspector = candidates = None
+        if self._changed("inspector", (id(tree), version, shown)):
+            inspector = node_markdown(tree, planner.policy, shown, solution=solution,
+                                      objects=objects)
+        if self._changed("candidates", (id(tree), version)):
+            candidates = selection_markdown(tree, s.last_selection, iteration=planner.iteration,
+                                            policy_name=planner.policy.name)
+            if self.scene_view is not None and self.scene_view.scene is s.scene:
+                self.scene_view.set_samples(tree)
+        view_node = n - 1 if s.running else shown
+        view_state = None
+        if not self.scrubbing and self._changed("view", (id(tree), view_node)):
+            view_state = tree[view_node].state
+        return _Snapshot(status, tree_snap, solution, shown, shade, version, inspector,
+                         candidates, view_state, s.history, len(s.history), s.settings.strategy,
+                         self._scrub_target(tree, selected, solution, shown, s.running))
+
+    def _scrub_target(
+        self, tree: Any, selected: int | None, solution: tuple[int, ...], shown: int,
+        running: bool,
+    ) -> tuple[tuple[int, ...], list, str] | None:
+        """The path to scrub and its frames, when it changed (under the lock)."""
+        if path_frames is None or self.scrubbing:
+            return None
+        if selected is not None:
+            path, what = tuple(tree.path_to(selected)), f"Root → node {selected}"
+        elif solution:
+            path, what = solution, "Solution"
+        else:
+            path, what = tuple(tree.path_to(shown)), f"Root → node {shown}"
+        key = (id(tree), path)
+        if self._seen.get("scrub") == key:
+            return None
+        now = time.monotonic()
+        if running and not solution and now - self._scrub_at < 1.0:
+            return None  # the newest node changes every frame: re-cut at most once a second
+        self._seen["scrub"], self._scrub_at = key, now
+        return path, path_frames(self.bench.session.scene, tree, list(path)), what
+
+    def _draw(self, snap: _Snapshot) -> None:
+        b = self.bench
+        self.updates += 1
+        b.controls.status.content = snap.status.markdown()
+        if snap.tree is not None:
+            b.tree_view.update(snap.tree, solution=snap.solution, selected=snap.shown,
+                               shade=snap.shade, shade_key=snap.shade_key)
+        if snap.inspector is not None:
+            b.inspector.content = snap.inspector
+        if snap.candidates is not None:
+            b.candidates.content = snap.candidates
+        if snap.view_state is not None and self.scene_view is not None:
+            self.scene_view.show_state(snap.view_state)
+        if snap.scrub is not None:
+            path, frames, what = snap.scrub
+            b.scrubber.set_frames(path, frames, what=what)
+        b.charts.update(snap.history, length=snap.history_len, strategy=snap.strategy)

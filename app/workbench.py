@@ -1,0 +1,352 @@
+"""The viser workbench: one planning session, every browser tab watching it.
+
+:class:`Workbench` starts a :class:`viser.ViserServer`, builds the GUI
+(:mod:`app.controls`, :mod:`app.charts`, :mod:`app.playback`, the inspector)
+and runs a render loop thread that redraws the page whenever the session
+changed, at most ``fps`` times a second. The loop takes a snapshot of what it
+needs under ``session.lock`` and sends to viser outside it, so the planner
+never waits on the browser. GUI callbacks only send commands to the session.
+
+Every tab shares the GUI and the scene (one session); each tab has its own
+camera. A tab closing mid-run only drops its websocket.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import logging
+import socket
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import viser
+
+from app.charts import Charts
+from app.controls import Controls, scene_choices
+from app.inspector import node_markdown, selection_markdown
+from app.playback import Scrubber
+from app.render import RenderLoop
+from app.session import PlanningSession
+from app.tree_view import SHADINGS, TreeView, project_to_screen
+from hcsp.scene import SceneError
+
+log = logging.getLogger(__name__)
+
+LEGEND = (
+    "⚫ succeeded · 🔴 failed · ⚪ pending · 🟢 solution path · 🔵 selected  \n"
+    "Click a node in the 3-D view (left of the world) to inspect it."
+)
+
+
+def _quietly(fn: Any, *args: Any, **kwargs: Any) -> Any:
+    """Call ``fn`` with stdout captured (viser prints a banner we replace with one line)."""
+    with contextlib.redirect_stdout(io.StringIO()):
+        return fn(*args, **kwargs)
+
+
+def _check_listen(host: str, port: int) -> None:
+    """Raise OSError (one line) unless ``host:port`` can be listened on."""
+    try:
+        with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET) as sock:
+            sock.bind((host, port))
+    except OSError as exc:
+        why = "is in use" if exc.errno == 98 else f"cannot be used ({exc.strerror or exc})"
+        raise OSError(f"cannot serve on {host}:{port}: the address {why}") from None
+
+
+class Workbench:
+    """The web workbench for one scene.
+
+    Args:
+        scene_path: the scene file to open.
+
+    Keyword Args:
+        host: address to listen on (127.0.0.1: this machine only).
+        port: port; 0 picks a free one.
+        seed, strategy: planner settings (None: the scene's defaults).
+        scenes_dir: folder whose ``*.yaml`` files the Scene dropdown lists
+            (default: the scene's folder).
+        fps: most redraws per second.
+
+    Raises:
+        hcsp.scene.SceneError: the scene file has errors.
+        ValueError: a bad seed or strategy.
+        OSError: the address cannot be listened on (e.g. the port is in use).
+    """
+
+    def __init__(
+        self,
+        scene_path: str | Path,
+        *,
+        host: str = "127.0.0.1",
+        port: int = 8080,
+        seed: int | None = None,
+        strategy: str | None = None,
+        scenes_dir: str | Path | None = None,
+        fps: float = 20.0,
+    ) -> None:
+        scene_path = Path(scene_path)
+        self.notices: list[str] = []
+        self._selected: int | None = None
+        self._settings_lock = threading.Lock()
+        self._closed = False
+        wake = threading.Event()
+        self.session = PlanningSession(
+            scene_path, strategy=strategy, seed=seed, on_error=self.notify, on_change=wake.set
+        )
+        try:
+            _check_listen(host, port)
+            self.server: viser.ViserServer = _quietly(
+                viser.ViserServer, host=host, port=port, label="hcsp workbench", verbose=False
+            )
+        except BaseException:
+            self.session.close()
+            raise
+        self.port = int(self.server.get_port())
+        self.url = f"http://{host}:{self.port}"
+        if port and self.port != port:
+            self.close()
+            raise OSError(f"cannot serve on {host}:{port}: the address is in use")
+        self.scenes = scene_choices(Path(scenes_dir) if scenes_dir else scene_path.parent,
+                                    scene_path)
+        self.tree_view = TreeView(self.server)
+        self._build_gui()
+        self.render = RenderLoop(self, wake=wake, fps=fps)
+        self.render.rebuild_scene(self.session.scene)
+        self.render.start()
+
+    # -- GUI ----------------------------------------------------------------------------
+
+    def _build_gui(self) -> None:
+        gui = self.server.gui
+        with self.session.lock:
+            settings = self.session.settings
+        self.controls = c = Controls(gui, settings, self.scenes)
+        c.run.on_click(lambda _: self._command("run"))
+        c.pause.on_click(lambda _: self.session.pause())
+        c.step.on_click(lambda _: self._command("step"))
+        c.reset.on_click(lambda _: self.apply_settings(
+            scene=c.scene.value, strategy=c.strategy.value, seed=c.seed.value,
+            budget=c.budget.value))
+        for handle, key in ((c.scene, "scene"), (c.strategy, "strategy"), (c.seed, "seed"),
+                            (c.budget, "budget")):
+            handle.on_update(self._setting_changed(key))
+        with gui.add_folder("Tree"):
+            self.shading = gui.add_dropdown("Shading", SHADINGS, initial_value="none")
+            self.select_input = gui.add_number("Select node", 0, step=1,
+                                               hint="Type a node id to inspect it")
+            gui.add_markdown(LEGEND)
+        self.shading.on_update(lambda _: self.render.wake())
+        self.select_input.on_update(self._on_select_input)
+        with gui.add_folder("Inspector"):
+            self.inspector = gui.add_markdown("No node selected.")
+        with gui.add_folder("Last selection", expand_by_default=True):
+            self.candidates = gui.add_markdown(selection_markdown(None, None, iteration=0))
+        with gui.add_folder("Charts", expand_by_default=False):
+            self.charts = Charts(gui)
+        self.scrubber = Scrubber(gui, on_frame=self._on_scrub_frame)
+        self.server.scene.on_click()(self._on_scene_click)
+
+    def _command(self, what: str) -> None:
+        self.render.scrubbing = False
+        if what == "run":
+            self._selected = None  # follow the tree as it grows
+            self.session.run()
+        else:
+            self.session.step(max(int(self.controls.step_iterations.value), 1))
+
+    def _setting_changed(self, key: str) -> Any:
+        def callback(event: viser.GuiEvent) -> None:
+            if event.client is not None:  # assigned from Python: nothing to do
+                self.apply_settings(**{key: event.target.value})
+
+        return callback
+
+    def _on_select_input(self, event: viser.GuiEvent) -> None:
+        if event.client is None:
+            return
+        value = self.select_input.value
+        try:
+            if int(value) != value:
+                raise ValueError(f"a node id is an integer, got {value}")
+            self.select_node(int(value))
+        except ValueError as exc:
+            self.notify(str(exc))
+
+    def _on_scene_click(self, event: Any) -> None:
+        if event.ray_origin is None or event.ray_direction is None:
+            return
+        node = self.tree_view.pick(np.asarray(event.ray_origin), np.asarray(event.ray_direction))
+        if node is not None:
+            self.select_node(node)
+
+    def _on_scrub_frame(self, frame: Any) -> None:
+        self.render.scrubbing = True
+        view = self.render.scene_view
+        if view is not None:
+            view.show_frame(frame)
+
+    # -- commands ------------------------------------------------------------------------
+
+    def apply_settings(
+        self,
+        *,
+        scene: str | Path | None = None,
+        strategy: str | None = None,
+        seed: float | None = None,
+        budget: float | None = None,
+    ) -> str | None:
+        """Reset the session with new settings (None: keep); returns the error, if any.
+
+        ``scene`` is a Scene dropdown label or a path. On bad input (a scene
+        file with errors, a seed < 0, a budget < 1, ...) every tab gets a
+        notification with the one-line error, the inputs go back to the
+        session's settings, and the session stays as it was.
+        """
+        with self._settings_lock:
+            try:
+                path = None
+                if scene is not None:
+                    path = self.scenes.get(str(scene), Path(scene))
+                self.session.reset(scene_path=path, strategy=strategy, seed=seed, budget=budget)
+                error = None
+            except (SceneError, ValueError, OSError) as exc:
+                error = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            with self.session.lock:
+                settings = self.session.settings
+            self.controls.show_settings(settings)
+            if error is None:
+                self._selected = None
+                self.render.scrubbing = False
+        if error is not None:
+            self.notify(error)
+        self.render.wake()
+        return error
+
+    def select_node(self, node_id: int | None) -> None:
+        """Inspect ``node_id`` (None: follow the newest node / the solution).
+
+        Raises:
+            ValueError: no such node in the current tree.
+        """
+        if node_id is not None:
+            with self.session.lock:
+                n = len(self.session.planner.tree)
+            if not 0 <= int(node_id) < n:
+                raise ValueError(f"no node {node_id}: the tree has nodes 0 to {n - 1}")
+            node_id = int(node_id)
+        self._selected = node_id
+        self.render.scrubbing = False
+        if node_id is not None and self.select_input.value != node_id:
+            self.select_input.value = node_id
+        self.render.wake()
+
+    @property
+    def selected(self) -> int | None:
+        """The node the user chose (None: the inspector follows the newest node)."""
+        return self._selected
+
+    def notify(self, message: str, *, title: str = "hcsp") -> None:
+        """Show ``message`` as a notification in every open tab (and keep it in ``notices``)."""
+        self.notices.append(message)
+        log.info("notification: %s", message)
+        if self._closed:
+            return
+        for client in list(self.server.get_clients().values()):
+            with contextlib.suppress(Exception):  # a tab that just closed
+                client.add_notification(title, message, color="red", auto_close_seconds=12.0)
+
+    # -- geometry for tests and tools ----------------------------------------------------
+
+    def node_position(self, node_id: int) -> np.ndarray:
+        """World position (m) of a drawn tree node (see :meth:`TreeView.node_position`)."""
+        return self.tree_view.node_position(node_id)
+
+    def node_screen_position(
+        self,
+        client_id: int,
+        node_id: int,
+        width_px: float | None = None,
+        height_px: float | None = None,
+    ) -> tuple[float, float] | None:
+        """Where tree node ``node_id`` appears on a client's canvas, in CSS pixels.
+
+        Measured from the canvas's top-left corner (x right, y down), from the
+        client's current camera; ``width_px``/``height_px`` default to the
+        canvas size the client reports. None when the node is behind the
+        camera or off the canvas, or the client or node is unknown.
+        """
+        client = self.server.get_clients().get(client_id)
+        if client is None:
+            return None
+        cam = client.camera
+        try:
+            point = self.tree_view.node_position(node_id)
+        except KeyError:
+            return None
+        return project_to_screen(
+            point, position=cam.position, wxyz=cam.wxyz, fov=cam.fov,
+            width=float(width_px if width_px is not None else cam.image_width),
+            height=float(height_px if height_px is not None else cam.image_height),
+        )
+
+    def inspector_text(self) -> str:
+        """The inspector's markdown for the node shown (for tests)."""
+        return self.inspector.content
+
+    def markdown_for(self, node_id: int) -> str:
+        """The inspector's markdown for ``node_id``, built now (under the session lock)."""
+        s = self.session
+        with s.lock:
+            return node_markdown(s.planner.tree, s.planner.policy, node_id,
+                                 solution=s.planner.tree.solution(),
+                                 objects=getattr(s.scene.world, "movable", ()))
+
+    # -- lifecycle ------------------------------------------------------------------------
+
+    def close(self) -> None:
+        """Stop playback, the render loop, the planner thread and the server."""
+        if self._closed:
+            return
+        self._closed = True
+        render = getattr(self, "render", None)
+        if render is not None:
+            render.stop()
+        scrubber = getattr(self, "scrubber", None)
+        if scrubber is not None:
+            scrubber.stop()
+        self.session.close()
+        _quietly(self.server.stop)
+
+    def __enter__(self) -> Workbench:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def serve(args: argparse.Namespace) -> int:
+    """``hcsp app``: serve the workbench until Ctrl-C (one line with the URL on stdout)."""
+    from app.main import DEFAULT_SCENE
+    from hcsp.cli import UserError
+
+    scene = args.scene if args.scene is not None else DEFAULT_SCENE
+    try:
+        bench = Workbench(scene, host=args.host, port=args.port, seed=args.seed,
+                          strategy=args.strategy, scenes_dir=args.scenes)
+    except (SceneError, ValueError, OSError) as exc:
+        raise UserError(str(exc).splitlines()[0] if str(exc) else type(exc).__name__) from None
+    print(f"hcsp workbench: {bench.url}", flush=True)
+    try:
+        while True:
+            time.sleep(3600)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        bench.close()
+    return 0
