@@ -1,0 +1,454 @@
+"""The 3-D world of a scene in viser: the robot and bodies, or the gate walls.
+
+:class:`SceneView` draws a loaded :class:`~hcsp.scene.Scene` under one root
+node (``/world`` by default) and shows states of it:
+
+* **manipulation**: the composed robot URDF and every body's URDF, each
+  through yourdfpy and :class:`viser.extras.ViserUrdf`, on a ground grid.
+  :meth:`SceneView.show_state` sets the robot's joints (the base's x, y,
+  theta are joints of the composed URDF) and each movable object's pose.
+  :meth:`SceneView.set_samples` draws every node's base position on the floor
+  as one point cloud and the solution's base path as one line-segments node.
+* **gates**: wall ``i`` stands at world ``x = i`` along ``y = p · WALL_LENGTH``
+  (p ∈ [0, 1]), its blocked parts as boxes and its openings as green
+  floor lines; the start set is the blue line at ``x = 0``. The state's point
+  is a sphere; :meth:`SceneView.set_samples` draws every sampled point as one
+  point cloud (green reached, red failed), the reached edges as one
+  line-segments node and the solution path as another.
+
+Everything lives under the root node, which the view owns: :meth:`SceneView.remove`
+deletes it and all its children. Every layer is one scene node whatever the
+tree's size (viser sputters with thousands of nodes).
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import re
+import threading
+from functools import partial
+from pathlib import Path
+
+import numpy as np
+import trimesh
+import viser
+import yourdfpy
+from viser.extras import ViserUrdf
+
+from app.scrub import Frame
+from hcsp.core.state import State
+from hcsp.core.tree import EdgeStatus, Node, TrajectoryTree
+from hcsp.manipulation.solution import joint_values
+from hcsp.scene import Scene
+
+#: colours (RGB 0..255) of reached samples, failed samples and the solution path.
+SUCCEEDED_RGB = (46, 160, 67)
+FAILED_RGB = (214, 39, 40)
+SOLUTION_RGB = (255, 140, 0)
+EDGE_RGB = (150, 170, 150)
+START_RGB = (31, 119, 220)
+WALL_RGB = (120, 120, 130)
+POINT_RGB = (255, 140, 0)
+
+#: the gate view: a wall's length (m per unit of p), its height, the points' height (m).
+WALL_LENGTH = 3.0
+WALL_HEIGHT = 0.15
+POINT_Z = WALL_HEIGHT + 0.03  # above the walls, so failed samples show
+
+#: largest texture side (px) sent to the browser.
+MAX_TEXTURE_PX = 256
+
+_XML_DECLARATION = re.compile(rb"^\s*<\?xml[^>]*\?>")
+_Bounds = tuple[np.ndarray, np.ndarray]
+
+
+def load_urdf(
+    path: str | Path, *, scale: float = 1.0, max_texture_px: int | None = MAX_TEXTURE_PX
+) -> yourdfpy.URDF:
+    """A URDF with its visual meshes, for :class:`ViserUrdf`.
+
+    Mesh filenames resolve relative to the URDF's folder (``package://`` and
+    absolute paths too). ``scale`` scales the whole model as pybullet's
+    ``globalScaling`` does: joint and visual origins and every geometry.
+    Textures are shrunk to at most ``max_texture_px`` a side (None: as they are).
+    """
+    path = Path(path)
+    # pybullet_data's files declare XML version "0.0", which lxml rejects noisily
+    text = _XML_DECLARATION.sub(b"", path.read_bytes())
+    handler = partial(yourdfpy.filename_handler_magic, dir=str(path.parent))
+    kwargs = dict(filename_handler=handler, build_collision_scene_graph=False,
+                  load_collision_meshes=False)
+    if scale == 1.0:
+        urdf = yourdfpy.URDF.load(io.BytesIO(text), load_meshes=True, **kwargs)
+    else:
+        model = yourdfpy.URDF.load(io.BytesIO(text), build_scene_graph=False, load_meshes=False,
+                                   **kwargs).robot
+        _scale_model(model, float(scale))
+        urdf = yourdfpy.URDF(model, load_meshes=True, **kwargs)
+    if max_texture_px is not None and urdf.scene is not None:
+        _shrink_textures(urdf.scene, max_texture_px)
+    return urdf
+
+
+def _shrink_textures(scene: trimesh.Scene, max_px: int) -> None:
+    """Downscale every texture image above ``max_px`` a side, in place.
+
+    ViserUrdf sends each mesh as a GLB whose PNG textures are re-encoded on
+    every build: the Panda's 1024² textures cost seconds; 256² look the same.
+    """
+    shrunk: dict[int, object] = {}
+    for mesh in scene.geometry.values():
+        material = getattr(getattr(mesh, "visual", None), "material", None)
+        image = getattr(material, "image", None)
+        if image is None or max(image.size) <= max_px:
+            continue
+        if id(image) not in shrunk:
+            shrunk[id(image)] = image.reduce(math.ceil(max(image.size) / max_px))
+        material.image = shrunk[id(image)]
+
+
+def _scale_origin(origin: np.ndarray | None, s: float) -> np.ndarray | None:
+    if origin is None:
+        return None
+    out = np.array(origin, dtype=float)
+    out[:3, 3] *= s
+    return out
+
+
+def _scale_model(robot: yourdfpy.Robot, s: float) -> None:
+    """Scale a parsed URDF model in place by ``s`` (origins and geometry)."""
+    for joint in robot.joints:
+        joint.origin = _scale_origin(joint.origin, s)
+    for link in robot.links:
+        for visual in link.visuals:
+            visual.origin = _scale_origin(visual.origin, s)
+            g = visual.geometry
+            if g is None:
+                continue
+            if g.mesh is not None:
+                g.mesh.scale = s if g.mesh.scale is None else np.asarray(g.mesh.scale) * s
+            if g.box is not None:
+                g.box.size = np.asarray(g.box.size, dtype=float) * s
+            if g.cylinder is not None:
+                g.cylinder.radius *= s
+                g.cylinder.length *= s
+            if g.sphere is not None:
+                g.sphere.radius *= s
+
+
+def _wxyz(pose: np.ndarray) -> np.ndarray:
+    """viser's (w, x, y, z) quaternion of our (x, y, z, qx, qy, qz, qw) pose."""
+    return np.array([pose[6], pose[3], pose[4], pose[5]], dtype=float)
+
+
+def _transformed_bounds(bounds: np.ndarray, T: np.ndarray) -> _Bounds:
+    """World AABB of the box ``bounds`` (2, 3) moved by the 4x4 ``T``."""
+    corners = np.array([[x, y, z] for x in bounds[:, 0] for y in bounds[:, 1]
+                        for z in bounds[:, 2]])
+    world = corners @ T[:3, :3].T + T[:3, 3]
+    return world.min(axis=0), world.max(axis=0)
+
+
+def _union(boxes: list[_Bounds]) -> _Bounds:
+    return (np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0))
+
+
+class _Layer:
+    """One point-cloud or line-segments node, created on first data and updated in place."""
+
+    def __init__(self, server: viser.ViserServer, name: str, kind: str, **style: object) -> None:
+        self._server, self._name, self._kind, self._style = server, name, kind, style
+        self._handle: viser.PointCloudHandle | viser.LineSegmentsHandle | None = None
+
+    def set(self, points: np.ndarray, colors: np.ndarray) -> None:
+        """``points`` (N, 3) or (N, 2, 3) in the root frame (m); colours uint8 alike or (3,)."""
+        h = self._handle
+        if len(points) == 0:
+            if h is not None:
+                h.visible = False
+            return
+        points = np.asarray(points, dtype=np.float32)
+        colors = np.asarray(colors, dtype=np.uint8)
+        if h is None:
+            add = (self._server.scene.add_point_cloud if self._kind == "points"
+                   else self._server.scene.add_line_segments)
+            self._handle = add(self._name, points, colors, **self._style)  # type: ignore[arg-type]
+            return
+        h.points = points
+        h.colors = colors
+        h.visible = True
+
+
+class _Samples:
+    """Per-node drawing data of a tree, grown incrementally (tree nodes are append-only).
+
+    Attributes:
+        points: (N, 3) world points of the samples (m); colors: (N, 3) uint8.
+        edges: (M, 2, 3) world segments of the reached edges (gates only).
+        seen: how many tree nodes have been gathered.
+    """
+
+    def __init__(self) -> None:
+        self.tree: TrajectoryTree | None = None
+        self.reset_for(None)
+
+    def reset_for(self, tree: TrajectoryTree | None) -> None:
+        """Start over when the tree is another one (a reset) or shrank."""
+        if tree is None or tree is not self.tree or len(tree) < self.seen:
+            self.tree = tree
+            self.points = np.zeros((0, 3), dtype=np.float32)
+            self.colors = np.zeros((0, 3), dtype=np.uint8)
+            self.edges = np.zeros((0, 2, 3), dtype=np.float32)
+            self.seen = 0
+
+    def extend(self, points: np.ndarray, colors: np.ndarray, edges: np.ndarray) -> None:
+        self.points = np.concatenate([self.points, points.astype(np.float32)])
+        self.colors = np.concatenate([self.colors, colors.astype(np.uint8)])
+        self.edges = np.concatenate([self.edges, edges.astype(np.float32)])
+
+
+class SceneView:
+    """The world of ``scene`` drawn under the viser node ``root``.
+
+    Args:
+        server: the viser server (every client sees the view).
+        scene: the loaded scene ("manipulation" or "gates"; other domains get
+            the ground grid only).
+        root: the view's root node; it and its children belong to the view.
+
+    The methods may be called from any thread; they serialise on a lock.
+    """
+
+    def __init__(self, server: viser.ViserServer, scene: Scene, *, root: str = "/world") -> None:
+        self.server = server
+        self.scene = scene
+        self.root = root.rstrip("/") or "/world"
+        self._lock = threading.Lock()
+        self._removed = False
+        self._samples = _Samples()
+        self._root_frame = server.scene.add_frame(self.root, show_axes=False)
+        self._point_layer = _Layer(server, f"{self.root}/samples/points", "points",
+                                   point_size=0.035, point_shape="circle", precision="float32")
+        self._edge_layer = _Layer(server, f"{self.root}/samples/edges", "lines", thickness=0.004)
+        self._path_layer = _Layer(server, f"{self.root}/samples/solution", "lines",
+                                  thickness=0.015)
+        self._robot: ViserUrdf | None = None
+        self._bodies: dict[str, viser.FrameHandle] = {}
+        self._point: viser.IcosphereHandle | None = None
+        if scene.domain == "manipulation":
+            self._bounds = self._build_manipulation()
+        elif scene.domain == "gates":
+            self._bounds = self._build_gates()
+        else:
+            self._bounds = (np.array([-1.0, -1.0, 0.0]), np.array([1.0, 1.0, 0.0]))
+        self._add_ground()
+        self.show_state(scene.start_state)
+
+    # -- building ---------------------------------------------------------------------
+
+    def _build_manipulation(self) -> _Bounds:
+        world, scene = self.scene.world, self.server.scene
+        urdf = load_urdf(world.robot.urdf_path)
+        scene.add_frame(f"{self.root}/robot", show_axes=False)
+        self._robot = ViserUrdf(self.server, urdf, root_node_name=f"{self.root}/robot")
+        self._joint_names = self._robot.get_actuated_joint_names()
+        self._cfg: np.ndarray | None = None
+        boxes: list[_Bounds] = []
+        for spec in world.bodies.values():
+            body = load_urdf(spec.urdf, scale=spec.scale)
+            name = f"{self.root}/bodies/{spec.name.replace('/', '_')}"
+            pose = np.asarray(spec.pose, dtype=float)
+            self._bodies[spec.name] = scene.add_frame(
+                name, show_axes=False, position=pose[:3], wxyz=_wxyz(pose)
+            )
+            ViserUrdf(self.server, body, root_node_name=name)
+            if body.scene is not None and len(body.scene.geometry):
+                boxes.append(_transformed_bounds(body.scene.bounds, world.world_pose_of(spec.name)))
+        self._show_robot(self.scene.start_state)
+        if urdf.scene is not None:
+            boxes.append(tuple(np.asarray(b) for b in urdf.scene.bounds))  # type: ignore[arg-type]
+        return _union(boxes)
+
+    def _build_gates(self) -> _Bounds:
+        world, scene, L = self.scene.world, self.server.scene, WALL_LENGTH
+        n = world.n_walls
+        boxes, openings = [], []
+        for i, ops in enumerate(world.openings, start=1):
+            ops = ops[np.argsort(ops[:, 0])]
+            edges = np.concatenate([[0.0], ops.ravel(), [1.0]])
+            for lo, hi in edges.reshape(-1, 2):  # the blocked stretches between openings
+                if hi - lo > 1e-9:
+                    box = trimesh.creation.box((0.05, (hi - lo) * L, WALL_HEIGHT))
+                    box.apply_translation((i, (lo + hi) / 2 * L, WALL_HEIGHT / 2))
+                    boxes.append(box)
+            openings.extend([[(i, lo * L, 0.002), (i, hi * L, 0.002)] for lo, hi in ops])
+        walls = trimesh.util.concatenate(boxes)
+        scene.add_mesh_simple(f"{self.root}/walls", walls.vertices, walls.faces,
+                              color=WALL_RGB, flat_shading=True)
+        scene.add_line_segments(f"{self.root}/openings", np.array(openings), SUCCEEDED_RGB,
+                                thickness=0.02)
+        scene.add_line_segments(f"{self.root}/start", np.array([[(0, 0, 0.002), (0, L, 0.002)]]),
+                                START_RGB, thickness=0.04)
+        self._point = scene.add_icosphere(f"{self.root}/point", radius=0.07, color=POINT_RGB,
+                                          visible=False)
+        return np.array([0.0, 0.0, 0.0]), np.array([float(n), L, WALL_HEIGHT])
+
+    def _add_ground(self) -> None:
+        lo, hi = self._bounds
+        size = np.ceil(hi[:2] - lo[:2] + 2.0)
+        centre = np.round((lo[:2] + hi[:2]) / 2)  # grid lines on whole metres
+        self.server.scene.add_grid(
+            f"{self.root}/ground", width=float(size[0]), height=float(size[1]),
+            cell_size=0.25, section_size=1.0, position=(float(centre[0]), float(centre[1]), 0.0),
+        )
+
+    # -- showing ----------------------------------------------------------------------
+
+    def show_state(self, state: State) -> None:
+        """Show ``state``: the robot's joints and object poses, or the gate point.
+
+        Held objects are drawn at their state part, which the world keeps equal
+        to where the hand carries them (``world.object_pose`` would redo the
+        FK on the pybullet client the planner thread uses).
+        """
+        with self._lock:
+            if self._removed:
+                return
+            if self._robot is not None:
+                self._show_robot(state)
+                for name, frame in self._bodies.items():
+                    if name in state.parts:
+                        pose = np.asarray(state[name], dtype=float)
+                        frame.position = pose[:3]
+                        frame.wxyz = _wxyz(pose)
+            elif self._point is not None:
+                xy = self._sample_xy(state)
+                if xy is not None:
+                    self._point.position = self._floor_xyz(xy[None, :])[0]
+                self._point.visible = xy is not None
+
+    def _show_robot(self, state: State) -> None:
+        assert self._robot is not None
+        values = joint_values(self.scene.world, state)
+        cfg = np.array([values.get(n, 0.0) for n in self._joint_names])
+        if self._cfg is None or not np.array_equal(cfg, self._cfg):
+            self._robot.update_cfg(cfg)
+            self._cfg = cfg
+
+    def show_frame(self, frame: Frame) -> None:
+        """Show a scrub frame (:func:`app.scrub.path_frames`)."""
+        self.show_state(frame.state)
+
+    def set_samples(self, tree: TrajectoryTree) -> None:
+        """Draw the tree's samples (new nodes since the last call are added) and its solution.
+
+        Manipulation: each node's base position on the floor; gates: each
+        sampled point and the reached edges. Green reached, red failed; the
+        solution path in orange. Another tree (after a reset) starts over.
+        Call it where the tree cannot grow meanwhile (under the session's lock).
+        """
+        with self._lock:
+            if self._removed or self.scene.domain not in ("manipulation", "gates"):
+                return
+            s = self._samples
+            s.reset_for(tree)
+            if len(tree) > s.seen:
+                xy, colors, edges = [], [], []
+                for node in tree.nodes[s.seen:]:
+                    self._gather(node, xy, colors, edges)
+                s.seen = len(tree)
+                s.extend(self._floor_xyz(np.reshape(xy, (-1, 2))), np.reshape(colors, (-1, 3)),
+                         self._floor_xyz(np.reshape(edges, (-1, 2))).reshape(-1, 2, 3))
+                self._point_layer.set(s.points, s.colors)
+                self._edge_layer.set(s.edges, np.array(EDGE_RGB, dtype=np.uint8))
+            path = self._solution_segments(tree)
+            self._path_layer.set(path, np.array(SOLUTION_RGB, dtype=np.uint8))
+
+    def _sample_xy(self, state: State) -> np.ndarray | None:
+        """The domain's 2-D point of a state: the base's (x, y), the gate point's (x, p)."""
+        if self.scene.domain == "manipulation":
+            return np.asarray(state["base"][:2], dtype=float)
+        if "p" not in state.parts:
+            return None
+        return np.array([state.scalar("wall"), state.scalar("p")])
+
+    def _floor_xyz(self, xy: np.ndarray) -> np.ndarray:
+        """World points (k, 3) of domain points (k, 2) (see :meth:`_sample_xy`)."""
+        xy = np.asarray(xy, dtype=float)
+        if self.scene.domain == "manipulation":
+            return np.column_stack([xy, np.full(len(xy), 0.012)])
+        return np.column_stack([xy[:, 0], xy[:, 1] * WALL_LENGTH, np.full(len(xy), POINT_Z)])
+
+    def _gather(self, node: Node, xy: list, colors: list, edges: list) -> None:
+        """Append a node's domain point, colour and (gates) edge to the lists."""
+        point = self._sample_xy(node.state) if node.parent is not None else None
+        if point is None:
+            return
+        xy.append(point)
+        colors.append(FAILED_RGB if node.status is EdgeStatus.FAILED else SUCCEEDED_RGB)
+        traj = node.trajectory
+        if self.scene.domain == "gates" and traj is not None and len(traj.waypoints) >= 2:
+            edges.append(traj.waypoints[[0, -1], :2])
+
+    def _solution_segments(self, tree: TrajectoryTree) -> np.ndarray:
+        """(N, 2, 3) segments of the solution: the base path or the gate point's path."""
+        group = "base" if self.scene.domain == "manipulation" else "p"
+        segments = []
+        for node_id in tree.solution()[1:]:
+            traj = tree[node_id].trajectory
+            if traj is None or traj.virtual or traj.group != group or len(traj.waypoints) < 2:
+                continue
+            pts = self._floor_xyz(traj.waypoints[:, :2])
+            segments.append(np.stack([pts[:-1], pts[1:]], axis=1))
+        return np.concatenate(segments) if segments else np.zeros((0, 2, 3))
+
+    # -- layout -----------------------------------------------------------------------
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """World-frame AABB ``(lo, hi)`` (3,) of the drawn bodies and walls (m).
+
+        Manipulation: every body and the robot at the start state; gates: the
+        walls and the start line. The ground grid reaches 1 m further.
+        """
+        lo, hi = self._bounds
+        return lo.copy(), hi.copy()
+
+    def default_camera(self) -> tuple[np.ndarray, np.ndarray]:
+        """A camera ``(position, look_at)`` (world frame, m) that frames the whole view.
+
+        It looks at the centre of :meth:`bounds` from 35° above the floor (60°
+        for the gates, to see the walls' plan),
+        across the long horizontal axis of the drawn things (for a
+        manipulation scene, the line through its bodies and the robot's start).
+        """
+        lo, hi = self._bounds
+        look_at = np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, 0.3 * hi[2]])
+        along = self._long_axis()
+        side = np.array([along[1], -along[0]])  # the long axis turned clockwise
+        if side[1] > 0 or (side[1] == 0 and side[0] < 0):
+            side = -side  # look from the -y side, as plots do
+        span = float(np.abs((hi[:2] - lo[:2]) @ along)) + 1.0
+        distance = 0.55 * span
+        elevation = np.radians(60.0 if self.scene.domain == "gates" else 35.0)
+        offset = np.array([*(side * np.cos(elevation)), np.sin(elevation)]) * distance
+        return look_at + offset, look_at
+
+    def _long_axis(self) -> np.ndarray:
+        """Unit horizontal direction along which the drawn things spread most."""
+        if self.scene.domain == "manipulation":
+            pts = [np.asarray(b.pose[:2], dtype=float) for b in self.scene.world.bodies.values()]
+            pts.append(np.asarray(self.scene.start_state["base"][:2], dtype=float))
+            xy = np.array(pts) - np.mean(pts, axis=0)
+            if len(xy) >= 2 and np.abs(xy).max() > 1e-9:
+                _, _, vt = np.linalg.svd(xy, full_matrices=False)
+                return vt[0] / np.linalg.norm(vt[0])
+        lo, hi = self._bounds
+        return np.array([1.0, 0.0]) if hi[0] - lo[0] >= hi[1] - lo[1] else np.array([0.0, 1.0])
+
+    def remove(self) -> None:
+        """Remove every node the view added (its root and all children)."""
+        with self._lock:
+            if not self._removed:
+                self._removed = True
+                self._root_frame.remove()
