@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 import viser
 
-from app.scene_view import WALL_LENGTH, SceneView, load_urdf
+from app.scene_view import WALL_LENGTH, SceneView
 from app.scrub import GATE_STEP, Frame, path_frames
+from app.urdf_models import load_urdf
 from hcsp.core.search import Planner
 from hcsp.manipulation.solution import SPEED, joint_values
 from hcsp.manipulation.transforms import invert, pose_to_matrix
