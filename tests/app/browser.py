@@ -13,7 +13,8 @@ viser 1.1.1 renders its GUI with Mantine components; what these helpers rely on:
 
 Measurements that must not include playwright's own round trips (click → text latency,
 updates per second) run inside the page with ``performance.now()`` and a
-``MutationObserver``.
+``MutationObserver`` that reads ``textContent`` (no layout, unlike ``innerText``), so
+the measuring itself costs the page little.
 """
 
 from __future__ import annotations
@@ -225,11 +226,17 @@ def input_value(page: Page, label: str) -> str:
     return labelled(page, label).input_value()
 
 
-def choose_option(page: Page, label: str, option: str) -> None:
-    """Open the dropdown ``label`` and pick the option whose text is exactly ``option``."""
+def choose_option(page: Page, label: str, option: str, *, wait: bool = True) -> None:
+    """Open the dropdown ``label`` and pick the option whose text is exactly ``option``.
+
+    With ``wait``, wait until the dropdown reads ``option`` (a server that rejects the
+    choice may put it back at once: pass ``wait=False`` to test that).
+    """
     box = labelled(page, label)
     box.click()
     page.get_by_role("option", name=option, exact=True).click()
+    if not wait:
+        return
     page.wait_for_function(
         "([id, v]) => document.getElementById(id).value === v",
         arg=[box.get_attribute("id"), option],
@@ -279,7 +286,9 @@ def drag_slider(page: Page, label: str, fraction: float, *, steps: int = 8) -> f
     y = track["y"] + track["height"] / 2
     page.mouse.move(thumb["x"] + thumb["width"] / 2, y)
     page.mouse.down()
-    x = track["x"] + track["width"] * min(max(fraction, 0.0), 1.0)
+    # past either end the thumb sticks at min or max, as when a person drags it there
+    overshoot = 0.0 if 0.0 < fraction < 1.0 else (20.0 if fraction >= 1.0 else -20.0)
+    x = track["x"] + track["width"] * min(max(fraction, 0.0), 1.0) + overshoot
     page.mouse.move(x, y, steps=steps)
     page.mouse.up()
     return slider(page, label).value
@@ -304,7 +313,7 @@ def set_slider(page: Page, label: str, value: float) -> float:
 _CLICK_LATENCY_JS = """
 async ([label, pattern, expected, timeoutMs]) => {
     const re = new RegExp(pattern);
-    const read = () => { const m = re.exec(document.body.innerText); return m ? m[1] : null; };
+    const read = () => { const m = re.exec(document.body.textContent); return m ? m[1] : null; };
     const btn = [...document.querySelectorAll('button')]
         .find(b => b.innerText.trim() === label);
     if (!btn) return {error: `no button ${label}`};
@@ -354,7 +363,7 @@ async ([pattern, seconds]) => {
     const re = new RegExp(pattern);
     const seen = [];
     const read = () => {
-        const m = re.exec(document.body.innerText);
+        const m = re.exec(document.body.textContent);
         if (m && (seen.length === 0 || seen[seen.length - 1][0] !== m[1])) {
             seen.push([m[1], performance.now()]);
         }
@@ -426,6 +435,18 @@ def gui_panel_box(page: Page) -> dict[str, float]:
         }"""
     )
     return {k: float(v) for k, v in box.items()}
+
+
+def scroll_gui_to_top(page: Page) -> None:
+    """Scroll viser's GUI panel back to its top (controls move it to show a slider)."""
+    page.evaluate(
+        """() => document.querySelectorAll('*').forEach(el => {
+            const style = getComputedStyle(el);
+            if (el.scrollHeight > el.clientHeight + 1 && /(auto|scroll)/.test(style.overflowY)) {
+                el.scrollTop = 0;
+            }
+        })"""
+    )
 
 
 def view_mask(page: Page, shape: tuple[int, ...]) -> np.ndarray:

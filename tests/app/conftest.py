@@ -8,6 +8,7 @@ browser (or playwright) fails them: CI must run them.
 from __future__ import annotations
 
 import os
+import threading
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -17,8 +18,9 @@ import pytest
 from tests.app.browser import CHROMIUM_ARGS, VIEWPORT, find_chromium
 
 if TYPE_CHECKING:
-    from app.workbench import Workbench
     from playwright.sync_api import BrowserContext, Page, Playwright
+
+    from app.workbench import Workbench
 
 REPO = Path(__file__).resolve().parents[2]
 SCENES = REPO / "scenes"
@@ -89,11 +91,24 @@ def page(browser: BrowserContext) -> Iterator[Page]:
 WorkbenchFactory = Callable[..., "Workbench"]
 
 
+@pytest.fixture(scope="session")
+def _closing() -> Iterator[list[threading.Thread]]:
+    """Workbenches closing in the background (viser's ``stop`` takes ~5 s); joined at the end."""
+    threads: list[threading.Thread] = []
+    yield threads
+    for thread in threads:
+        thread.join(timeout=60)
+    stuck = [t.name for t in threads if t.is_alive()]
+    assert not stuck, f"workbenches that did not close within 60 s: {stuck}"
+
+
 @pytest.fixture
-def workbench() -> Iterator[WorkbenchFactory]:
+def workbench(_closing: list[threading.Thread]) -> Iterator[WorkbenchFactory]:
     """Start ``Workbench(scene, port=0, seed=..., ...)`` in-process; all close after the test.
 
-    Call it as ``workbench(SCENES / "gates_3.yaml", seed=0, scenes_dir=...)``.
+    Call it as ``workbench(SCENES / "gates_3.yaml", seed=0, scenes_dir=...)``. Closing
+    stops the planner thread and the render loop at once and lets viser's server stop in
+    the background.
     """
     from app.workbench import Workbench
 
@@ -108,4 +123,7 @@ def workbench() -> Iterator[WorkbenchFactory]:
         yield start
     finally:
         for bench in reversed(started):
-            bench.close()
+            bench.session.pause()
+            thread = threading.Thread(target=bench.close, name=f"close {bench.url}", daemon=True)
+            thread.start()
+            _closing.append(thread)
