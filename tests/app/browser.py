@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 from playwright.sync_api import Locator, Page
+from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS: tuple[str, ...] = (
@@ -148,18 +149,28 @@ def wait_for_notification(page: Page, pattern: str, *, timeout: float = 15.0) ->
     )
 
 
-def dismiss_notifications(page: Page, *, timeout: float = 5.0) -> None:
-    """Close every notification (e.g. chromium's "Software WebGL rendering detected")."""
-    page.evaluate(
-        """() => document.querySelectorAll(
-            '.mantine-Notification-root .mantine-Notification-closeButton'
-        ).forEach(b => b.click())"""
-    )
-    page.wait_for_function(
-        "() => !document.querySelector('.mantine-Notification-root')",
-        timeout=timeout * 1000,
-        polling=50,
-    )
+def dismiss_notifications(page: Page, *, timeout: float = 10.0) -> None:
+    """Close every notification (e.g. chromium's "Software WebGL rendering detected").
+
+    Toasts that arrive while closing are closed too; fails naming those that stay.
+    """
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        page.evaluate(
+            """() => document.querySelectorAll(
+                '.mantine-Notification-root .mantine-Notification-closeButton'
+            ).forEach(b => b.click())"""
+        )
+        try:
+            page.wait_for_function(
+                "() => !document.querySelector('.mantine-Notification-root')",
+                timeout=1000,
+                polling=50,
+            )
+            return
+        except PlaywrightTimeout:
+            continue
+    raise AssertionError(f"notifications would not close: {notifications(page)}")
 
 
 # -- opening the workbench ------------------------------------------------------------

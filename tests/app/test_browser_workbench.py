@@ -73,6 +73,27 @@ def settle(page: Page, pattern: str, *, quiet_ms: float = 400, timeout: float = 
     raise AssertionError(f"{pattern!r} kept changing for {timeout} s (last {last!r})")
 
 
+def aim_at_world(bench: Any, client_id: int) -> None:
+    """Point the tab's camera at the 3-D world (bodies and robot), clear of the GUI panel.
+
+    Screenshots compared to see the robot move then do not depend on the workbench's
+    default framing (which also fits the tree beside the world).
+    """
+    lo, hi = bench.render.scene_view.bounds()
+    centre = (np.asarray(lo) + np.asarray(hi)) / 2
+    radius = float(np.linalg.norm(np.asarray(hi) - np.asarray(lo))) / 2
+    camera = bench.server.get_clients()[client_id].camera
+    tan = float(np.tan(camera.fov / 2))
+    direction = np.array([1.0, -1.3, 1.2]) / np.linalg.norm([1.0, -1.3, 1.2])
+    # the world fills about 2/3 of the canvas height; shift it left of the panel
+    distance = radius / (0.65 * tan)
+    right = np.cross(-direction, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    look_at = centre + right * 0.35 * distance * tan * 1.6
+    camera.position = look_at + distance * direction
+    camera.look_at = look_at
+
+
 def set_step_iterations(page: Page, bench: Any, n: int) -> None:
     b.set_number(page, "Step iterations", n)
     wait_until(lambda: bench.controls.step_iterations.value == n, what=f"Step iterations = {n}")
@@ -110,6 +131,8 @@ def test_newcomer_runs_the_default_scene_to_a_solution_and_scrubs_it(
     wait_until(lambda: b.slider(page, "Scrub").max == frames - 1, what="the Scrub range")
     settle(page, r"(Updates: \d+)")
 
+    (client_id,) = bench.server.get_clients()
+    aim_at_world(bench, client_id)
     # start: nudge off 0 and back so the page asks for frame 0 itself
     assert b.set_slider(page, "Scrub", 1) == 1
     assert b.set_slider(page, "Scrub", 0) == 0
@@ -126,11 +149,17 @@ def test_newcomer_runs_the_default_scene_to_a_solution_and_scrubs_it(
     wait_until(lambda: bench.scrubber.slider.value == mid_value, what="the server's Scrub")
     page.wait_for_timeout(600)
     mid = b.screenshot(page, "newcomer_2_scrub_middle")
-    if os.environ.get("HCSP_WRITE_FIGURE") == "1":  # the README's screenshot
+    if os.environ.get("HCSP_WRITE_FIGURE") == "1":  # the README's screenshot: default view
+        camera = bench.server.get_clients()[client_id].camera
+        initial = bench.server.initial_camera
+        camera.look_at, camera.position = initial.look_at, initial.position
         b.scroll_gui_to_top(page)
-        page.wait_for_timeout(300)
+        page.wait_for_timeout(800)
         FIGURE.parent.mkdir(parents=True, exist_ok=True)
         page.screenshot(path=str(FIGURE))
+        aim_at_world(bench, client_id)
+        page.wait_for_timeout(800)
+        assert b.changed_fraction(mid, b.screenshot(page, "newcomer_2_again"), mask) < 1e-4
 
     end_value = b.drag_slider(page, "Scrub", 1.0)
     assert end_value == frames - 1
@@ -225,9 +254,9 @@ def test_page_keeps_receiving_10_updates_per_second_with_10000_nodes(
                 round(samples.elapsed_s, 2),
             ],
         )
-        b.screenshot(page, "updates_10000_nodes")
         assert int(after["Iteration"]) > int(before["Iteration"]), "planning stopped meanwhile"
         assert samples.rate >= 10, samples
+        b.screenshot(page, "updates_10000_nodes")
         assert len(set(samples.values)) == len(samples.values)  # distinct, growing counter
         b.click_button(page, "Pause")  # and the page still takes a click
         wait_until(lambda: not bench.session.running, what="Pause to stop the planner")
