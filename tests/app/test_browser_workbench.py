@@ -73,24 +73,28 @@ def settle(page: Page, pattern: str, *, quiet_ms: float = 400, timeout: float = 
     raise AssertionError(f"{pattern!r} kept changing for {timeout} s (last {last!r})")
 
 
-def aim_at_world(bench: Any, client_id: int) -> None:
+def aim_camera(bench: Any, client_id: int, *, with_tree: bool = False, fill: float = 0.65) -> None:
     """Point the tab's camera at the 3-D world (bodies and robot), clear of the GUI panel.
 
-    Screenshots compared to see the robot move then do not depend on the workbench's
-    default framing (which also fits the tree beside the world).
+    With ``with_tree``, frame the drawn trajectory tree beside the world too. Screenshots
+    compared to see the robot move then do not depend on the workbench's default framing.
     """
-    lo, hi = bench.render.scene_view.bounds()
-    centre = (np.asarray(lo) + np.asarray(hi)) / 2
-    radius = float(np.linalg.norm(np.asarray(hi) - np.asarray(lo))) / 2
+    lo, hi = (np.asarray(v, dtype=float) for v in bench.render.scene_view.bounds())
+    if with_tree:
+        nodes = np.array([bench.node_position(i) for i in range(bench.tree_view.size)])
+        lo, hi = np.minimum(lo, nodes.min(axis=0)), np.maximum(hi, nodes.max(axis=0))
+    centre = (lo + hi) / 2
+    radius = float(np.linalg.norm(hi - lo)) / 2
     camera = bench.server.get_clients()[client_id].camera
     tan = float(np.tan(camera.fov / 2))
     direction = np.array([1.0, -1.3, 1.2]) / np.linalg.norm([1.0, -1.3, 1.2])
-    # the world fills about 2/3 of the canvas height; shift it left of the panel
-    distance = radius / (0.65 * tan)
+    # the box's bounding sphere spans ``fill`` of the canvas height; shift it left of the
+    # GUI panel
+    distance = radius / (fill * tan)
     right = np.cross(-direction, [0.0, 0.0, 1.0])
     right /= np.linalg.norm(right)
     look_at = centre + right * 0.35 * distance * tan * 1.6
-    camera.position = look_at + distance * direction
+    camera.position = look_at + distance * direction  # position first: it moves look_at
     camera.look_at = look_at
 
 
@@ -132,7 +136,7 @@ def test_newcomer_runs_the_default_scene_to_a_solution_and_scrubs_it(
     settle(page, r"(Updates: \d+)")
 
     (client_id,) = bench.server.get_clients()
-    aim_at_world(bench, client_id)
+    aim_camera(bench, client_id)
     # start: nudge off 0 and back so the page asks for frame 0 itself
     assert b.set_slider(page, "Scrub", 1) == 1
     assert b.set_slider(page, "Scrub", 0) == 0
@@ -149,15 +153,13 @@ def test_newcomer_runs_the_default_scene_to_a_solution_and_scrubs_it(
     wait_until(lambda: bench.scrubber.slider.value == mid_value, what="the server's Scrub")
     page.wait_for_timeout(600)
     mid = b.screenshot(page, "newcomer_2_scrub_middle")
-    if os.environ.get("HCSP_WRITE_FIGURE") == "1":  # the README's screenshot: default view
-        camera = bench.server.get_clients()[client_id].camera
-        initial = bench.server.initial_camera
-        camera.look_at, camera.position = initial.look_at, initial.position
+    if os.environ.get("HCSP_WRITE_FIGURE") == "1":  # the README's screenshot
+        aim_camera(bench, client_id, with_tree=True, fill=1.0)
         b.scroll_gui_to_top(page)
         page.wait_for_timeout(800)
         FIGURE.parent.mkdir(parents=True, exist_ok=True)
         page.screenshot(path=str(FIGURE))
-        aim_at_world(bench, client_id)
+        aim_camera(bench, client_id)
         page.wait_for_timeout(800)
         assert b.changed_fraction(mid, b.screenshot(page, "newcomer_2_again"), mask) < 1e-4
 
