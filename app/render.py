@@ -15,6 +15,7 @@ scrubs (:attr:`RenderLoop.scrubbing`).
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import threading
 import time
@@ -26,7 +27,8 @@ import numpy as np
 
 from app.controls import StatusLine
 from app.inspector import node_markdown, selection_markdown
-from app.tree_view import Panel, TreeArrays, TreeSnapshot, policy_shading
+from app.tree_layout import VIEW_DIRECTION, TreeArrays, TreeSnapshot, screen_axes
+from app.tree_view import policy_shading
 
 if TYPE_CHECKING:
     from app.workbench import Workbench
@@ -70,11 +72,33 @@ class RenderLoop:
     Keyword Args:
         wake: the event that wakes the loop (the session sets it on changes).
         fps: most frames per second.
+        scene_s_per_node: the 3-D layers (tree, world, samples) are redrawn at
+            most every ``n * scene_s_per_node`` seconds for an n-node tree
+            (between ``1 / fps`` and ``max_scene_interval_s``): each redraw
+            makes the browser render the whole 3-D view again, which a software
+            renderer does in tens of milliseconds for a 10,000-node tree, while
+            the GUI text keeps updating at ``fps``.
+        max_scene_interval_s: the longest wait between 3-D redraws.
+        text_interval_s: while the planner runs, the inspector and the last
+            selection's table (long markdown) are redrawn at most this often;
+            the status text at every frame.
     """
 
-    def __init__(self, bench: Workbench, *, wake: threading.Event, fps: float = 20.0) -> None:
+    def __init__(
+        self,
+        bench: Workbench,
+        *,
+        wake: threading.Event,
+        fps: float = 20.0,
+        scene_s_per_node: float = 5e-5,
+        max_scene_interval_s: float = 1.0,
+        text_interval_s: float = 0.25,
+    ) -> None:
         self.bench = bench
         self.period = 1.0 / fps
+        self.scene_s_per_node = scene_s_per_node
+        self.max_scene_interval_s = max_scene_interval_s
+        self.text_interval_s = text_interval_s
         self.scene_view: Any = None
         self.scrubbing = False
         self.updates = 0
@@ -85,8 +109,10 @@ class RenderLoop:
         self._scene: Scene | None = None
         self._arrays = TreeArrays()
         self._seen: dict[str, object] = {}
-        self._scrub_at = 0.0
         self._aimed = False
+        self._drawn_at: dict[str, float] = {}
+        self._now = 0.0
+        self._pending = False
 
     # -- thread ---------------------------------------------------------------------------
 
@@ -111,10 +137,10 @@ class RenderLoop:
         last = 0.0
         self._wake.set()  # the first frame
         while not self._stop.is_set():
-            woken = self._wake.wait(timeout=0.1 if self.bench.charts.pending else 0.5)
+            woken = self._wake.wait(timeout=0.05 if self.pending else 0.5)
             if self._stop.is_set():
                 return
-            if not woken and not self.bench.charts.pending:
+            if not woken and not self.pending:
                 continue
             wait = last + self.period - time.monotonic()
             if wait > 0 and self._stop.wait(wait):
@@ -126,6 +152,15 @@ class RenderLoop:
                 log.exception("render frame failed")
             last = time.monotonic()
 
+    @property
+    def pending(self) -> bool:
+        """Something changed that a throttled part (charts, 3-D layers) has yet to draw."""
+        return self._pending or self.bench.charts.pending
+
+    def scene_interval(self, n: int) -> float:
+        """Least time between 3-D redraws for an ``n``-node tree (seconds)."""
+        return min(self.max_scene_interval_s, max(self.period, n * self.scene_s_per_node))
+
     # -- the world ------------------------------------------------------------------------
 
     def rebuild_scene(self, scene: Scene) -> None:
@@ -134,27 +169,39 @@ class RenderLoop:
             self.scene_view.remove()
             self.scene_view = None
         lo, hi = np.array([-1.0, -1.0, 0.0]), np.array([1.0, 1.0, 1.0])
+        view = VIEW_DIRECTION
         if SceneView is not None:
             self.scene_view = SceneView(self.bench.server, scene)
             lo, hi = self.scene_view.bounds()
+            position, look_at = self.scene_view.default_camera()
+            view = np.asarray(position, dtype=float) - look_at
         self._scene = scene
-        self.bench.tree_view.place(lo, hi)
+        self.bench.tree_view.place(lo, hi, view=view)
         self._seen.pop("view", None)
-        self._aim_cameras(lo, hi, self.bench.tree_view.panel, first=not self._aimed)
+        self._aim_cameras(lo, hi, view, first=not self._aimed)
         self._aimed = True
 
-    def _aim_cameras(self, lo: np.ndarray, hi: np.ndarray, panel: Panel, *, first: bool) -> None:
-        """Frame the world and the tree: the initial camera, and every open tab's on a change."""
-        box_lo = np.minimum(lo, panel.origin - np.array([0.0, 0.0, panel.height]))
-        box_hi = np.maximum(hi, panel.origin + np.array([panel.width, 0.0, 0.0]))
-        centre = (box_lo + box_hi) / 2
-        half_w = float(box_hi[0] - box_lo[0]) / 2
-        half_h = float(max(box_hi[2] - box_lo[2], 0.5)) / 2
-        # vertical fov 75°, a canvas about 1.6 wide: fit the width and the height, with margin
-        tan = np.tan(np.radians(37.5))
-        dist = 1.25 * max(half_w / (tan * 1.6), half_h / tan)
-        look_at = centre + np.array([0.0, 0.0, -0.1 * half_h])
-        position = look_at + dist * np.array([0.0, -0.92, 0.4])
+    def _aim_cameras(
+        self, lo: np.ndarray, hi: np.ndarray, view: np.ndarray, *, first: bool
+    ) -> None:
+        """Frame the world and the tree: the initial camera, and every open tab's on a change.
+
+        The framing leaves the right quarter of the canvas for viser's control panel.
+        """
+        panel = self.bench.tree_view.panel
+        right, up = screen_axes(view)
+        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                            for z in (lo[2], hi[2])])
+        pts = np.vstack([corners, panel.corners()])
+        centre = (pts.min(axis=0) + pts.max(axis=0)) / 2
+        r, u = (pts - centre) @ right, (pts - centre) @ up
+        half_w, half_h = float(r.max() - r.min()) / 2, float(u.max() - u.min()) / 2
+        mid = centre + right * float(r.max() + r.min()) / 2 + up * float(u.max() + u.min()) / 2
+        tan = np.tan(np.radians(37.5))  # half of viser's default 75° vertical fov
+        aspect = 0.72 * 1.6  # a canvas about 1.6 wide, of which the panel hides a quarter
+        dist = 1.25 * max(half_w / (tan * aspect), half_h / tan)
+        look_at = mid + right * (0.26 * dist * tan * 1.6)
+        position = look_at + dist * view / np.linalg.norm(view)
         cam = self.bench.server.initial_camera
         cam.look_at, cam.position = look_at, position
         if not first:
@@ -174,15 +221,27 @@ class RenderLoop:
             scene = session.scene
         if scene is not self._scene:
             self.rebuild_scene(scene)
-        with session.lock:
-            snap = self._snapshot()
-        self._draw(snap)
+        # One atomic message window per frame, so the browser applies (and renders) a
+        # frame's changes at once; entered only once the lock is ours.
+        with contextlib.ExitStack() as atomic:
+            with session.lock:
+                atomic.enter_context(self.bench.server.atomic())
+                snap = self._snapshot()
+            self._draw(snap)
         self.frame_ms.append((time.perf_counter() - t0) * 1e3)
 
-    def _changed(self, key: str, value: object) -> bool:
+    def _changed(self, key: str, value: object, *, every: float = 0.0) -> bool:
+        """Has ``key``'s content changed since drawn, and may it be drawn now?
+
+        A part drawn less than ``every`` seconds ago waits (the frame is then
+        :attr:`pending`, so a later frame draws it). Marks it drawn when True.
+        """
         if self._seen.get(key, self) == value:
             return False
-        self._seen[key] = value
+        if self._now - self._drawn_at.get(key, -np.inf) < every:
+            self._pending = True
+            return False
+        self._seen[key], self._drawn_at[key] = value, self._now
         return True
 
     def _snapshot(self) -> _Snapshot:
@@ -191,6 +250,10 @@ class RenderLoop:
         self._arrays.sync(tree)
         n = len(tree)
         version = s.version
+        self._now = time.monotonic()
+        self._pending = False
+        every_3d = self.scene_interval(n)
+        every_text = self.text_interval_s if s.running else 0.0
         selected = b.selected if b.selected is not None and b.selected < n else None
         solution = tuple(tree.solution())
         shown = selected if selected is not None else (solution[-1] if solution else n - 1)
@@ -198,21 +261,25 @@ class RenderLoop:
         status = StatusLine(s.running, planner.iteration, n, tree.failed_count, s.solved,
                             s.done, self.updates + 1, s.settings.budget)
         tree_key = (id(tree), version, shown, mode, id(b.tree_view.panel))
-        tree_snap = self._arrays.snapshot() if self._changed("tree", tree_key) else None
+        tree_snap = None
+        if self._changed("tree", tree_key, every=every_3d):
+            tree_snap = self._arrays.snapshot()
         shade = policy_shading(planner.policy, n, mode) if tree_snap is not None else None
         objects = getattr(s.scene.world, "movable", ())
         inspector = candidates = None
-        if self._changed("inspector", (id(tree), version, shown)):
+        if self._changed("inspector", (id(tree), version, shown), every=every_text):
             inspector = node_markdown(tree, planner.policy, shown, solution=solution,
                                       objects=objects)
-        if self._changed("candidates", (id(tree), version)):
+        if self._changed("candidates", (id(tree), version), every=every_text):
             candidates = selection_markdown(tree, s.last_selection, iteration=planner.iteration,
                                             policy_name=planner.policy.name)
-            if self.scene_view is not None and self.scene_view.scene is s.scene:
-                self.scene_view.set_samples(tree)
+        view = self.scene_view
+        if (view is not None and view.scene is s.scene
+                and self._changed("samples", (id(tree), version), every=every_3d)):
+            view.set_samples(tree)  # reads the tree: under the lock (it sends little)
         view_node = n - 1 if s.running else shown
         view_state = None
-        if not self.scrubbing and self._changed("view", (id(tree), view_node)):
+        if not self.scrubbing and self._changed("view", (id(tree), view_node), every=every_3d):
             view_state = tree[view_node].state
         return _Snapshot(status, tree_snap, solution, shown, shade, version, inspector,
                          candidates, view_state, s.history, len(s.history), s.settings.strategy,
@@ -231,13 +298,10 @@ class RenderLoop:
             path, what = solution, "Solution"
         else:
             path, what = tuple(tree.path_to(shown)), f"Root → node {shown}"
-        key = (id(tree), path)
-        if self._seen.get("scrub") == key:
+        # following the newest node, the path changes every frame: re-cut it once a second
+        every = 1.0 if running and not solution else 0.0
+        if not self._changed("scrub", (id(tree), path), every=every):
             return None
-        now = time.monotonic()
-        if running and not solution and now - self._scrub_at < 1.0:
-            return None  # the newest node changes every frame: re-cut at most once a second
-        self._seen["scrub"], self._scrub_at = key, now
         return path, path_frames(self.bench.session.scene, tree, list(path)), what
 
     def _draw(self, snap: _Snapshot) -> None:

@@ -32,14 +32,16 @@ from app.inspector import node_markdown, selection_markdown
 from app.playback import Scrubber
 from app.render import RenderLoop
 from app.session import PlanningSession
-from app.tree_view import SHADINGS, TreeView, project_to_screen
+from app.tree_layout import project_to_screen
+from app.tree_view import SHADINGS, TreeView
 from hcsp.scene import SceneError
 
 log = logging.getLogger(__name__)
 
 LEGEND = (
-    "⚫ succeeded · 🔴 failed · ⚪ pending · 🟢 solution path · 🔵 selected  \n"
-    "Click a node in the 3-D view (left of the world) to inspect it."
+    "Colours: dark grey succeeded, red failed, light grey pending, green the solution "
+    "path, blue ring the node inspected. Click a node in the 3-D view (left of the world) "
+    "to inspect it."
 )
 
 
