@@ -423,3 +423,31 @@ def test_a_broken_scene_file_notifies_and_the_previous_scene_keeps_working(
     b.click_button(page, "Step")
     b.wait_for_status(page, lambda s: s.get("Iteration") == 6, what="Iteration 6")
     assert bench.session.iteration == 6
+
+
+# -- several tabs ------------------------------------------------------------------------
+
+
+def test_two_tabs_see_one_run_and_a_tab_closing_mid_run_harms_nothing(
+    page: Page, workbench: WorkbenchFactory
+) -> None:
+    bench = workbench(SCENES / "pick_and_place.yaml", seed=0)
+    other = page.context.new_page()
+    try:
+        open_bench(page, bench.url)
+        open_bench(other, bench.url)
+        b.click_button(other, "Step")
+        for tab in (page, other):
+            b.wait_for_status(tab, lambda s: s.get("Iteration") == 1, what="Iteration 1")
+        b.click_button(other, "Run")
+        wait_until(lambda: bench.session.iteration >= 3, what="the run under way")
+        other.close()  # mid-run
+        assert not bench.session.solved, "solved before the tab could close mid-run"
+        solved = b.wait_for_status(
+            page, lambda s: s.get("Solved") == "yes", timeout=120, what="Solved: yes"
+        )
+        assert solved["Iteration"] == bench.session.iteration and bench.session.solved
+        assert bench.render.alive and len(bench.server.get_clients()) == 1
+    finally:
+        if not other.is_closed():
+            other.close()
