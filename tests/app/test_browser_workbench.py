@@ -244,14 +244,16 @@ def test_page_keeps_receiving_10_updates_per_second_with_10000_nodes(
         )
         samples = b.sample_changes(page, r"Updates: (\d+)", 3.0)
         after = b.status(page)
+        server_nodes = len(bench.session.planner.tree)
         gaps = np.diff(samples.times_ms) if len(samples.times_ms) > 1 else np.array([np.inf])
         record(
             "updates per second in the page while planning: rate, 'Nodes:' shown at start "
-            "and end, worst gap (ms), sampling time (s)",
+            "and end, nodes in the server's tree at the end, worst gap (ms), sampling time (s)",
             [
                 round(samples.rate, 1),
                 int(before["Nodes"]),
                 int(after["Nodes"]),
+                server_nodes,
                 round(float(gaps.max()), 1),
                 round(samples.elapsed_s, 2),
             ],
@@ -260,8 +262,14 @@ def test_page_keeps_receiving_10_updates_per_second_with_10000_nodes(
         assert samples.rate >= 10, samples
         b.screenshot(page, "updates_10000_nodes")
         assert len(set(samples.values)) == len(samples.values)  # distinct, growing counter
-        b.click_button(page, "Pause")  # and the page still takes a click
-        wait_until(lambda: not bench.session.running, what="Pause to stop the planner")
+        # and the page still takes a click: Pause, timed from the request to "State: paused"
+        t0 = time.monotonic()
+        lat = b.click_latency(page, "Pause", r"State: (\w+)", "paused", timeout=20.0)
+        record(
+            "Pause click -> 'State: paused' after that sampling: in-page ms, wall s, nodes",
+            [round(lat.ms, 1), round(time.monotonic() - t0, 2), len(bench.session.planner.tree)],
+        )
+        assert not bench.session.running
     finally:
         bench.session.pause()
     assert not bench.session.solved
