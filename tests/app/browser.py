@@ -27,11 +27,12 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from playwright.sync_api import Locator, Page
-from playwright.sync_api import TimeoutError as PlaywrightTimeout
+
+if TYPE_CHECKING:  # playwright is imported by the fixtures, which skip without it
+    from playwright.sync_api import Locator, Page
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS: tuple[str, ...] = (
@@ -154,6 +155,8 @@ def dismiss_notifications(page: Page, *, timeout: float = 10.0) -> None:
 
     Toasts that arrive while closing are closed too; fails naming those that stay.
     """
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         page.evaluate(

@@ -8,12 +8,15 @@ import threading
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import pytest
 import viser
-from playwright.sync_api import Page
 
 from tests.app import browser as b
+
+if TYPE_CHECKING:
+    from playwright.sync_api import Page
 
 
 @dataclass

@@ -16,15 +16,17 @@ import shutil
 import statistics
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pytest
 import yaml
-from playwright.sync_api import Page
 
 from tests.app import browser as b
 from tests.app.conftest import SCENES, WorkbenchFactory
+
+if TYPE_CHECKING:
+    from playwright.sync_api import Page
 
 REPO = Path(__file__).resolve().parents[2]
 FIGURE = REPO / "docs" / "figures" / "workbench.png"
