@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 import viser.transforms as vtf
@@ -223,63 +224,71 @@ class Panel:
 
 @dataclass(frozen=True)
 class Edges:
-    """A tree's edges drawn orthogonally (world frame, each an (N, 2, 3) segment array).
+    """A tree's edges drawn orthogonally, as world points (frame: the world, metres).
 
-    A parent connects to its children by a *stem* down from it to a *bar* just
-    above the children's row, the bar spanning them, and a short *drop* from
-    the bar to each child. Drops stay short however wide the tree grows, so a
-    node with thousands of failed children costs the renderer little ink.
+    Each parent has a *bar* just above its children's row, spanning them, and a
+    vertical *connector* from where it leaves its own parent's bar (its *top*)
+    down through it to its bar (its *foot*); a leaf's connector ends at the
+    leaf. One segment per node and one per parent, however wide the tree:
+    a software renderer pays per segment, so failed samples, which have no
+    children, can go without any (:meth:`connectors` of the nodes you pick).
 
     Attributes:
-        drops: one per non-root node, in node id order (drop ``i`` ends at node ``i + 1``).
-        links: the stems and bars, two per parent.
-        stem_tops, feet: per non-root node, its parent's position and the foot of
-            the parent's stem (for drawing one path, :meth:`path`).
+        tops: (N, 3) where each node's connector starts (the root: itself).
+        feet: (N, 3) the foot of each node's connector (a leaf: itself).
+        bars: (K, 2, 3) one horizontal segment per parent.
+        positions: (N, 3) the nodes.
     """
 
-    drops: np.ndarray
-    links: np.ndarray
-    stem_tops: np.ndarray
+    tops: np.ndarray
     feet: np.ndarray
+    bars: np.ndarray
+    positions: np.ndarray
 
     @staticmethod
     def of(layout: TreeLayout, parent: np.ndarray, panel: Panel, *, drop: float = 0.06) -> Edges:
-        """Edges for ``layout``; drops ``drop`` of the panel's height (at most half a level)."""
+        """Edges for ``layout``; bars ``drop`` of the panel's height above their children
+        (at most half a level)."""
         across, down = panel.plane(layout)
         n = len(parent)
+        pos = panel.world(across, down)
+        tops, feet = pos.copy(), pos.copy()
         if n < 2:
-            empty = np.zeros((0, 2, 3))
-            return Edges(empty, empty, np.zeros((0, 3)), np.zeros((0, 3)))
-        level = panel.height / max(layout.max_depth, 1)
-        d = min(drop * panel.height, 0.5 * level)
+            return Edges(tops, feet, np.zeros((0, 2, 3)), pos)
+        d = min(drop * panel.height, 0.5 * panel.height / max(layout.max_depth, 1))
         kids = np.arange(1, n)
-        bar = down[kids] - d
-        drops = np.stack([panel.world(across[kids], bar), panel.world(across[kids], down[kids])],
-                         axis=1)
         order = np.argsort(parent[kids], kind="stable")
         p_sorted = parent[kids][order]
         first = np.flatnonzero(np.r_[True, p_sorted[1:] != p_sorted[:-1]])
         parents = p_sorted[first]
+        bar_down = down[kids][order][first] - d  # children of one parent share a depth
         x_kids = across[kids][order]
         lo = np.minimum(np.minimum.reduceat(x_kids, first), across[parents])
         hi = np.maximum(np.maximum.reduceat(x_kids, first), across[parents])
-        y_bar = bar[order][first]
-        stems = np.stack([panel.world(across[parents], down[parents]),
-                          panel.world(across[parents], y_bar)], axis=1)
-        bars = np.stack([panel.world(lo, y_bar), panel.world(hi, y_bar)], axis=1)
-        stem_tops = panel.world(across[parent[kids]], down[parent[kids]])
-        feet = panel.world(across[parent[kids]], bar)
-        return Edges(drops, np.concatenate([stems, bars]), stem_tops, feet)
+        feet[parents] = panel.world(across[parents], bar_down)
+        bar_of = np.zeros(n)
+        bar_of[parents] = bar_down
+        tops[kids] = panel.world(across[kids], bar_of[parent[kids]])
+        bars = np.stack([panel.world(lo, bar_down), panel.world(hi, bar_down)], axis=1)
+        return Edges(tops, feet, bars, pos)
+
+    def connectors(self, ids: np.ndarray) -> np.ndarray:
+        """The vertical segments (M, 2, 3) of the nodes ``ids`` (the root's is its stem)."""
+        ids = np.asarray(ids, dtype=np.int64)
+        segs = np.stack([self.tops[ids], self.feet[ids]], axis=1)
+        keep = np.any(segs[:, 0] != segs[:, 1], axis=1)  # a childless root has none
+        return segs[keep]
 
     def path(self, ids: Sequence[int]) -> np.ndarray:
-        """Segments along the node path ``ids`` (root first): stem, bar piece, drop per edge."""
-        kids = np.asarray(ids, dtype=np.int64)[1:]
-        if len(kids) == 0:
+        """Segments along the node path ``ids`` (root first): per edge, the parent's
+        stem to its bar, the bar to the child's top, the child's drop."""
+        ids = np.asarray(ids, dtype=np.int64)
+        if len(ids) < 2:
             return np.zeros((0, 2, 3))
-        top, child = self.drops[kids - 1, 0], self.drops[kids - 1, 1]
-        segs = np.stack([np.stack([self.stem_tops[kids - 1], self.feet[kids - 1]], axis=1),
-                         np.stack([self.feet[kids - 1], top], axis=1),
-                         np.stack([top, child], axis=1)], axis=1)
+        par, kid = ids[:-1], ids[1:]
+        pts = [self.positions[par], self.feet[par], self.tops[kid], self.positions[kid]]
+        segs = np.stack([np.stack([a, b], axis=1) for a, b in pairwise(pts)],
+                        axis=1)
         return segs.reshape(-1, 2, 3)
 
 

@@ -6,9 +6,10 @@ or, with **Shading** on, one of :data:`SHADE_BINS` bins of the policy's μ or
 σ. Each layer is one point cloud of one colour, each edge status one line
 segments node of one colour, plus a thicker line for the solution path and a
 ring on the node inspected — about a dozen scene nodes whatever the tree's
-size. Edges are drawn orthogonally (:class:`app.tree_layout.Edges`: a stem
-and a bar per parent, a short drop per child), so a node with thousands of
-failed children costs the renderer little ink. A redraw sends only new point
+size. Edges are drawn orthogonally (:class:`app.tree_layout.Edges`: a bar
+per parent, one vertical connector per node), and failed samples lose their
+connectors beyond ``failed_edges`` of them: a software renderer (headless
+chromium) pays per segment. A redraw sends only new point
 arrays: layer colours never change, so the browser never rebuilds a material
 (viser's client makes a new one when a point cloud's colours change, which
 costs more than the points in a software renderer).
@@ -120,6 +121,10 @@ class TreeView:
     Keyword Args:
         edge_px: edge thickness in screen pixels.
         solution_px: thickness of the solution path's edges.
+        failed_edges: failed samples get a red connector while there are at most
+            this many; beyond, they are red points under their parent's bar
+            only (a software renderer pays for each segment about ten times
+            what it pays for a point).
     """
 
     def __init__(
@@ -129,11 +134,13 @@ class TreeView:
         root: str = "/tree",
         edge_px: float = 1.2,
         solution_px: float = 4.0,
+        failed_edges: int = 2000,
     ) -> None:
         self.server = server
         self.root = root
         self.edge_px = edge_px
         self.solution_px = solution_px
+        self.failed_edges = failed_edges
         self.panel = Panel.beside(np.array([-1.0, -1.0, 0.0]), np.array([1.0, 1.0, 1.0]))
         self._lock = threading.Lock()
         self._positions = np.zeros((0, 3))
@@ -187,15 +194,20 @@ class TreeView:
         pos = self.panel.positions(layout)
         layers = assign_layers(snap, solution, shade)
         size = float(np.clip(self.panel.width / max(layout.leaves, 1) * 0.6,
-                             0.004 * self.panel.width, 0.015 * self.panel.width))
+                             0.0008 * self.panel.width, 0.015 * self.panel.width))
         edges = Edges.of(layout, snap.parent, self.panel)
-        child_status = snap.status[1:]
+        ids = np.arange(len(snap))
+        failed = snap.status == FAILED
         with self.server.atomic():
-            self._lines("edges_links", edges.links, STATUS_COLORS[SUCCEEDED], self.edge_px)
-            for status, name in ((SUCCEEDED, "succeeded"), (FAILED, "failed"),
-                                 (PENDING, "pending")):
-                self._lines(f"edges_{name}", edges.drops[child_status == status],
-                            STATUS_COLORS[status], self.edge_px)
+            self._lines("edges_links", np.concatenate(
+                [edges.bars, edges.connectors(ids[snap.status == SUCCEEDED])]),
+                STATUS_COLORS[SUCCEEDED], self.edge_px)
+            self._lines("edges_pending", edges.connectors(ids[snap.status == PENDING]),
+                        STATUS_COLORS[PENDING], self.edge_px)
+            n_failed = int(failed.sum())
+            self._lines("edges_failed",
+                        edges.connectors(ids[failed]) if n_failed <= self.failed_edges
+                        else np.zeros((0, 2, 3)), STATUS_COLORS[FAILED], self.edge_px)
             self._lines("edges_solution", edges.path(solution), SOLUTION_COLOR,
                         self.solution_px)
             for layer, color in enumerate(LAYER_COLORS):
