@@ -40,7 +40,8 @@ WEIGHT_NAMES: dict[str, str] = {
     "probability": "probability",
     "times_selected": "times selected",
 }
-_MCTS_ORDER = ("alpha", "beta", "mu", "sigma", "score", "prior", "children")
+#: The columns of the candidates table for MCTS (the rest are in the node's statistics).
+_MCTS_COLUMNS = ("alpha", "beta", "mu", "sigma", "score")
 _STATUS_WORD = {
     EdgeStatus.SUCCEEDED: "succeeded",
     EdgeStatus.FAILED: "failed",
@@ -87,14 +88,11 @@ def state_markdown(state: State, *, objects: Collection[str] = ()) -> str:
 
 
 def stats_markdown(stats: Mapping[str, float]) -> str:
-    """The policy's statistics of a node as a one-row table ("none" when empty)."""
+    """The policy's statistics of a node as a two-column table ("no statistics" when empty)."""
     if not stats:
         return "no statistics"
-    keys = list(stats)
-    head = "| " + " | ".join(WEIGHT_NAMES.get(k, k) for k in keys) + " |"
-    sep = "|" + "---|" * len(keys)
-    row = "| " + " | ".join(fmt(float(stats[k])) for k in keys) + " |"
-    return "\n".join([head, sep, row])
+    rows = [f"| {WEIGHT_NAMES.get(k, k)} | {fmt(float(v))} |" for k, v in stats.items()]
+    return "\n".join(["| statistic | value |", "|---|---|", *rows])
 
 
 def node_markdown(
@@ -133,7 +131,7 @@ def node_markdown(
         f"| action path | {path} |",
         f"| created at iteration | {node.iteration} |",
         f"| edge outcome | {outcome} |",
-        f"| planning time | {node.planning_time_s * 1e3:.1f} ms |",
+        f"| planning time | {node.planning_time_s * 1e3:.3g} ms |",
         f"| children | {len(node.children)} |",
         f"| times selected | {node.times_selected} |",
         "",
@@ -152,8 +150,9 @@ def _columns(selection: Selection) -> list[str]:
     keys: list[str] = []
     for cand in selection.candidates:
         keys.extend(k for k in cand.weights if k not in keys)
-    ordered = [k for k in _MCTS_ORDER if k in keys]
-    return ordered + [k for k in keys if k not in ordered]
+    if all(k in keys for k in _MCTS_COLUMNS):
+        return list(_MCTS_COLUMNS)
+    return keys
 
 
 def selection_markdown(
@@ -163,8 +162,8 @@ def selection_markdown(
     if selection is None:
         return "No selection yet: press **Step** to see which nodes the policy weighed."
     cols = _columns(selection)
-    head = "| | node | " + " | ".join(WEIGHT_NAMES.get(k, k) for k in cols) + " |"
-    sep = "|---|---|" + "---|" * len(cols)
+    head = "| node | " + " | ".join(WEIGHT_NAMES.get(k, k) for k in cols) + " |"
+    sep = "|---|" + "---|" * len(cols)
     by_depth: dict[int, list] = {}
     for cand in selection.candidates:
         depth = tree[cand.node_id].depth if 0 <= cand.node_id < len(tree) else -1
@@ -176,11 +175,13 @@ def selection_markdown(
     for depth in sorted(by_depth):
         out += ["", f"**Level {depth}**", "", head, sep]
         for cand in by_depth[depth]:
-            mark = "▶" if cand.chosen else ""
-            node = f"**{cand.node_id}**" if cand.chosen else str(cand.node_id)
-            vals = " | ".join(fmt(float(cand.weights.get(k, float("nan")))) for k in cols)
-            out.append(f"| {mark} | {node} | {vals} |")
+            node = f"▶ **{cand.node_id}**" if cand.chosen else str(cand.node_id)
+            vals = " | ".join(fmt(float(cand.weights.get(k, float("nan"))), digits=3)
+                              for k in cols)
+            out.append(f"| {node} | {vals} |")
     if selection.rule == "bayes-ucb2":
-        out += ["", "Bayes-UCT2 score = μ + sqrt(2 ln t)·σ (eq. 5.2); the highest is chosen."]
+        out += ["", "Bayes-UCT2 score = μ + sqrt(2 ln t)·σ (eq. 5.2); the highest is chosen. "
+                "α, β: the node's Beta distribution (eq. 5.3); a node's prior μ and its "
+                "children are in its statistics (select it)."]
     return "\n".join(out)
 

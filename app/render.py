@@ -198,9 +198,9 @@ class RenderLoop:
         half_w, half_h = float(r.max() - r.min()) / 2, float(u.max() - u.min()) / 2
         mid = centre + right * float(r.max() + r.min()) / 2 + up * float(u.max() + u.min()) / 2
         tan = np.tan(np.radians(37.5))  # half of viser's default 75° vertical fov
-        aspect = 0.72 * 1.6  # a canvas about 1.6 wide, of which the panel hides a quarter
+        aspect = 0.72 * 1.4  # a canvas 1.3 to 1.6 wide, of which the panel hides a quarter
         dist = 1.25 * max(half_w / (tan * aspect), half_h / tan)
-        look_at = mid + right * (0.26 * dist * tan * 1.6)
+        look_at = mid + right * (0.26 * dist * tan * 1.4)
         position = look_at + dist * view / np.linalg.norm(view)
         cam = self.bench.server.initial_camera
         cam.look_at, cam.position = look_at, position

@@ -149,7 +149,7 @@ class Workbench:
             self.inspector = gui.add_markdown("No node selected.")
         with gui.add_folder("Last selection", expand_by_default=True):
             self.candidates = gui.add_markdown(selection_markdown(None, None, iteration=0))
-        with gui.add_folder("Charts", expand_by_default=False):
+        with gui.add_folder("Charts"):
             self.charts = Charts(gui)
         self.scrubber = Scrubber(gui, on_frame=self._on_scrub_frame)
         self.server.scene.on_click()(self._on_scene_click)

@@ -199,8 +199,8 @@ def test_inspector_markdown_shows_the_node_its_edge_state_and_statistics() -> No
     for expected in ("### Node 6", "| depth | 3 |", "| status | succeeded |",
                      "`root` › `pick` › `grasp`", "| created at iteration | 0 |",
                      "virtual step", "12.5 ms", "`glass`", "xyz (0.500, 0.250, 0.600) m",
-                     "`On(glass,table)`", "`glass` by `hand`", "| μ | σ | visits |",
-                     "| 0.25 | 0.125 | 3 |"):
+                     "`On(glass,table)`", "`glass` by `hand`", "| μ | 0.25 |",
+                     "| σ | 0.125 |", "| visits | 3 |"):
         assert expected in text, (expected, text)
     failed = node_markdown(tree, _StatsPolicy(), 4)
     assert "| status | failed |" in failed and "failed — blocked" in failed
@@ -224,8 +224,8 @@ def test_selection_markdown_groups_candidates_by_level_and_marks_the_chosen() ->
     assert "chose node **1**" in text
     assert text.index("**Level 0**") < text.index("**Level 1**") < text.index("**Level 2**")
     assert "| α | β | μ | σ | Bayes-UCT2 |" in text
-    assert "| ▶ | **1** | 1.5 | 2.5 | 0.375 | 0.2 | 0.9 |" in text
-    assert "|  | 0 | 1.5 |" in text
+    assert "| ▶ **1** | 1.5 | 2.5 | 0.375 | 0.2 | 0.9 |" in text
+    assert "| 0 | 1.5 | 2.5 |" in text
     other = selection_markdown(tree, Selection(0, "1/(1+selected)", (
         Candidate(0, {"probability": 0.5, "times_selected": 1.0}, chosen=True),)), iteration=2)
     assert "probability" in other and "times selected" in other

@@ -1,0 +1,35 @@
+"""The hcsp web workbench (viser): watch, step, inspect and scrub the planner in a browser.
+
+Public surface (imported lazily, so ``hcsp`` commands that never open the
+workbench do not pay for viser)::
+
+    from app import Workbench
+    with Workbench("scenes/gates_3.yaml", port=0) as bench:
+        print(bench.url)
+
+* :class:`Workbench` — the viser server, its GUI and render loop, on one
+  :class:`PlanningSession`; :func:`serve` is ``hcsp app``.
+* :class:`PlanningSession` — a scene's planner stepped on a worker thread.
+
+See ``app/README.md`` for the modules and the GUI's parts.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from app.session import PlanningSession
+    from app.workbench import Workbench, serve
+
+__all__ = ["PlanningSession", "Workbench", "serve"]
+
+_HOMES = {"PlanningSession": "app.session", "Workbench": "app.workbench", "serve": "app.workbench"}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _HOMES:
+        import importlib
+
+        return getattr(importlib.import_module(_HOMES[name]), name)
+    raise AttributeError(f"module 'app' has no attribute {name!r}")
