@@ -28,7 +28,7 @@ import viser
 
 from app.charts import Charts
 from app.controls import Controls, scene_choices
-from app.inspector import node_markdown, selection_markdown
+from app.inspector import selection_markdown
 from app.playback import Scrubber
 from app.render import RenderLoop
 from app.session import PlanningSession
@@ -276,12 +276,15 @@ class Workbench:
         width_px: float | None = None,
         height_px: float | None = None,
     ) -> tuple[float, float] | None:
-        """Where tree node ``node_id`` appears on a client's canvas, in CSS pixels.
+        """Where tree node ``node_id`` appears on a client's canvas, in pixels.
 
         Measured from the canvas's top-left corner (x right, y down), from the
-        client's current camera; ``width_px``/``height_px`` default to the
-        canvas size the client reports. None when the node is behind the
-        camera or off the canvas, or the client or node is unknown.
+        client's current camera, for a canvas of ``width_px`` x ``height_px``:
+        pass the canvas's CSS size (e.g. playwright's viewport) to get CSS
+        pixels to click at. They default to the size the client reports, its
+        drawing buffer (device pixels: CSS pixels times ``devicePixelRatio``).
+        None when the node is behind the camera or off the canvas, or the
+        client or node is unknown.
         """
         client = self.server.get_clients().get(client_id)
         if client is None:
@@ -300,14 +303,6 @@ class Workbench:
     def inspector_text(self) -> str:
         """The inspector's markdown for the node shown (for tests)."""
         return self.inspector.content
-
-    def markdown_for(self, node_id: int) -> str:
-        """The inspector's markdown for ``node_id``, built now (under the session lock)."""
-        s = self.session
-        with s.lock:
-            return node_markdown(s.planner.tree, s.planner.policy, node_id,
-                                 solution=s.planner.tree.solution(),
-                                 objects=getattr(s.scene.world, "movable", ()))
 
     # -- lifecycle ------------------------------------------------------------------------
 
