@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import errno
 import io
 import logging
 import socket
@@ -57,7 +58,10 @@ def _check_listen(host: str, port: int) -> None:
         with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET) as sock:
             sock.bind((host, port))
     except OSError as exc:
-        why = "is in use" if exc.errno == 98 else f"cannot be used ({exc.strerror or exc})"
+        if exc.errno == errno.EADDRINUSE:
+            why = "is in use"
+        else:
+            why = f"cannot be used ({exc.strerror or exc})"
         raise OSError(f"cannot serve on {host}:{port}: the address {why}") from None
 
 
