@@ -37,6 +37,7 @@ class Scrubber:
         self.fps = fps
         self.frames: Sequence[Any] = ()
         self.path: tuple[int, ...] = ()
+        self.owner: object = None
         self._lock = threading.Lock()
         self._player: threading.Thread | None = None
         self._stop = threading.Event()
@@ -54,11 +55,18 @@ class Scrubber:
 
     # -- content ------------------------------------------------------------------
 
-    def set_frames(self, path: Sequence[int], frames: Sequence[Any], *, what: str) -> None:
-        """Scrub ``frames`` (of the node path ``path``); the slider goes back to 0."""
+    def set_frames(
+        self, path: Sequence[int], frames: Sequence[Any], *, what: str, owner: object = None
+    ) -> None:
+        """Scrub ``frames`` (of the node path ``path``); the slider goes back to 0.
+
+        ``owner`` (e.g. the scene the frames belong to) is kept as :attr:`owner`
+        so a caller can tell stale frames from current ones.
+        """
         self.stop()
         with self._lock:
             self.frames, self.path = tuple(frames), tuple(int(i) for i in path)
+            self.owner = owner
         self.slider.value = 0
         self.slider.max = max(len(self.frames) - 1, 1)
         self.slider.disabled = len(self.frames) < 2

@@ -63,7 +63,7 @@ class _Snapshot:
     history: Any
     history_len: int
     strategy: str
-    scrub: tuple[tuple[int, ...], list, str] | None
+    scrub: tuple[tuple[int, ...], list, str, object] | None
 
 
 class RenderLoop:
@@ -260,26 +260,26 @@ class RenderLoop:
         mode = str(b.shading.value)
         status = StatusLine(s.running, planner.iteration, n, tree.failed_count, s.solved,
                             s.done, self.updates + 1, s.settings.budget)
-        tree_key = (id(tree), version, shown, mode, id(b.tree_view.panel))
+        tree_key = (tree, version, shown, mode, id(b.tree_view.panel))
         tree_snap = None
         if self._changed("tree", tree_key, every=every_3d):
             tree_snap = self._arrays.snapshot()
         shade = policy_shading(planner.policy, n, mode) if tree_snap is not None else None
         objects = getattr(s.scene.world, "movable", ())
         inspector = candidates = None
-        if self._changed("inspector", (id(tree), version, shown), every=every_text):
+        if self._changed("inspector", (tree, version, shown), every=every_text):
             inspector = node_markdown(tree, planner.policy, shown, solution=solution,
                                       objects=objects)
-        if self._changed("candidates", (id(tree), version), every=every_text):
+        if self._changed("candidates", (tree, version), every=every_text):
             candidates = selection_markdown(tree, s.last_selection, iteration=planner.iteration,
                                             policy_name=planner.policy.name)
         view = self.scene_view
         if (view is not None and view.scene is s.scene
-                and self._changed("samples", (id(tree), version), every=every_3d)):
+                and self._changed("samples", (tree, version), every=every_3d)):
             view.set_samples(tree)  # reads the tree: under the lock (it sends little)
         view_node = n - 1 if s.running else shown
         view_state = None
-        if not self.scrubbing and self._changed("view", (id(tree), view_node), every=every_3d):
+        if not self.scrubbing and self._changed("view", (tree, view_node), every=every_3d):
             view_state = tree[view_node].state
         return _Snapshot(status, tree_snap, solution, shown, shade, version, inspector,
                          candidates, view_state, s.history, len(s.history), s.settings.strategy,
@@ -288,8 +288,8 @@ class RenderLoop:
     def _scrub_target(
         self, tree: Any, selected: int | None, solution: tuple[int, ...], shown: int,
         running: bool,
-    ) -> tuple[tuple[int, ...], list, str] | None:
-        """The path to scrub and its frames, when it changed (under the lock)."""
+    ) -> tuple[tuple[int, ...], list, str, object] | None:
+        """The path to scrub, its frames and their scene, when it changed (under the lock)."""
         if path_frames is None or self.scrubbing:
             return None
         if selected is not None:
@@ -300,9 +300,10 @@ class RenderLoop:
             path, what = tuple(tree.path_to(shown)), f"Root → node {shown}"
         # following the newest node, the path changes every frame: re-cut it once a second
         every = 1.0 if running and not solution else 0.0
-        if not self._changed("scrub", (id(tree), path), every=every):
+        if not self._changed("scrub", (tree, path), every=every):
             return None
-        return path, path_frames(self.bench.session.scene, tree, list(path)), what
+        scene = self.bench.session.scene
+        return path, path_frames(scene, tree, list(path)), what, scene
 
     def _draw(self, snap: _Snapshot) -> None:
         b = self.bench
@@ -318,6 +319,6 @@ class RenderLoop:
         if snap.view_state is not None and self.scene_view is not None:
             self.scene_view.show_state(snap.view_state)
         if snap.scrub is not None:
-            path, frames, what = snap.scrub
-            b.scrubber.set_frames(path, frames, what=what)
+            path, frames, what, scene = snap.scrub
+            b.scrubber.set_frames(path, frames, what=what, owner=scene)
         b.charts.update(snap.history, length=snap.history_len, strategy=snap.strategy)

@@ -192,9 +192,9 @@ class Workbench:
             self.select_node(node)
 
     def _on_scrub_frame(self, frame: Any) -> None:
-        self.render.scrubbing = True
         view = self.render.scene_view
-        if view is not None:
+        if view is not None and view.scene is self.scrubber.owner:  # not a reset scene's
+            self.render.scrubbing = True
             view.show_frame(frame)
 
     # -- commands ------------------------------------------------------------------------
@@ -229,6 +229,7 @@ class Workbench:
             if error is None:
                 self._selected = None
                 self.render.scrubbing = False
+                self.scrubber.set_frames((), (), what="")  # stops playback of the old tree
         if error is not None:
             self.notify(error)
         self.render.wake()
