@@ -260,7 +260,7 @@ class RenderLoop:
         mode = str(b.shading.value)
         status = StatusLine(s.running, planner.iteration, n, tree.failed_count, s.solved,
                             s.done, self.updates + 1, s.settings.budget)
-        tree_key = (tree, version, shown, mode, id(b.tree_view.panel))
+        tree_key = (tree, version, shown, mode, b.tree_view.panel)
         tree_snap = None
         if self._changed("tree", tree_key, every=every_3d):
             tree_snap = self._arrays.snapshot()

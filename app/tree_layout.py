@@ -155,7 +155,7 @@ def tidy_layout(parent: np.ndarray, depth: np.ndarray) -> TreeLayout:
     return TreeLayout(start + leaves / 2.0, depth, int(leaves[0]), int(depth.max()))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Panel:
     """The plane the tree is drawn on, facing the camera (world frame, metres).
 

@@ -187,7 +187,7 @@ class TreeView:
         so equal keys skip the redraw.
         """
         key = (len(snap), tuple(solution), selected,
-               shade_key if shade is not None else None, id(self.panel))
+               shade_key if shade is not None else None, self.panel)
         if key == self._key:
             return False
         layout = tidy_layout(snap.parent, snap.depth)
