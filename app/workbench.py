@@ -68,6 +68,13 @@ def _check_listen(host: str, port: int) -> None:
 class Workbench:
     """The web workbench for one scene.
 
+    The GUI's labels (browser tests use them): buttons **Run**, **Pause**,
+    **Step**, **Reset**, **Play**, **Pause playback**; number inputs **Step
+    iterations**, **Seed**, **Budget**, **Select node**, **Speed**; dropdowns
+    **Scene**, **Strategy**, **Shading**; slider **Scrub**; the status text
+    (``State:``, ``Iteration:``, ``Nodes:``, ``Failed:``, ``Solved:``,
+    ``Updates:``) and the inspector's ``### Node <id>``.
+
     Args:
         scene_path: the scene file to open.
 
@@ -143,7 +150,11 @@ class Workbench:
                             (c.budget, "budget")):
             handle.on_update(self._setting_changed(key))
         with gui.add_folder("Tree"):
-            self.shading = gui.add_dropdown("Shading", SHADINGS, initial_value="none")
+            self.shading = gui.add_dropdown(
+                "Shading", SHADINGS, initial_value="none",
+                hint="Colour nodes by the MCTS posterior mean μ or its uncertainty σ "
+                "(dark purple low, yellow high; MCTS only)",
+            )
             self.select_input = gui.add_number("Select node", 0, step=1,
                                                hint="Type a node id to inspect it")
             gui.add_markdown(LEGEND)
