@@ -332,3 +332,28 @@ def test_serve_turns_a_bad_scene_or_a_busy_port_into_one_line_errors(
         serve(_args(scene=missing))
     with pytest.raises(UserError, match=f"{bench.port}.*in use"):
         serve(_args(port=bench.port))
+
+
+def test_the_session_tells_its_listener_of_every_change() -> None:
+    from app.session import PlanningSession
+
+    calls: list[int] = []
+    session = PlanningSession(GATES, seed=7, budget=5)
+    session.on_change = lambda: calls.append(session.version)
+    try:
+        v = session.version
+        session.run()
+        _wait(lambda: not session.running)  # the budget of 5 is spent
+        assert session.iteration == 5 and session.done
+        assert session.version > v + 5  # run, five steps, and the stop
+        assert calls == sorted(calls) and calls[-1] == session.version
+        n = len(calls)
+        session.pause()  # already paused: no change
+        assert len(calls) == n
+        session.reset(budget=10)
+        assert len(calls) == n + 1 and session.iteration == 0
+        session.step(2)
+        _wait(lambda: session.iteration == 2 and not session.running)
+        assert len(calls) >= n + 3
+    finally:
+        session.close()
