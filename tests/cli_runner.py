@@ -20,3 +20,14 @@ def run_hcsp(
         cwd=cwd,
         timeout=timeout,
     )
+
+
+def edited_scene(source: Path, tmp_path: Path, edit) -> Path:
+    """A copy of the scene file ``source`` in ``tmp_path`` after ``edit(data)`` changed it."""
+    import yaml
+
+    data = yaml.safe_load(Path(source).read_text())
+    edit(data)
+    path = tmp_path / "scene.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path

@@ -6,8 +6,8 @@ import subprocess
 from pathlib import Path
 
 import pytest
-import yaml
 
+from tests.cli_runner import edited_scene
 from tests.cli_runner import run_hcsp as hcsp
 
 REPO = Path(__file__).resolve().parents[2]
@@ -17,11 +17,7 @@ GATES_3 = REPO / "scenes" / "gates_3.yaml"
 
 
 def edited(tmp_path: Path, edit) -> Path:
-    data = yaml.safe_load(GATES_3.read_text())
-    edit(data)
-    path = tmp_path / "scene.yaml"
-    path.write_text(yaml.safe_dump(data, sort_keys=False))
-    return path
+    return edited_scene(GATES_3, tmp_path, edit)
 
 
 def assert_one_line_error(proc: subprocess.CompletedProcess[str], where: str) -> str:

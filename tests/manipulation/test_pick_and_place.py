@@ -10,10 +10,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
 from hcsp.scene import load_scene
-from tests.cli_runner import run_hcsp
+from tests.cli_runner import edited_scene, run_hcsp
 
 REPO = Path(__file__).resolve().parents[2]
 SCENE = REPO / "scenes" / "pick_and_place.yaml"
@@ -96,11 +95,7 @@ def test_same_seed_same_tree_different_seed_different_tree() -> None:
 
 
 def _edited(tmp_path: Path, edit) -> Path:
-    data = yaml.safe_load(SCENE.read_text())
-    edit(data)
-    path = tmp_path / "scene.yaml"
-    path.write_text(yaml.safe_dump(data, sort_keys=False))
-    return path
+    return edited_scene(SCENE, tmp_path, edit)
 
 
 def _children(d):
