@@ -36,6 +36,7 @@ from app.tree_layout import (
     pick_nearest,
     tidy_layout,
 )
+from hcsp.core.policy import Policy
 
 SHADINGS: tuple[str, ...] = ("none", "MCTS mean", "MCTS uncertainty")
 #: How many colours shading uses (each is one point cloud).
@@ -62,7 +63,7 @@ LAYER_COLORS = np.vstack(
 )
 
 
-def policy_shading(policy: object, n: int, mode: str) -> np.ndarray | None:
+def policy_shading(policy: Policy, n: int, mode: str) -> np.ndarray | None:
     """Per-node values in [0, 1] to shade by (call under the session lock).
 
     ``"MCTS mean"`` is the posterior mean μ, ``"MCTS uncertainty"`` the
@@ -71,17 +72,18 @@ def policy_shading(policy: object, n: int, mode: str) -> np.ndarray | None:
     """
     if mode not in SHADINGS:
         raise ValueError(f"unknown shading {mode!r} (known: {', '.join(SHADINGS)})")
-    index = getattr(policy, "index", None)  # MCTS keeps μ, σ per node in its score index
-    if mode == "none" or index is None or not hasattr(index, "mu"):
+    arrays = policy.value_arrays() if mode != "none" else None
+    if arrays is None:
         return None
-    size = min(int(index.size), n)
+    mu, sigma = arrays
+    size = min(len(mu), n)
     values = np.full(n, np.nan)
     if mode == SHADINGS[1]:
-        values[:size] = index.mu[:size]
+        values[:size] = mu[:size]
     else:
-        sigma = np.asarray(index.sigma[:size], dtype=float)
-        top = float(sigma.max()) if size else 0.0
-        values[:size] = sigma / top if top > 0 else sigma
+        sig = np.asarray(sigma[:size], dtype=float)
+        top = float(sig.max()) if size else 0.0
+        values[:size] = sig / top if top > 0 else sig
     return values
 
 

@@ -64,3 +64,8 @@ class Policy(ABC):
     def node_stats(self, node_id: int) -> dict[str, float]:
         """The policy's statistics for one node (for inspectors and recorders)."""
         return {}
+
+    def value_arrays(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Every node's estimated success probability μ and its standard deviation σ,
+        as two arrays indexed by node id (copies); None for policies without them."""
+        return None

@@ -264,6 +264,11 @@ class MCTSPolicy(Policy):
             "children": float(n),
         }
 
+    def value_arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """μ (posterior mean) and σ of every node, by node id (the score index's copies)."""
+        n = self.index.size
+        return self.index.mu[:n].copy(), self.index.sigma[:n].copy()
+
     def node_stats(self, node_id: int) -> dict[str, float]:
         if node_id >= len(self.value):
             return {}

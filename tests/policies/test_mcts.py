@@ -11,6 +11,7 @@ same calls its per-iteration sweep makes).
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -376,3 +377,18 @@ def test_the_chosen_node_never_rests_on_a_stale_prior():
         policy.select = checked_select
         planner.run(budget=150, until_solved=False)
     assert checked > 100
+
+
+def test_value_arrays_match_node_stats() -> None:
+    from hcsp.scene import load_scene
+
+    scene = load_scene(Path(__file__).resolve().parents[2] / "scenes" / "gates_3.yaml")
+    planner = scene.planner(strategy="mcts", seed=2)
+    planner.run(budget=40, until_solved=False)
+    mu, sigma = planner.policy.value_arrays()
+    assert len(mu) == len(sigma) == len(planner.tree)
+    for i in range(len(planner.tree)):
+        stats = planner.policy.node_stats(i)
+        assert mu[i] == stats["mu"] and sigma[i] == pytest.approx(stats["sigma"], abs=1e-12)
+    normalized = scene.planner(strategy="normalized", seed=2)
+    assert normalized.policy.value_arrays() is None
