@@ -101,9 +101,14 @@ class _Samples:
     """Per-node drawing data of a tree, grown incrementally (tree nodes are append-only).
 
     Attributes:
-        points: (N, 3) world points of the samples (m); colors: (N, 3) uint8.
+        points: (N, 3) world points of the reached samples (m).
+        failed: (K, 3) world points of the failed samples (m).
         edges: (M, 2, 3) world segments of the reached edges (gates only).
         seen: how many tree nodes have been gathered.
+
+    Reached and failed samples are separate uniform-colour layers: a browser
+    rebuilds a point cloud's material whenever its per-point colours change,
+    which made every update of a mixed-colour layer expensive.
     """
 
     def __init__(self) -> None:
@@ -115,13 +120,13 @@ class _Samples:
         if tree is None or tree is not self.tree or len(tree) < self.seen:
             self.tree = tree
             self.points = np.zeros((0, 3), dtype=np.float32)
-            self.colors = np.zeros((0, 3), dtype=np.uint8)
+            self.failed = np.zeros((0, 3), dtype=np.float32)
             self.edges = np.zeros((0, 2, 3), dtype=np.float32)
             self.seen = 0
 
-    def extend(self, points: np.ndarray, colors: np.ndarray, edges: np.ndarray) -> None:
+    def extend(self, points: np.ndarray, failed: np.ndarray, edges: np.ndarray) -> None:
         self.points = np.concatenate([self.points, points.astype(np.float32)])
-        self.colors = np.concatenate([self.colors, colors.astype(np.uint8)])
+        self.failed = np.concatenate([self.failed, failed.astype(np.float32)])
         self.edges = np.concatenate([self.edges, edges.astype(np.float32)])
 
 
@@ -147,6 +152,8 @@ class SceneView:
         self._root_frame = server.scene.add_frame(self.root, show_axes=False)
         self._point_layer = _Layer(server, f"{self.root}/samples/points", "points",
                                    point_size=0.035, point_shape="circle", precision="float32")
+        self._failed_layer = _Layer(server, f"{self.root}/samples/failed", "points",
+                                    point_size=0.035, point_shape="circle", precision="float32")
         self._edge_layer = _Layer(server, f"{self.root}/samples/edges", "lines", thickness=0.004)
         self._path_layer = _Layer(server, f"{self.root}/samples/solution", "lines",
                                   thickness=0.015)
@@ -271,13 +278,15 @@ class SceneView:
             s = self._samples
             s.reset_for(tree)
             if len(tree) > s.seen:
-                xy, colors, edges = [], [], []
+                xy, failed, edges = [], [], []
                 for node in tree.nodes[s.seen:]:
-                    self._gather(node, xy, colors, edges)
+                    self._gather(node, xy, failed, edges)
                 s.seen = len(tree)
-                s.extend(self._floor_xyz(np.reshape(xy, (-1, 2))), np.reshape(colors, (-1, 3)),
+                s.extend(self._floor_xyz(np.reshape(xy, (-1, 2))),
+                         self._floor_xyz(np.reshape(failed, (-1, 2))),
                          self._floor_xyz(np.reshape(edges, (-1, 2))).reshape(-1, 2, 3))
-                self._point_layer.set(s.points, s.colors)
+                self._point_layer.set(s.points, np.array(SUCCEEDED_RGB, dtype=np.uint8))
+                self._failed_layer.set(s.failed, np.array(FAILED_RGB, dtype=np.uint8))
                 self._edge_layer.set(s.edges, np.array(EDGE_RGB, dtype=np.uint8))
             path = self._solution_segments(tree)
             self._path_layer.set(path, np.array(SOLUTION_RGB, dtype=np.uint8))
@@ -297,13 +306,12 @@ class SceneView:
             return np.column_stack([xy, np.full(len(xy), 0.012)])
         return np.column_stack([xy[:, 0], xy[:, 1] * WALL_LENGTH, np.full(len(xy), POINT_Z)])
 
-    def _gather(self, node: Node, xy: list, colors: list, edges: list) -> None:
-        """Append a node's domain point, colour and (gates) edge to the lists."""
+    def _gather(self, node: Node, xy: list, failed: list, edges: list) -> None:
+        """Append a node's domain point (to ``failed`` for a failed edge) and (gates) edge."""
         point = self._sample_xy(node.state) if node.parent is not None else None
         if point is None:
             return
-        xy.append(point)
-        colors.append(FAILED_RGB if node.status is EdgeStatus.FAILED else SUCCEEDED_RGB)
+        (failed if node.status is EdgeStatus.FAILED else xy).append(point)
         traj = node.trajectory
         if self.scene.domain == "gates" and traj is not None and len(traj.waypoints) >= 2:
             edges.append(traj.waypoints[[0, -1], :2])

@@ -155,7 +155,10 @@ def test_manipulation_view_shows_states(server, pick, pick_frames) -> None:
         assert (time.perf_counter() - t0) / 100 < 0.02  # 20+ per second with room to spare
         view.set_samples(planner.tree)
         points = server.scene.get_handle_by_name("/pick/samples/points")
-        assert points is not None and len(points.points) == len(planner.tree) - 1
+        failed = server.scene.get_handle_by_name("/pick/samples/failed")
+        n_failed = planner.tree.failed_count
+        assert points is not None and len(points.points) == len(planner.tree) - 1 - n_failed
+        assert n_failed == 0 or len(failed.points) == n_failed
         assert server.scene.get_handle_by_name("/pick/samples/solution") is not None
         position, look_at = view.default_camera()
         assert position[2] > look_at[2] and np.all(lo <= look_at) and np.all(look_at <= hi)
@@ -188,19 +191,21 @@ def test_gate_view_draws_walls_points_and_samples(server, gates) -> None:
                                                         s.scalar("p") * WALL_LENGTH], atol=1e-6)
         view.set_samples(tree)
         cloud = server.scene.get_handle_by_name("/gates/samples/points")
-        assert cloud is not None and len(cloud.points) == len(tree) - 1
-        red = np.all(cloud.colors == [214, 39, 40], axis=1).sum()
-        assert red == tree.failed_count
+        red = server.scene.get_handle_by_name("/gates/samples/failed")
+        assert tree.failed_count > 0
+        assert cloud is not None and len(cloud.points) == len(tree) - 1 - tree.failed_count
+        assert len(red.points) == tree.failed_count
+        assert np.all(red.colors == [214, 39, 40]) and np.all(cloud.colors != [214, 39, 40])
         solution = server.scene.get_handle_by_name("/gates/samples/solution")
         assert solution is not None and len(solution.points) == len(tree.solution()) - 1
         # the tree grows: only the new nodes are added; another tree starts over
         planner.run(budget=20, until_solved=False)
         view.set_samples(tree)
-        assert len(cloud.points) == len(tree) - 1
+        assert len(cloud.points) + len(red.points) == len(tree) - 1
         fresh = scene.planner(seed=1)
         fresh.run(budget=5, until_solved=False)
         view.set_samples(fresh.tree)
-        assert len(cloud.points) == len(fresh.tree) - 1
+        assert len(cloud.points) == len(fresh.tree) - 1 - fresh.tree.failed_count
     finally:
         view.remove()
     assert server.scene.get_handle_by_name("/gates") is None
