@@ -35,6 +35,7 @@ from app.urdf_models import load_urdf
 from hcsp.core.state import State
 from hcsp.core.tree import EdgeStatus, Node, TrajectoryTree
 from hcsp.manipulation.solution import joint_values
+from hcsp.manipulation.transforms import pose_to_matrix
 from hcsp.scene import Scene
 
 #: colours (RGB 0..255) of reached samples, failed samples and the solution path.
@@ -188,7 +189,7 @@ class SceneView:
             )
             ViserUrdf(self.server, body, root_node_name=name)
             if body.scene is not None and len(body.scene.geometry):
-                boxes.append(_transformed_bounds(body.scene.bounds, world.world_pose_of(spec.name)))
+                boxes.append(_transformed_bounds(body.scene.bounds, pose_to_matrix(spec.pose)))
         self._show_robot(self.scene.start_state)
         if urdf.scene is not None:
             boxes.append(tuple(np.asarray(b) for b in urdf.scene.bounds))  # type: ignore[arg-type]

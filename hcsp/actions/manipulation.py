@@ -169,10 +169,10 @@ class ConfigurationPlanningAction(_PlannedAction):
     def sample(self, source: State, rng: np.random.Generator, ctx: ExpansionContext) -> Sample:
         q = self.goals[int(rng.integers(len(self.goals)))].copy()
         if self.jitter > 0:
-            space = self.world.space(self.group)
-            q = np.clip(q + rng.uniform(-self.jitter, self.jitter, q.shape), space.lower,
-                        space.upper) if self.group != "base" else q + rng.uniform(
-                -self.jitter, self.jitter, q.shape)
+            q = q + rng.uniform(-self.jitter, self.jitter, q.shape)
+            if self.group != "base":  # the base's theta is unbounded
+                space = self.world.space(self.group)
+                q = np.clip(q, space.lower, space.upper)
         return self._target(source, q)
 
 
@@ -192,15 +192,9 @@ class PoseAction(_PlannedAction):
         self.T_frame_tool = np.asarray(T_frame_tool, dtype=float)
         self.frame = frame
 
-    def _frame(self, state: State) -> np.ndarray:
-        if self.frame == "world":
-            return np.eye(4)
-        if self.frame in self.world.movable:
-            return pose_to_matrix(self.world.object_pose(state, self.frame))
-        return self.world.world_pose_of(self.frame)
-
     def sample(self, source: State, rng: np.random.Generator, ctx: ExpansionContext) -> Sample:
-        return self._arm_target(source, self._frame(source) @ self.T_frame_tool, rng)
+        T_world_frame = self.world.frame_pose(source, self.frame)
+        return self._arm_target(source, T_world_frame @ self.T_frame_tool, rng)
 
 
 class SampledPoseSetAction(_PlannedAction):
@@ -247,10 +241,7 @@ class TSRAction(_PlannedAction):
     def _goal(self, state: State) -> TSR:
         if self.frame == "world":
             return self.goal_tsr
-        if self.frame in self.world.movable:
-            T = pose_to_matrix(self.world.object_pose(state, self.frame))
-        else:
-            T = self.world.world_pose_of(self.frame)
+        T = self.world.frame_pose(state, self.frame)
         return replace(self.goal_tsr, T0_w=T @ self.goal_tsr.T0_w)
 
     def sample(self, source: State, rng: np.random.Generator, ctx: ExpansionContext) -> Sample:

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from hcsp.manipulation.domain import ManipulationWorld, MotionSettings, repo_root, start_state
-from hcsp.manipulation.transforms import pose_to_matrix, xyzrpy_to_matrix
+from hcsp.manipulation.transforms import matrix_to_pose, pose_to_matrix, xyzrpy_to_matrix
 from hcsp.manipulation.tsr import TSR
 from hcsp.scene.errors import ParamError
 from hcsp.scene.registry import BuiltDomain
@@ -134,8 +134,6 @@ def build_world(params: Mapping[str, Any]) -> BuiltDomain:
         if name in ("base", "arm", "gripper", "world"):
             raise ParamError(f"bodies[{i}].name", f"{name!r} is reserved")
         urdf = _resolve(entry["urdf"], f"bodies[{i}].urdf")
-        from hcsp.manipulation.transforms import matrix_to_pose
-
         pose = matrix_to_pose(pose_matrix(entry["pose"], f"bodies[{i}].pose"))
         bodies[name] = BodySpec(name, urdf, tuple(float(v) for v in pose), entry["scale"],
                                 entry["movable"])

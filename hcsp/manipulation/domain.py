@@ -20,7 +20,7 @@ State layout (the parts of a :class:`~hcsp.core.state.State`):
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -29,13 +29,12 @@ import numpy as np
 
 from hcsp.core.state import State
 from hcsp.core.tree import TrajectoryTree
+from hcsp.manipulation.assets import REPO_ROOT
 from hcsp.manipulation.kinematics import ArmIK
 from hcsp.manipulation.motion import JointSpace
 from hcsp.manipulation.robot import RobotModel
 from hcsp.manipulation.transforms import invert, matrix_to_pose, pose_to_matrix, se2_to_matrix
-from hcsp.manipulation.world import BodySpec, PybulletWorld
-
-GROUPS: tuple[str, ...] = ("base", "arm", "gripper")
+from hcsp.manipulation.world import GROUPS, BodySpec, PybulletWorld
 
 
 @dataclass(frozen=True)
@@ -224,9 +223,15 @@ class ManipulationWorld:
         """``state`` with ``group`` at ``q`` and held objects following the hand."""
         return self.refresh_attached(state.with_parts(**{group: np.asarray(q, dtype=float)}))
 
-    def world_pose_of(self, name: str) -> np.ndarray:
-        """The 4x4 start pose of a body as the scene declares it."""
-        return pose_to_matrix(self.bodies[name].pose)
+    def frame_pose(self, state: State, frame: str) -> np.ndarray:
+        """4x4 world pose of a named frame in ``state``: ``"world"`` (identity), a
+        movable object (where it is, carried or not) or a static body (where the
+        scene puts it)."""
+        if frame == "world":
+            return np.eye(4)
+        if frame in self.movable:
+            return pose_to_matrix(self.object_pose(state, frame))
+        return pose_to_matrix(self.bodies[frame].pose)
 
     # -- collision ----------------------------------------------------------------
 
@@ -299,23 +304,6 @@ def start_state(
     return State(parts)
 
 
-def body_specs(
-    entries: Sequence[Mapping], resolve: Callable[[str], str]
-) -> dict[str, BodySpec]:
-    """BodySpecs from validated scene entries (``name, urdf, pose, scale, movable``)."""
-    out: dict[str, BodySpec] = {}
-    for e in entries:
-        pose = list(e["pose"])
-        if len(pose) == 6:
-            from hcsp.manipulation.transforms import xyzrpy_to_matrix
-
-            pose = matrix_to_pose(xyzrpy_to_matrix(pose)).tolist()
-        out[e["name"]] = BodySpec(
-            e["name"], resolve(e["urdf"]), tuple(float(v) for v in pose), float(e["scale"]),
-            bool(e["movable"]),
-        )
-    return out
-
-
 def repo_root() -> Path:
-    return Path(__file__).resolve().parents[2]
+    """The repository root (where ``assets/`` and ``scenes/`` live)."""
+    return REPO_ROOT
