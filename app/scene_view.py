@@ -30,6 +30,7 @@ import trimesh
 import viser
 from viser.extras import ViserUrdf
 
+from app.layers import Layer
 from app.scrub import Frame
 from app.urdf_models import load_urdf
 from hcsp.core.state import State
@@ -70,32 +71,6 @@ def _transformed_bounds(bounds: np.ndarray, T: np.ndarray) -> _Bounds:
 
 def _union(boxes: list[_Bounds]) -> _Bounds:
     return (np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0))
-
-
-class _Layer:
-    """One point-cloud or line-segments node, created on first data and updated in place."""
-
-    def __init__(self, server: viser.ViserServer, name: str, kind: str, **style: object) -> None:
-        self._server, self._name, self._kind, self._style = server, name, kind, style
-        self._handle: viser.PointCloudHandle | viser.LineSegmentsHandle | None = None
-
-    def set(self, points: np.ndarray, colors: np.ndarray) -> None:
-        """``points`` (N, 3) or (N, 2, 3) in the root frame (m); colours uint8 alike or (3,)."""
-        h = self._handle
-        if len(points) == 0:
-            if h is not None:
-                h.visible = False
-            return
-        points = np.asarray(points, dtype=np.float32)
-        colors = np.asarray(colors, dtype=np.uint8)
-        if h is None:
-            add = (self._server.scene.add_point_cloud if self._kind == "points"
-                   else self._server.scene.add_line_segments)
-            self._handle = add(self._name, points, colors, **self._style)  # type: ignore[arg-type]
-            return
-        h.points = points
-        h.colors = colors
-        h.visible = True
 
 
 class _Samples:
@@ -151,12 +126,12 @@ class SceneView:
         self._removed = False
         self._samples = _Samples()
         self._root_frame = server.scene.add_frame(self.root, show_axes=False)
-        self._point_layer = _Layer(server, f"{self.root}/samples/points", "points",
+        self._point_layer = Layer(server, f"{self.root}/samples/points", "points",
                                    point_size=0.035, point_shape="circle", precision="float32")
-        self._failed_layer = _Layer(server, f"{self.root}/samples/failed", "points",
+        self._failed_layer = Layer(server, f"{self.root}/samples/failed", "points",
                                     point_size=0.035, point_shape="circle", precision="float32")
-        self._edge_layer = _Layer(server, f"{self.root}/samples/edges", "lines", thickness=0.004)
-        self._path_layer = _Layer(server, f"{self.root}/samples/solution", "lines",
+        self._edge_layer = Layer(server, f"{self.root}/samples/edges", "lines", thickness=0.004)
+        self._path_layer = Layer(server, f"{self.root}/samples/solution", "lines",
                                   thickness=0.015)
         self._robot: ViserUrdf | None = None
         self._bodies: dict[str, viser.FrameHandle] = {}

@@ -21,10 +21,12 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Sequence
+from typing import Literal
 
 import numpy as np
 import viser
 
+from app.layers import Layer
 from app.tree_layout import (
     FAILED,
     PENDING,
@@ -147,7 +149,7 @@ class TreeView:
         self._lock = threading.Lock()
         self._positions = np.zeros((0, 3))
         self._point_size = 0.02
-        self._handles: dict[str, viser.SceneNodeHandle] = {}
+        self._handles: dict[str, Layer] = {}
         self._key: tuple | None = None
 
     def place(self, lo: np.ndarray, hi: np.ndarray, *, view: np.ndarray = VIEW_DIRECTION) -> None:
@@ -230,38 +232,18 @@ class TreeView:
 
     # -- one layer each -------------------------------------------------------------------
 
+    def _layer(self, name: str, kind: Literal["points", "lines"], **style: object) -> Layer:
+        layer = self._handles.get(name)
+        if layer is None:
+            layer = self._handles[name] = Layer(self.server, f"{self.root}/{name}", kind, **style)
+        return layer
+
     def _points(self, name: str, points: np.ndarray | None, color: np.ndarray,
                 size: float) -> None:
-        handle = self._handles.get(name)
-        if points is None or len(points) == 0:
-            if handle is not None:
-                handle.visible = False
-            return
-        pts = np.asarray(points, dtype=np.float32)
-        if handle is None:
-            self._handles[name] = self.server.scene.add_point_cloud(
-                f"{self.root}/{name}", pts, tuple(int(c) for c in color), point_size=size,
-                point_shape="circle", precision="float32", point_shading="flat",
-            )
-            return
-        assert isinstance(handle, viser.PointCloudHandle)
-        handle.points = pts
-        handle.point_size = size
-        handle.visible = True
+        layer = self._layer(name, "points", point_shape="circle", precision="float32",
+                            point_shading="flat")
+        layer.set(points, np.array([int(c) for c in color], dtype=np.uint8), point_size=size)
 
     def _lines(self, name: str, segs: np.ndarray, color: np.ndarray, px: float) -> None:
-        handle = self._handles.get(name)
-        if len(segs) == 0:
-            if handle is not None:
-                handle.visible = False
-            return
-        segs = np.asarray(segs, dtype=np.float32)
-        if handle is None:
-            self._handles[name] = self.server.scene.add_line_segments(
-                f"{self.root}/{name}", segs, tuple(int(c) for c in color), thickness=px,
-                thickness_units="screen",
-            )
-            return
-        assert isinstance(handle, viser.LineSegmentsHandle)
-        handle.points = segs
-        handle.visible = True
+        layer = self._layer(name, "lines", thickness=px, thickness_units="screen")
+        layer.set(segs, np.array([int(c) for c in color], dtype=np.uint8))
