@@ -1,7 +1,7 @@
 """The Scrub folder: a slider over a path's frames, and playback in a thread.
 
 The workbench hands :meth:`Scrubber.set_frames` the frames of the path being
-scrubbed (:func:`app.scrub.path_frames` of the solution, or of root →
+scrubbed (:func:`hcsp.scene.frames.path_frames` of the solution, or of root →
 selected node). Dragging **Scrub** or pressing **Play** calls ``on_frame``
 with each frame shown; **Pause playback** stops the animation (the label
 "Pause" belongs to the planner). Playback runs at ``Speed`` times the frames'

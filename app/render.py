@@ -42,7 +42,7 @@ try:  # a colleague's modules; without them the page has no 3-D world and no Scr
 except ImportError:  # pragma: no cover
     SceneView = None  # type: ignore[assignment,misc]
 try:
-    from app.scrub import path_frames
+    from hcsp.scene.frames import path_frames
 except ImportError:  # pragma: no cover
     path_frames = None  # type: ignore[assignment]
 

@@ -31,13 +31,13 @@ import viser
 from viser.extras import ViserUrdf
 
 from app.layers import Layer
-from app.scrub import Frame
-from app.urdf_models import load_urdf
 from hcsp.core.state import State
 from hcsp.core.tree import EdgeStatus, Node, TrajectoryTree
 from hcsp.manipulation.solution import joint_values
 from hcsp.manipulation.transforms import pose_to_matrix
+from hcsp.manipulation.urdf_models import load_urdf
 from hcsp.scene import Scene
+from hcsp.scene.frames import Frame
 
 #: colours (RGB 0..255) of reached samples, failed samples and the solution path.
 SUCCEEDED_RGB = (46, 160, 67)
@@ -237,7 +237,7 @@ class SceneView:
             self._cfg = cfg
 
     def show_frame(self, frame: Frame) -> None:
-        """Show a scrub frame (:func:`app.scrub.path_frames`)."""
+        """Show a scrub frame (:func:`hcsp.scene.frames.path_frames`)."""
         self.show_state(frame.state)
 
     def set_samples(self, tree: TrajectoryTree) -> None:

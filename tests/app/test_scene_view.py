@@ -11,12 +11,12 @@ import pytest
 import viser
 
 from app.scene_view import WALL_LENGTH, SceneView
-from app.scrub import GATE_STEP, Frame, path_frames
-from app.urdf_models import load_urdf
 from hcsp.core.search import Planner
 from hcsp.manipulation.solution import SPEED, joint_values
 from hcsp.manipulation.transforms import invert, pose_to_matrix
+from hcsp.manipulation.urdf_models import load_urdf
 from hcsp.scene import Scene, load_scene
+from hcsp.scene.frames import GATE_STEP, Frame, path_frames
 
 SCENES = Path(__file__).resolve().parents[2] / "scenes"
 

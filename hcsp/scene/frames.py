@@ -1,8 +1,9 @@
 """Scrub frames: a node path of the trajectory tree as a dense sequence of full states.
 
 The workbench's **Scrub** slider walks :func:`path_frames` of the solution (or
-of the path root → selected node) and hands each :class:`Frame` to
-:meth:`app.scene_view.SceneView.show_frame`.
+of the path root → selected node) and hands each :class:`Frame` to its scene
+view; the Rerun recorder logs the solution's frames on a ``solution_time``
+timeline.
 
 * **manipulation**: every waypoint of every edge trajectory becomes a full
   state through ``world.with_group`` (held objects follow the hand); a
@@ -30,7 +31,7 @@ import numpy as np
 
 from hcsp.core.state import State
 from hcsp.core.tree import Node, TrajectoryTree
-from hcsp.scene import Scene
+from hcsp.scene.loader import Scene
 
 #: largest change of the gate point's (x, p) between two frames (wall units).
 GATE_STEP = 0.05

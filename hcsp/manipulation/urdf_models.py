@@ -1,7 +1,8 @@
-"""URDF models for the browser: yourdfpy loading with meshes resolved, scaled, light textures.
+"""URDF models with their visual meshes: yourdfpy loading with meshes resolved, scaled, light textures.
 
-:func:`load_urdf` is what :class:`app.scene_view.SceneView` hands to
-:class:`viser.extras.ViserUrdf`, for the composed robot and for every body.
+:func:`load_urdf` is what the workbench's scene view hands to
+:class:`viser.extras.ViserUrdf` (and the Rerun recorder logs), for the composed robot and
+every body.
 """
 
 from __future__ import annotations
