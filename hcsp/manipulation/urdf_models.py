@@ -1,4 +1,4 @@
-"""URDF models with their visual meshes: yourdfpy loading with meshes resolved, scaled, light textures.
+"""URDF models with their visual meshes (yourdfpy): meshes resolved, scaled, light textures.
 
 :func:`load_urdf` is what the workbench's scene view hands to
 :class:`viser.extras.ViserUrdf` (and the Rerun recorder logs), for the composed robot and
