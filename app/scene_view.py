@@ -33,6 +33,15 @@ from viser.extras import ViserUrdf
 from app.layers import Layer
 from hcsp.core.state import State
 from hcsp.core.tree import EdgeStatus, Node, TrajectoryTree
+from hcsp.domains.gate_geometry import (
+    WALL_HEIGHT,
+    WALL_LENGTH,
+    blocked_boxes,
+    gate_point,
+    gate_xyz,
+    opening_segments,
+    start_segment,
+)
 from hcsp.manipulation.solution import joint_values
 from hcsp.manipulation.transforms import pose_to_matrix
 from hcsp.manipulation.urdf_models import load_urdf
@@ -47,11 +56,6 @@ EDGE_RGB = (150, 170, 150)
 START_RGB = (31, 119, 220)
 WALL_RGB = (120, 120, 130)
 POINT_RGB = (255, 140, 0)
-
-#: the gate view: a wall's length (m per unit of p), its height, the points' height (m).
-WALL_LENGTH = 3.0
-WALL_HEIGHT = 0.15
-POINT_Z = WALL_HEIGHT + 0.03  # above the walls, so failed samples show
 
 _Bounds = tuple[np.ndarray, np.ndarray]
 
@@ -171,28 +175,21 @@ class SceneView:
         return _union(boxes)
 
     def _build_gates(self) -> _Bounds:
-        world, scene, L = self.scene.world, self.server.scene, WALL_LENGTH
-        n = world.n_walls
-        boxes, openings = [], []
-        for i, ops in enumerate(world.openings, start=1):
-            ops = ops[np.argsort(ops[:, 0])]
-            edges = np.concatenate([[0.0], ops.ravel(), [1.0]])
-            for lo, hi in edges.reshape(-1, 2):  # the blocked stretches between openings
-                if hi - lo > 1e-9:
-                    box = trimesh.creation.box((0.05, (hi - lo) * L, WALL_HEIGHT))
-                    box.apply_translation((i, (lo + hi) / 2 * L, WALL_HEIGHT / 2))
-                    boxes.append(box)
-            openings.extend([[(i, lo * L, 0.002), (i, hi * L, 0.002)] for lo, hi in ops])
-        walls = trimesh.util.concatenate(boxes)
+        world, scene = self.scene.world, self.server.scene
+        centres, sizes = blocked_boxes(world)
+        walls = trimesh.util.concatenate(
+            [trimesh.creation.box(size).apply_translation(c) for c, size in zip(centres, sizes,
+                                                                                 strict=True)]
+        )
         scene.add_mesh_simple(f"{self.root}/walls", walls.vertices, walls.faces,
                               color=WALL_RGB, flat_shading=True)
-        scene.add_line_segments(f"{self.root}/openings", np.array(openings), SUCCEEDED_RGB,
+        scene.add_line_segments(f"{self.root}/openings", opening_segments(world), SUCCEEDED_RGB,
                                 thickness=0.02)
-        scene.add_line_segments(f"{self.root}/start", np.array([[(0, 0, 0.002), (0, L, 0.002)]]),
-                                START_RGB, thickness=0.04)
+        scene.add_line_segments(f"{self.root}/start", start_segment(), START_RGB, thickness=0.04)
         self._point = scene.add_icosphere(f"{self.root}/point", radius=0.07, color=POINT_RGB,
                                           visible=False)
-        return np.array([0.0, 0.0, 0.0]), np.array([float(n), L, WALL_HEIGHT])
+        return np.array([0.0, 0.0, 0.0]), np.array([float(world.n_walls), WALL_LENGTH,
+                                                    WALL_HEIGHT])
 
     def _add_ground(self) -> None:
         lo, hi = self._bounds
@@ -271,16 +268,14 @@ class SceneView:
         """The domain's 2-D point of a state: the base's (x, y), the gate point's (x, p)."""
         if self.scene.domain == "manipulation":
             return np.asarray(state["base"][:2], dtype=float)
-        if "p" not in state.parts:
-            return None
-        return np.array([state.scalar("wall"), state.scalar("p")])
+        return gate_point(state)
 
     def _floor_xyz(self, xy: np.ndarray) -> np.ndarray:
         """World points (k, 3) of domain points (k, 2) (see :meth:`_sample_xy`)."""
         xy = np.asarray(xy, dtype=float)
         if self.scene.domain == "manipulation":
             return np.column_stack([xy, np.full(len(xy), 0.012)])
-        return np.column_stack([xy[:, 0], xy[:, 1] * WALL_LENGTH, np.full(len(xy), POINT_Z)])
+        return gate_xyz(xy)
 
     def _gather(self, node: Node, xy: list, failed: list, edges: list) -> None:
         """Append a node's domain point (to ``failed`` for a failed edge) and (gates) edge."""

@@ -28,7 +28,7 @@ def one_line_errors(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from hcsp.cli import bench, plan
+    from hcsp.cli import bench, plan, replay
 
     parser = argparse.ArgumentParser(
         prog="hcsp",
@@ -40,6 +40,7 @@ def build_parser() -> argparse.ArgumentParser:
     one_line_errors(parser)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     plan.register(sub)
+    replay.register(sub)
     bench.register(sub)
     for entry in _plugin_commands():
         entry.load()(sub)

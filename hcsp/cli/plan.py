@@ -28,6 +28,7 @@ examples:
   hcsp plan scenes/gates_8.yaml --strategy normalized --seed 7 --budget 5000
   hcsp plan scenes/gates_3.yaml --time-limit 2.5 --json result.json
   hcsp plan scenes/pick_and_place.yaml --seed 3 --json pick.json
+  hcsp plan scenes/gates_8.yaml --record run.rrd     # then: hcsp replay run.rrd --check
 
 exit status: 0 solved, 1 not solved within the budget/time limit,
 2 bad input (the scene file or a flag; one line on stderr).
@@ -107,6 +108,17 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument(
         "--json", metavar="FILE", type=Path, help="also write the result as JSON to FILE"
     )
+    parser.add_argument(
+        "--keep-going",
+        action="store_true",
+        help="keep planning after the first solution, until the budget or time limit",
+    )
+    parser.add_argument(
+        "--record",
+        metavar="FILE.rrd",
+        type=Path,
+        help="record the run to a Rerun file (replay: hcsp replay FILE.rrd; view: rerun FILE.rrd)",
+    )
 
     one_line_errors(parser)
     parser.set_defaults(func=run)
@@ -126,7 +138,17 @@ def run(args: argparse.Namespace) -> int:
     time_limit = scene.defaults.time_limit if args.time_limit is None else args.time_limit
 
     planner = scene.planner(strategy=strategy, seed=seed)
-    result = planner.run(budget=budget, time_limit=time_limit, until_solved=True)
+    recorder = None
+    if args.record is not None:
+        recorder = _recorder(args.record, scene, strategy, seed, budget, time_limit,
+                             until_solved=not args.keep_going)
+        recorder.attach(planner)
+    try:
+        result = planner.run(budget=budget, time_limit=time_limit,
+                             until_solved=not args.keep_going)
+    finally:
+        if recorder is not None:
+            recorder.close(locals().get("result"))
     report = plan_report(planner.tree, result)
     report = {
         "scene": scene.name,
@@ -150,7 +172,24 @@ def run(args: argparse.Namespace) -> int:
     print(format_summary(report))
     if args.json is not None:
         print(f"wrote {args.json}")
+    if args.record is not None:
+        print(f"recorded {args.record} (replay: hcsp replay {args.record})")
     return 0 if result.solved else 1
+
+
+def _recorder(path: Path, scene, strategy: str, seed: int, budget: int,
+              time_limit: float | None, *, until_solved: bool):
+    """A :class:`~hcsp.record.RunRecorder` writing ``path`` (UserError if it cannot)."""
+    from hcsp.record.recorder import RunInfo, RunRecorder
+
+    if path.is_dir() or not path.parent.exists():
+        raise UserError(f"{path}: cannot write a recording there (no such folder, or a folder)")
+    info = RunInfo(strategy=strategy, seed=seed, budget=budget, time_limit=time_limit,
+                   until_solved=until_solved, command=("hcsp", *sys.argv[1:]))
+    try:
+        return RunRecorder(path, scene, info)
+    except (OSError, RuntimeError) as exc:
+        raise UserError(f"{path}: cannot record: {exc}") from None
 
 
 def plan_report(tree: TrajectoryTree, result: RunResult) -> dict[str, Any]:

@@ -65,6 +65,19 @@ class Policy(ABC):
         """The policy's statistics for one node (for inspectors and recorders)."""
         return {}
 
+    def track_changes(self) -> bool:
+        """Start noting which nodes' μ or σ change (for :meth:`drain_changes`).
+
+        Returns False for policies that keep no such values.
+        """
+        return False
+
+    def drain_changes(self) -> list[float] | None:
+        """Every change of a node's μ or σ since the last call, in order, as one flat
+        list ``[id, μ, σ, id, μ, σ, …]`` (a node may appear more than once: its
+        last entry holds); None unless :meth:`track_changes` returned True."""
+        return None
+
     def value_arrays(self) -> tuple[np.ndarray, np.ndarray] | None:
         """Every node's estimated success probability μ and its standard deviation σ,
         as two arrays indexed by node id (copies); None for policies without them."""

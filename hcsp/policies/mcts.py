@@ -90,6 +90,7 @@ class MCTSPolicy(Policy):
         self._last_t = 1
         self.expandable: list[bool] = []
         self.index = UpperBoundIndex()
+        self._changes: list[float] | None = [] if getattr(self, "_tracking", False) else None
         self._add_node(tree, 0)
 
     def _sync(self, node_id: int) -> None:
@@ -97,6 +98,8 @@ class MCTSPolicy(Policy):
         mu = self.value[node_id]
         sigma = math.sqrt(max(mu * (1.0 - mu), 0.0) / (self.n_children[node_id] + 2.0))
         self.index.set(node_id, mu, sigma, self.expandable[node_id])
+        if self._changes is not None:  # flat, so no tuple per change for the GC to track
+            self._changes += (node_id, mu, sigma)
 
     def _terminal_value(self, node) -> float | None:
         if node.is_goal:
@@ -263,6 +266,20 @@ class MCTSPolicy(Policy):
             "prior": self.prior[i],
             "children": float(n),
         }
+
+    def track_changes(self) -> bool:
+        self._tracking = True
+        if getattr(self, "_changes", None) is None:
+            n = self.index.size if hasattr(self, "index") else 0
+            self._changes = [x for i in range(n)
+                             for x in (i, float(self.index.mu[i]), float(self.index.sigma[i]))]
+        return True
+
+    def drain_changes(self) -> list[float] | None:
+        if self._changes is None:
+            return None
+        changes, self._changes = self._changes, []
+        return changes
 
     def value_arrays(self) -> tuple[np.ndarray, np.ndarray]:
         """μ (posterior mean) and σ of every node, by node id (the score index's copies)."""

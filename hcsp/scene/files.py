@@ -58,6 +58,15 @@ def read_scene_data(path: str | os.PathLike[str]) -> Any:
         raise SceneError(source, "", "not a text (UTF-8) file, so not YAML") from None
     except OSError as exc:
         raise SceneError(source, "", f"cannot read: {exc.strerror or exc}") from None
+    return parse_scene_text(text, source)
+
+
+def parse_scene_text(text: str, source: str) -> Any:
+    """The plain data in a scene file's text (not validated); ``source`` names it in errors.
+
+    Raises:
+        SceneError: the text is not valid YAML.
+    """
     try:
         return yaml.load(text, Loader=_SceneYAMLLoader)  # a SafeLoader: plain data only
     except yaml.MarkedYAMLError as exc:

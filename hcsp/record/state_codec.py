@@ -1,0 +1,87 @@
+"""States and trajectories in a recording: exact, compact, cheap to write.
+
+A state's parts become one string ``name:shape=v,v,...;name:shape=...``
+(``shape`` its dimensions joined by ``x``, empty for a scalar; each value
+Python's ``repr`` of the float64, which reads back bit for bit), so a
+replayed state has the very digest of the planned one. Facts and
+attachments, which most states lack, go to a second string as JSON ("" when
+there are none). A trajectory is ``group;virtual;duration;k x d=v,v,...``
+(waypoints row-major), "" for none.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+
+import numpy as np
+
+from hcsp.core.state import Attachment, State
+from hcsp.core.trajectory import Trajectory
+
+
+def encode_state(state: State) -> tuple[str, str]:
+    """``(parts, extra)`` strings of one state."""
+    parts = ";".join(
+        f"{name}:{'x'.join(map(str, value.shape))}={','.join(map(repr, value.ravel().tolist()))}"
+        for name, value in state.parts.items()
+    )
+    if not state.facts and not state.attachments:
+        return parts, ""
+    extra = {
+        "facts": sorted(state.facts),
+        "attachments": {k: {"link": a.link, "T_link_obj": a.T_link_obj.tolist()}
+                        for k, a in state.attachments.items()},
+    }
+    return parts, json.dumps(extra)
+
+
+def encode_states(states: Sequence[State]) -> tuple[list[str], list[str]]:
+    """Two columns, parts and extras, for ``states``."""
+    pairs = [encode_state(s) for s in states]
+    return [p for p, _ in pairs], [e for _, e in pairs]
+
+
+def decode_state(parts: str, extra: str) -> State:
+    """Inverse of :func:`encode_state`.
+
+    Raises:
+        ValueError: malformed text.
+    """
+    values: dict[str, np.ndarray] = {}
+    for item in parts.split(";") if parts else ():
+        head, _, numbers = item.partition("=")
+        name, _, shape_text = head.rpartition(":")
+        shape = tuple(int(d) for d in shape_text.split("x")) if shape_text else ()
+        flat = np.array([float(x) for x in numbers.split(",")] if numbers else [], dtype=float)
+        values[name] = flat.reshape(shape)
+    if not extra:
+        return State(values)
+    data = json.loads(extra)
+    atts = {k: Attachment(k, v["link"], np.asarray(v["T_link_obj"], dtype=float))
+            for k, v in data.get("attachments", {}).items()}
+    return State(values, frozenset(data.get("facts", ())), atts)
+
+
+def encode_trajectory(trajectory: Trajectory | None) -> str:
+    if trajectory is None:
+        return ""
+    wp = trajectory.waypoints
+    values = ",".join(map(repr, wp.ravel().tolist()))
+    return (f"{trajectory.group};{int(trajectory.virtual)};{trajectory.duration_s!r};"
+            f"{wp.shape[0]}x{wp.shape[1]}={values}")
+
+
+def decode_trajectory(text: str) -> Trajectory | None:
+    """Inverse of :func:`encode_trajectory`.
+
+    Raises:
+        ValueError: malformed text.
+    """
+    if not text:
+        return None
+    group, virtual, duration, rest = text.rsplit(";", 3)
+    shape_text, _, numbers = rest.partition("=")
+    rows, cols = (int(d) for d in shape_text.split("x"))
+    flat = np.array([float(x) for x in numbers.split(",")] if numbers else [], dtype=float)
+    return Trajectory(group, flat.reshape(rows, cols), virtual == "1", float(duration))
