@@ -2,7 +2,8 @@
 
 A state's parts become one string ``name:shape=v,v,...;name:shape=...``
 (``shape`` its dimensions joined by ``x``, empty for a scalar; each value
-Python's ``repr`` of the float64, which reads back bit for bit), so a
+Python's ``repr`` of the float64, which reads back bit for bit; a part holding
+a NaN is ``name:shape#hex`` of its raw bytes instead), so a
 replayed state has the very digest of the planned one. Facts and
 attachments, which most states lack, go to a second string as JSON ("" when
 there are none). A trajectory is ``group;virtual;duration;k x d=v,v,...``
@@ -20,10 +21,27 @@ from hcsp.core.state import Attachment, State
 from hcsp.core.trajectory import Trajectory
 
 
+def _numbers(value: np.ndarray) -> str:
+    """``=v,v,…`` (repr of each float), or ``#hex`` of the raw bytes when a NaN is in
+    it (a NaN's sign and payload are bits repr does not keep)."""
+    text = ",".join(map(repr, value.ravel().tolist()))
+    if "nan" in text:
+        return "#" + np.ascontiguousarray(value, dtype="<f8").tobytes().hex()
+    return "=" + text
+
+
+def _parse_numbers(text: str, shape: tuple[int, ...]) -> np.ndarray:
+    if text.startswith("#"):
+        return np.frombuffer(bytes.fromhex(text[1:]), dtype="<f8").astype(float).reshape(shape)
+    numbers = text[1:]
+    flat = [float(x) for x in numbers.split(",")] if numbers else []
+    return np.array(flat, dtype=float).reshape(shape)
+
+
 def encode_state(state: State) -> tuple[str, str]:
     """``(parts, extra)`` strings of one state."""
     parts = ";".join(
-        f"{name}:{'x'.join(map(str, value.shape))}={','.join(map(repr, value.ravel().tolist()))}"
+        f"{name}:{'x'.join(map(str, value.shape))}{_numbers(value)}"
         for name, value in state.parts.items()
     )
     if not state.facts and not state.attachments:
@@ -50,11 +68,10 @@ def decode_state(parts: str, extra: str) -> State:
     """
     values: dict[str, np.ndarray] = {}
     for item in parts.split(";") if parts else ():
-        head, _, numbers = item.partition("=")
-        name, _, shape_text = head.rpartition(":")
+        cut = min(i for i in (item.find("="), item.find("#")) if i >= 0)
+        name, _, shape_text = item[:cut].rpartition(":")
         shape = tuple(int(d) for d in shape_text.split("x")) if shape_text else ()
-        flat = np.array([float(x) for x in numbers.split(",")] if numbers else [], dtype=float)
-        values[name] = flat.reshape(shape)
+        values[name] = _parse_numbers(item[cut:], shape)
     if not extra:
         return State(values)
     data = json.loads(extra)
@@ -67,9 +84,8 @@ def encode_trajectory(trajectory: Trajectory | None) -> str:
     if trajectory is None:
         return ""
     wp = trajectory.waypoints
-    values = ",".join(map(repr, wp.ravel().tolist()))
     return (f"{trajectory.group};{int(trajectory.virtual)};{trajectory.duration_s!r};"
-            f"{wp.shape[0]}x{wp.shape[1]}={values}")
+            f"{wp.shape[0]}x{wp.shape[1]}{_numbers(wp)}")
 
 
 def decode_trajectory(text: str) -> Trajectory | None:
@@ -81,7 +97,7 @@ def decode_trajectory(text: str) -> Trajectory | None:
     if not text:
         return None
     group, virtual, duration, rest = text.rsplit(";", 3)
-    shape_text, _, numbers = rest.partition("=")
-    rows, cols = (int(d) for d in shape_text.split("x"))
-    flat = np.array([float(x) for x in numbers.split(",")] if numbers else [], dtype=float)
-    return Trajectory(group, flat.reshape(rows, cols), virtual == "1", float(duration))
+    cut = min(i for i in (rest.find("="), rest.find("#")) if i >= 0)
+    rows, cols = (int(d) for d in rest[:cut].split("x"))
+    return Trajectory(group, _parse_numbers(rest[cut:], (rows, cols)), virtual == "1",
+                      float(duration))

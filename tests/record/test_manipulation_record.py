@@ -1,0 +1,70 @@
+"""A pick-and-place run recorded, read back, re-checked; its 3-D scene is in the file."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from tests.cli_runner import REPO, run_hcsp
+
+
+@pytest.fixture(scope="module")
+def pick_run(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("pick") / "pick.rrd"
+    proc = run_hcsp("plan", REPO / "scenes" / "pick_and_place.yaml", "--seed", "1",
+                    "--record", path)
+    assert proc.returncode == 0, proc.stderr
+    return path
+
+
+def test_replay_check_is_identical(pick_run: Path) -> None:
+    proc = run_hcsp("replay", pick_run, "--check")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "solved      yes, 9 steps" in proc.stdout
+    assert "identical: re-planned" in proc.stdout
+
+
+def test_rerun_verifies_it(pick_run: Path) -> None:
+    rerun = Path(sys.executable).with_name("rerun")
+    proc = subprocess.run([str(rerun), "rrd", "verify", str(pick_run)], capture_output=True,
+                          text=True, env={**os.environ, "RERUN_ANALYTICS": "false"},
+                          timeout=120)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def test_the_robot_moves_in_the_recorded_scene(pick_run: Path) -> None:
+    """Meshes are static; each reached node and each solution frame moves the links."""
+    import pyarrow as pa
+    import rerun.chunk as rrc
+
+    from hcsp.record import load_run
+
+    run = load_run(pick_run)
+    reached = [r for r in run.nodes if r.status == "succeeded"]
+    meshes, moves = set(), {}
+    hand = None
+    for chunk in rrc.RrdReader(pick_run).stream():
+        entity = chunk.entity_path.lstrip("/")
+        if not entity.startswith("world/robot/"):
+            continue
+        batch = chunk.to_record_batch()
+        names = batch.schema.names
+        if chunk.is_static and any(n.startswith("Mesh3D:vertex_positions") for n in names):
+            meshes.add(entity)
+        if "Transform3D:translation" in names:
+            timeline = "iteration" if "iteration" in names else "solution_time"
+            moves.setdefault((entity, timeline), 0)
+            moves[(entity, timeline)] += batch.num_rows
+            if "hand" in entity and timeline == "solution_time":
+                hand = pa.concat_arrays([batch.column("Transform3D:translation")])
+    assert len(meshes) >= 10  # base, arm links, hand, fingers
+    for entity in meshes:
+        assert moves.get((entity, "iteration"), 0) == len(reached)
+        assert moves.get((entity, "solution_time"), 0) > 20
+    assert hand is not None
+    xs = [row[0][0] for row in hand.to_pylist()]
+    assert max(xs) - min(xs) > 1.0  # the hand travelled with the base
