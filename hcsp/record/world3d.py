@@ -2,8 +2,8 @@
 
 :func:`world_logger` picks the logger for a scene's domain. A logger buffers
 rows as the planner reaches states (:meth:`add_state`, cheap) and sends them
-as columns on :meth:`flush`; every pose is in the world frame (m, quaternion
-``xyzw``).
+as columns on :meth:`flush`; every pose is in the world frame (m, rotation
+matrices).
 
 * **gates** (``world/walls``, ``world/openings``, ``world/start``): each new
   node's point goes to ``world/samples`` (green reached, red failed; a 3-D
@@ -12,8 +12,9 @@ as columns on :meth:`flush`; every pose is in the world frame (m, quaternion
 * **manipulation**: the robot's and each body's visual meshes, once, as
   ``Mesh3D`` in their link frames under ``world/robot/<geometry>`` and
   ``world/bodies/<name>/<geometry>``; at each reached state, one
-  ``Transform3D`` per robot geometry (yourdfpy forward kinematics of the
-  composed URDF) and per movable object.
+  ``Transform3D`` per robot geometry (forward kinematics of the composed URDF,
+  :class:`hcsp.manipulation.urdf_kinematics.UrdfKinematics`) and per movable
+  object.
 
 Both log the solution on the ``solution_time`` timeline, frame by frame
 (:func:`hcsp.scene.frames.path_frames`).
@@ -139,26 +140,20 @@ def _mesh_of(geometry: Any) -> rr.Mesh3D:
     )
 
 
-def _translation_quat(T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    from hcsp.manipulation.transforms import matrix_to_pose
-
-    pose = matrix_to_pose(T)
-    return pose[:3], pose[3:]
-
-
 class ManipulationWorldLogger(WorldLogger):
     def __init__(self, scene: Scene) -> None:
         from hcsp.manipulation.solution import joint_values
+        from hcsp.manipulation.urdf_kinematics import UrdfKinematics
         from hcsp.manipulation.urdf_models import load_urdf
 
         self.world = scene.world
         self._joint_values = joint_values
         self.robot = load_urdf(self.world.robot.urdf_path, max_texture_px=64)
-        self._joint_names = list(self.robot.actuated_joint_names)
+        self._kinematics = UrdfKinematics(self.robot)
         self._geometry_nodes = list(self.robot.scene.graph.nodes_geometry)
         self.movable = tuple(self.world.movable)
         self._bodies = {spec.name: spec for spec in self.world.bodies.values()}
-        # per entity path: (iterations, translations, quaternions)
+        # per entity path: (iterations, translations, rotations)
         self._rows: dict[str, tuple[list[int], list[np.ndarray], list[np.ndarray]]] = {}
 
     def _entity(self, node_name: str) -> str:
@@ -179,27 +174,27 @@ class ManipulationWorldLogger(WorldLogger):
             if body.scene is not None:
                 for node_name in body.scene.graph.nodes_geometry:
                     T, geometry_name = body.scene.graph.get(node_name)
-                    t, q = _translation_quat(T)
                     path = f"{root}/{node_name.replace('/', '_')}"
-                    rec.log(path, rr.Transform3D(translation=t, quaternion=q), static=True)
+                    rec.log(path, rr.Transform3D(translation=T[:3, 3], mat3x3=T[:3, :3]),
+                            static=True)
                     rec.log(path, _mesh_of(body.scene.geometry[geometry_name]), static=True)
             if name not in self.movable:
-                t, q = _translation_quat(pose_to_matrix(spec.pose))
-                rec.log(root, rr.Transform3D(translation=t, quaternion=q), static=True)
+                T = pose_to_matrix(spec.pose)
+                rec.log(root, rr.Transform3D(translation=T[:3, 3], mat3x3=T[:3, :3]),
+                        static=True)
 
     def _poses(self, state: State) -> list[tuple[str, np.ndarray, np.ndarray]]:
-        """(entity, translation, quaternion) of every robot geometry and movable object."""
-        values = self._joint_values(self.world, state)
-        self.robot.update_cfg(np.array([values.get(n, 0.0) for n in self._joint_names]))
-        graph = self.robot.scene.graph
-        out = []
-        for node_name in self._geometry_nodes:
-            t, q = _translation_quat(graph.get(node_name)[0])
-            out.append((self._entity(node_name), t, q))
+        """(entity, translation (3,), rotation (3, 3)) of every robot geometry and movable
+        object, in the world frame."""
+        from hcsp.manipulation.transforms import quat_to_matrix
+
+        transforms = self._kinematics.geometry_transforms(self._joint_values(self.world, state))
+        out = [(self._entity(node), T[:3, 3], T[:3, :3]) for node, T in transforms.items()]
         for name in self.movable:
             if name in state.parts:
                 pose = np.asarray(state[name], dtype=float)
-                out.append((f"{WORLD}/bodies/{name.replace('/', '_')}", pose[:3], pose[3:]))
+                out.append((f"{WORLD}/bodies/{name.replace('/', '_')}", pose[:3],
+                            quat_to_matrix(pose[3:])))
         return out
 
     def add_state(self, iteration: int, node: Node) -> None:
@@ -216,7 +211,8 @@ class ManipulationWorldLogger(WorldLogger):
             rec.send_columns(
                 path,
                 indexes=_times(its, [planning_time[i] for i in its]),
-                columns=rr.Transform3D.columns(translation=ts, quaternion=qs),
+                columns=rr.Transform3D.columns(translation=np.array(ts),
+                                               mat3x3=np.array(qs).reshape(-1, 9)),
             )
         self._rows = {}
 
@@ -232,7 +228,8 @@ class ManipulationWorldLogger(WorldLogger):
             rec.send_columns(
                 path,
                 indexes=[rr.TimeColumn(SOLUTION_TIME, duration=np.asarray(times, dtype=float))],
-                columns=rr.Transform3D.columns(translation=ts, quaternion=qs),
+                columns=rr.Transform3D.columns(translation=np.array(ts),
+                                               mat3x3=np.array(qs).reshape(-1, 9)),
             )
 
 
