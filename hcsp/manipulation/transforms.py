@@ -132,3 +132,44 @@ def rotation_angle(R_a: np.ndarray, R_b: np.ndarray) -> float:
 def wrap_angle(a: float) -> float:
     """``a`` wrapped to [-pi, pi)."""
     return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def matrices_to_quats(R: np.ndarray) -> np.ndarray:
+    """Unit quaternions ``(n, 4)`` ``(qx, qy, qz, qw)``, ``qw >= 0``, of rotations ``(n, 3, 3)``
+    (vectorized :func:`matrix_to_quat`, the same branch choice per matrix)."""
+    R = np.asarray(R, dtype=float).reshape(-1, 3, 3)
+    m00, m11, m22 = R[:, 0, 0], R[:, 1, 1], R[:, 2, 2]
+    tr = m00 + m11 + m22
+    q = np.empty((len(R), 4))
+    cases = [
+        tr > 0,
+        (tr <= 0) & (m00 > m11) & (m00 > m22),
+        (tr <= 0) & ~((m00 > m11) & (m00 > m22)) & (m11 > m22),
+    ]
+    cases.append(~(cases[0] | cases[1] | cases[2]))
+    for k, mask in enumerate(cases):
+        if not mask.any():
+            continue
+        r = R[mask]
+        a00, a11, a22 = r[:, 0, 0], r[:, 1, 1], r[:, 2, 2]
+        if k == 0:
+            s = np.sqrt(a00 + a11 + a22 + 1.0) * 2
+            q[mask] = np.column_stack([(r[:, 2, 1] - r[:, 1, 2]) / s, (r[:, 0, 2] - r[:, 2, 0]) / s,
+                                       (r[:, 1, 0] - r[:, 0, 1]) / s, s / 4])
+        elif k == 1:
+            s = np.sqrt(1.0 + a00 - a11 - a22) * 2
+            q[mask] = np.column_stack([s / 4, (r[:, 0, 1] + r[:, 1, 0]) / s,
+                                       (r[:, 0, 2] + r[:, 2, 0]) / s,
+                                       (r[:, 2, 1] - r[:, 1, 2]) / s])
+        elif k == 2:
+            s = np.sqrt(1.0 + a11 - a00 - a22) * 2
+            q[mask] = np.column_stack([(r[:, 0, 1] + r[:, 1, 0]) / s, s / 4,
+                                       (r[:, 1, 2] + r[:, 2, 1]) / s,
+                                       (r[:, 0, 2] - r[:, 2, 0]) / s])
+        else:
+            s = np.sqrt(1.0 + a22 - a00 - a11) * 2
+            q[mask] = np.column_stack([(r[:, 0, 2] + r[:, 2, 0]) / s, (r[:, 1, 2] + r[:, 2, 1]) / s,
+                                       s / 4, (r[:, 1, 0] - r[:, 0, 1]) / s])
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    q[q[:, 3] < 0] *= -1.0
+    return q

@@ -3,7 +3,8 @@
 yourdfpy's ``update_cfg`` rebuilds trimesh scene-graph caches on every call
 (about 7 ms for the mobile Panda); a recording of a solution needs the pose of
 every visual geometry at hundreds of frames. :class:`UrdfKinematics` walks the
-joint tree once per configuration instead (about 0.1 ms).
+joint tree once per configuration instead (about 0.1 ms), or once for a whole
+batch of configurations.
 """
 
 from __future__ import annotations
@@ -14,15 +15,16 @@ import numpy as np
 import yourdfpy
 
 
-def _axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
+def _axis_angle(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """Rotations ``(n, 3, 3)`` about the unit ``axis`` by ``angle`` ``(n,)`` (rad)."""
     x, y, z = axis / np.linalg.norm(axis)
     c, s = np.cos(angle), np.sin(angle)
     C = 1.0 - c
-    return np.array([
-        [c + x * x * C, x * y * C - z * s, x * z * C + y * s],
-        [y * x * C + z * s, c + y * y * C, y * z * C - x * s],
-        [z * x * C - y * s, z * y * C + x * s, c + z * z * C],
-    ])
+    return np.stack([
+        np.stack([c + x * x * C, x * y * C - z * s, x * z * C + y * s], axis=-1),
+        np.stack([y * x * C + z * s, c + y * y * C, y * z * C - x * s], axis=-1),
+        np.stack([z * x * C - y * s, z * y * C + x * s, c + z * z * C], axis=-1),
+    ], axis=-2)
 
 
 class UrdfKinematics:
@@ -62,20 +64,30 @@ class UrdfKinematics:
     def link_transforms(self, values: Mapping[str, float]) -> dict[str, np.ndarray]:
         """Link name -> 4×4 world transform for joint ``values`` (missing joints at 0;
         mimic joints follow their driver)."""
-        out = {self.base: np.eye(4)}
+        batch = self.link_transforms_batch({k: np.array([v], dtype=float)
+                                            for k, v in values.items()}, n=1)
+        return {link: T[0] for link, T in batch.items()}
+
+    def link_transforms_batch(self, values: Mapping[str, np.ndarray], *,
+                              n: int) -> dict[str, np.ndarray]:
+        """Link name -> ``(n, 4, 4)`` world transforms for ``n`` configurations
+        (``values``: joint name -> ``(n,)``; missing joints at 0)."""
+        zero = np.zeros(n)
+        out = {self.base: np.broadcast_to(np.eye(4), (n, 4, 4))}
         for j in self.joints:
             if j.mimic is not None:
-                q = j.mimic.multiplier * values.get(j.mimic.joint, 0.0) + j.mimic.offset
+                q = j.mimic.multiplier * values.get(j.mimic.joint, zero) + j.mimic.offset
             else:
-                q = values.get(j.name, 0.0)
-            T = out[j.parent] @ (j.origin if j.origin is not None else np.eye(4))
-            if j.type in ("revolute", "continuous") and q:
-                M = np.eye(4)
-                M[:3, :3] = _axis_angle(np.asarray(j.axis, dtype=float), q)
-                T = T @ M
-            elif j.type == "prismatic" and q:
-                M = np.eye(4)
-                M[:3, 3] = np.asarray(j.axis, dtype=float) * q
+                q = values.get(j.name, zero)
+            origin = j.origin if j.origin is not None else np.eye(4)
+            T = out[j.parent] @ origin
+            if j.type in ("revolute", "continuous", "prismatic"):
+                M = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()
+                axis = np.asarray(j.axis, dtype=float)
+                if j.type == "prismatic":
+                    M[:, :3, 3] = axis[None, :] * np.asarray(q, dtype=float)[:, None]
+                else:
+                    M[:, :3, :3] = _axis_angle(axis, np.asarray(q, dtype=float))
                 T = T @ M
             out[j.child] = T
         return out
@@ -83,4 +95,11 @@ class UrdfKinematics:
     def geometry_transforms(self, values: Mapping[str, float]) -> dict[str, np.ndarray]:
         """Visual geometry node -> 4×4 world transform for joint ``values``."""
         links = self.link_transforms(values)
+        return {node: links[link] @ T for node, (link, T) in self.geometry.items()}
+
+    def geometry_transforms_batch(self, values: Mapping[str, np.ndarray], *,
+                                  n: int) -> dict[str, np.ndarray]:
+        """Visual geometry node -> ``(n, 4, 4)`` world transforms (see
+        :meth:`link_transforms_batch`)."""
+        links = self.link_transforms_batch(values, n=n)
         return {node: links[link] @ T for node, (link, T) in self.geometry.items()}

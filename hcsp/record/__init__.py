@@ -28,9 +28,10 @@ planner's own accumulated time, s); the solution is also laid out on a
                       each new state, the samples so far, the solution
 ====================  ==========================================================
 
-Rows reach the file in blocks; after each block is flushed the recorder logs
-``run/committed``, so a file cut short (a killed run, a truncated copy) reads
-back up to its last committed iteration and no further.
+Rows reach the file in blocks; after each block is flushed to disk the
+recorder logs ``run/committed`` (written with the next block), so a file cut
+short (a killed run, a truncated copy) reads back up to its last committed
+iteration and no further.
 """
 
 from hcsp.record.errors import RecordingError

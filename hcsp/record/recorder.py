@@ -211,6 +211,7 @@ class RunRecorder:
         self._send_blueprint()
         if self._world is not None:
             self._world.log_static(self.rec)
+        self.rec.flush()  # meshes are encoded and written before planning starts
 
     def _started(self, tree: TrajectoryTree) -> None:
         self._tree = tree
@@ -299,10 +300,9 @@ class RunRecorder:
             if self._graph.due(n):
                 self._graph.log_snapshot(rec, n, it, t)
         last, last_t = int(block.its[-1]), float(block.times[-1])
-        rec.flush()
+        rec.flush()  # the block is on disk; its commit mark goes out with the next flush
         rec.send_columns(S.COMMITTED, indexes=self._index([last], [last_t]),
                          columns=_any_columns(committed=[last]))
-        rec.flush()
         self._committed, self._committed_t = last, last_t
         self._reset_buffers()
         self._last_flush = time.perf_counter()

@@ -2,8 +2,8 @@
 
 :func:`world_logger` picks the logger for a scene's domain. A logger buffers
 rows as the planner reaches states (:meth:`add_state`, cheap) and sends them
-as columns on :meth:`flush`; every pose is in the world frame (m, rotation
-matrices).
+as columns on :meth:`flush`; every pose is in the world frame (m, quaternions
+``xyzw``).
 
 * **gates** (``world/walls``, ``world/openings``, ``world/start``): each new
   node's point goes to ``world/samples`` (green reached, red failed; a 3-D
@@ -29,6 +29,7 @@ import rerun as rr
 
 from hcsp.core.state import State
 from hcsp.core.tree import Node
+from hcsp.manipulation.transforms import matrices_to_quats, quat_to_matrix
 from hcsp.record.schema import (
     FAILED_RGB,
     GOAL_RGB,
@@ -186,8 +187,6 @@ class ManipulationWorldLogger(WorldLogger):
     def _poses(self, state: State) -> list[tuple[str, np.ndarray, np.ndarray]]:
         """(entity, translation (3,), rotation (3, 3)) of every robot geometry and movable
         object, in the world frame."""
-        from hcsp.manipulation.transforms import quat_to_matrix
-
         transforms = self._kinematics.geometry_transforms(self._joint_values(self.world, state))
         out = [(self._entity(node), T[:3, 3], T[:3, :3]) for node, T in transforms.items()]
         for name in self.movable:
@@ -212,25 +211,31 @@ class ManipulationWorldLogger(WorldLogger):
                 path,
                 indexes=_times(its, [planning_time[i] for i in its]),
                 columns=rr.Transform3D.columns(translation=np.array(ts),
-                                               mat3x3=np.array(qs).reshape(-1, 9)),
+                                               quaternion=matrices_to_quats(np.array(qs))),
             )
         self._rows = {}
 
     def log_solution(self, rec: rr.RecordingStream, frames: list[Frame]) -> None:
-        rows: dict[str, tuple[list[float], list[np.ndarray], list[np.ndarray]]] = {}
-        for frame in frames:
-            for path, t, q in self._poses(frame.state):
-                times, ts, qs = rows.setdefault(path, ([], [], []))
-                times.append(frame.t)
-                ts.append(t)
-                qs.append(q)
-        for path, (times, ts, qs) in rows.items():
+        if not frames:
+            return
+        index = [rr.TimeColumn(SOLUTION_TIME, duration=np.array([f.t for f in frames]))]
+        rows = [self._joint_values(self.world, f.state) for f in frames]
+        names = sorted({name for row in rows for name in row})
+        values = {name: np.array([row.get(name, 0.0) for row in rows]) for name in names}
+        transforms = self._kinematics.geometry_transforms_batch(values, n=len(frames))
+        for node, T in transforms.items():
+            rec.send_columns(self._entity(node), indexes=index, columns=rr.Transform3D.columns(
+                translation=T[:, :3, 3], quaternion=matrices_to_quats(T[:, :3, :3])))
+        for name in self.movable:
+            poses = [np.asarray(f.state[name], dtype=float) if name in f.state.parts else None
+                     for f in frames]
+            if any(p is None for p in poses):
+                continue
             rec.send_columns(
-                path,
-                indexes=[rr.TimeColumn(SOLUTION_TIME, duration=np.asarray(times, dtype=float))],
-                columns=rr.Transform3D.columns(translation=np.array(ts),
-                                               mat3x3=np.array(qs).reshape(-1, 9)),
-            )
+                f"{WORLD}/bodies/{name.replace('/', '_')}", indexes=index,
+                columns=rr.Transform3D.columns(
+                    translation=np.array([p[:3] for p in poses]),
+                    quaternion=np.array([p[3:] for p in poses])))
 
 
 def world_logger(scene: Scene) -> WorldLogger:

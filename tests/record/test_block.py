@@ -42,7 +42,8 @@ def test_block_stats_counts_children_and_visits_as_of_each_iteration() -> None:
     ]
     block = Block.from_lists(
         its=[1, 2, 3], times=[0.1, 0.2, 0.3], selected=[0, 0, 1], new=[1, 2, 3],
-        step_s=[0.1, 0.1, 0.1], change_counts=[2, 3, 1], changes=[x for row in changes for x in row],
+        step_s=[0.1, 0.1, 0.1], change_counts=[2, 3, 1],
+        changes=[x for row in changes for x in row],
     )
     counts = Counts()
     counts.grow(4)

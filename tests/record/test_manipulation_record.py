@@ -68,3 +68,42 @@ def test_the_robot_moves_in_the_recorded_scene(pick_run: Path) -> None:
     assert hand is not None
     xs = [row[0][0] for row in hand.to_pylist()]
     assert max(xs) - min(xs) > 1.0  # the hand travelled with the base
+
+
+def test_recorded_link_poses_are_the_robot_forward_kinematics(pick_run: Path) -> None:
+    """Translation and rotation (a quaternion) of the hand at each reached node equal
+    yourdfpy's forward kinematics of that node's state."""
+    import numpy as np
+    import rerun.chunk as rrc
+
+    from hcsp.manipulation.solution import joint_values
+    from hcsp.manipulation.transforms import quat_to_matrix
+    from hcsp.manipulation.urdf_models import load_urdf
+    from hcsp.record import load_run
+    from hcsp.scene import load_scene
+
+    run = load_run(pick_run)
+    scene = load_scene(REPO / "scenes" / "pick_and_place.yaml")
+    urdf = load_urdf(scene.world.robot.urdf_path, max_texture_px=16)
+    names = list(urdf.actuated_joint_names)
+    node = next(n for n in urdf.scene.graph.nodes_geometry if n.startswith("hand"))
+    entity = f"world/robot/{node}"
+    rows = []
+    for chunk in rrc.RrdReader(pick_run).stream():
+        if chunk.entity_path.lstrip("/") != entity or chunk.is_static:
+            continue
+        batch = chunk.to_record_batch()
+        if "iteration" not in batch.schema.names:
+            continue
+        for it, t, m in zip(batch.column("iteration").to_pylist(),
+                            batch.column("Transform3D:translation").to_pylist(),
+                            batch.column("Transform3D:quaternion").to_pylist(), strict=True):
+            rows.append((it, np.array(t[0]), quat_to_matrix(m[0])))
+    reached = {r.iteration: r for r in run.nodes if r.status == "succeeded"}
+    assert len(rows) == len(reached)
+    for it, t, R in rows:
+        values = joint_values(scene.world, reached[it].state())
+        urdf.update_cfg(np.array([values.get(n, 0.0) for n in names]))
+        T = urdf.scene.graph.get(node)[0]
+        np.testing.assert_allclose(t, T[:3, 3], atol=1e-5)
+        np.testing.assert_allclose(R, T[:3, :3], atol=1e-5)
