@@ -99,6 +99,23 @@ class _ReadOnlyMap(Mapping[str, Any]):
     def __len__(self) -> int:
         return len(self._data)
 
+    # the dict's own views (read-only views: nothing can be assigned through them),
+    # much faster than the generic Mapping versions on a hot path
+    def __contains__(self, key: object) -> bool:
+        return key in self._data
+
+    def keys(self):  # type: ignore[override]
+        return self._data.keys()
+
+    def values(self):  # type: ignore[override]
+        return self._data.values()
+
+    def items(self):  # type: ignore[override]
+        return self._data.items()
+
+    def get(self, key: str, default: Any = None) -> Any:
+        return self._data.get(key, default)
+
 
 class _Parts(_ReadOnlyMap):
     """A read-only mapping of part name to read-only float64 array."""

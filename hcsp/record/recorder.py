@@ -42,7 +42,7 @@ from hcsp.core.tree import Node, TrajectoryTree
 from hcsp.record import schema as S
 from hcsp.record.block import Block, Counts, block_metrics, block_stats
 from hcsp.record.meta import run_meta
-from hcsp.record.state_codec import encode_states, encode_trajectory
+from hcsp.record.state_codec import encode_state, encode_trajectory
 from hcsp.record.tree_graph import TreeGraph
 from hcsp.record.world3d import world_logger
 from hcsp.scene.loader import Scene
@@ -78,21 +78,15 @@ def _any_columns(**columns: Any) -> Any:
 
 def node_columns(nodes: Sequence[Node]) -> Any:
     """The ``tree/nodes`` columns of ``nodes`` (one row each; states as in :mod:`.state_codec`)."""
-    parts, extras = encode_states([n.state for n in nodes])
-    return _any_columns(
-        node_id=[n.id for n in nodes],
-        parent=[-1 if n.parent is None else n.parent for n in nodes],
-        depth=[n.depth for n in nodes],
-        status=[n.status.value for n in nodes],
-        action_path=[S.PATH_SEPARATOR.join(n.action_path) for n in nodes],
-        reason=[n.reason for n in nodes],
-        is_goal=[n.is_goal for n in nodes],
-        expandable=[n.expandable for n in nodes],
-        state=parts,
-        state_extra=extras,
-        trajectory=[encode_trajectory(n.trajectory) for n in nodes],
-        planning_time_s=[n.planning_time_s for n in nodes],
-    )
+    sep = S.PATH_SEPARATOR
+    rows = [
+        (n.id, -1 if n.parent is None else n.parent, n.depth, n.status.value,
+         sep.join(n.action_path), n.reason, n.is_goal, n.expandable, *encode_state(n.state),
+         encode_trajectory(n.trajectory), n.planning_time_s)
+        for n in nodes
+    ]
+    return _any_columns(**dict(zip(S.NODE_COLUMNS, map(list, zip(*rows, strict=True)),
+                                   strict=True)))
 
 
 class RunRecorder:

@@ -13,7 +13,6 @@ there are none). A trajectory is ``group;virtual;duration;k x d=v,v,...``
 from __future__ import annotations
 
 import json
-from collections.abc import Sequence
 
 import numpy as np
 
@@ -24,7 +23,8 @@ from hcsp.core.trajectory import Trajectory
 def _numbers(value: np.ndarray) -> str:
     """``=v,v,…`` (repr of each float), or ``#hex`` of the raw bytes when a NaN is in
     it (a NaN's sign and payload are bits repr does not keep)."""
-    text = ",".join(map(repr, value.ravel().tolist()))
+    flat = value.ravel().tolist()
+    text = repr(flat[0]) if len(flat) == 1 else ",".join(map(repr, flat))
     if "nan" in text:
         return "#" + np.ascontiguousarray(value, dtype="<f8").tobytes().hex()
     return "=" + text
@@ -38,11 +38,22 @@ def _parse_numbers(text: str, shape: tuple[int, ...]) -> np.ndarray:
     return np.array(flat, dtype=float).reshape(shape)
 
 
+_HEADS: dict[tuple[str, tuple[int, ...]], str] = {}
+
+
+def _head(name: str, shape: tuple[int, ...]) -> str:
+    """``name:shape`` (cached: a run has few distinct part layouts)."""
+    key = (name, shape)
+    head = _HEADS.get(key)
+    if head is None:
+        head = _HEADS[key] = f"{name}:{'x'.join(map(str, shape))}"
+    return head
+
+
 def encode_state(state: State) -> tuple[str, str]:
     """``(parts, extra)`` strings of one state."""
     parts = ";".join(
-        f"{name}:{'x'.join(map(str, value.shape))}{_numbers(value)}"
-        for name, value in state.parts.items()
+        _head(name, value.shape) + _numbers(value) for name, value in state.parts.items()
     )
     if not state.facts and not state.attachments:
         return parts, ""
@@ -52,12 +63,6 @@ def encode_state(state: State) -> tuple[str, str]:
                         for k, a in state.attachments.items()},
     }
     return parts, json.dumps(extra)
-
-
-def encode_states(states: Sequence[State]) -> tuple[list[str], list[str]]:
-    """Two columns, parts and extras, for ``states``."""
-    pairs = [encode_state(s) for s in states]
-    return [p for p, _ in pairs], [e for _, e in pairs]
 
 
 def decode_state(parts: str, extra: str) -> State:

@@ -30,7 +30,7 @@ from hcsp.record.schema import (
 )
 
 EVERY_ITERATION_UP_TO = 10
-GROWTH = 1.5
+GROWTH = 2.0
 DX, DY = 120.0, 30.0
 
 
