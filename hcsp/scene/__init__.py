@@ -42,6 +42,12 @@ The built-in types (more come from other domains, see
 * actions ``sequence`` (children), ``parallel`` (children), ``repetition``
   (child; params ``until``: predicate, ``max_repeats``: int >= 1, default
   1000), ``checkpoint`` (child) — §3.1 — and ``gate_move`` (gates only);
+* action ``automata`` (§3.3.2): ``children`` are the nodes (each child's
+  ``name`` is its node name); ``params.transitions`` is a list of rules
+  ``{from, to, when}`` tried in order — a configuration produced by node
+  ``from`` (``start`` for entering ones) goes to node ``to`` (``goal`` to
+  leave) when ``when`` holds (``always``, a registered predicate, or
+  ``not NAME``); ``max_rounds`` (int >= 1, default 100) bounds the loop;
 * predicate ``passed_all_walls`` (gates only);
 * domain ``manipulation`` (§3.2, §4.1; see ``scenes/pick_and_place.yaml``):
   ``robot`` (``base``, ``arm``, ``gripper``), ``bodies`` (a list of ``name``,

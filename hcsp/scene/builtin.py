@@ -1,4 +1,5 @@
-"""The built-in registrations: the general actions of §3.1 and the gate domain (§5.3).
+"""The built-in registrations: the general actions of §3.1, the automata action of
+§3.3.2 and the gate domain (§5.3).
 
 Importing :mod:`hcsp.scene` imports this module, so these names are always
 known. Other domains register theirs the same way (see
@@ -12,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from hcsp.actions.automata import AutomataAction, Transition
 from hcsp.actions.general import (
     CheckpointAction,
     ParallelAction,
@@ -21,7 +23,9 @@ from hcsp.actions.general import (
 )
 from hcsp.core.action import Action
 from hcsp.domains import gates
+from hcsp.scene.errors import ParamError
 from hcsp.scene.registry import (
+    PREDICATES,
     BuildContext,
     BuiltDomain,
     ParamSpec,
@@ -81,6 +85,59 @@ def _build_repetition(ctx: BuildContext, name: str, params: Mapping[str, Any]) -
 )
 def _build_checkpoint(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Action:
     return CheckpointAction(name, params["child"])
+
+
+def _when(ctx: BuildContext, text: str, key: str) -> Predicate:
+    """A transition rule's condition: ``always``, a registered predicate, or ``not`` one."""
+    words = text.split()
+    negate = len(words) == 2 and words[0] == "not"
+    name = words[-1] if words else ""
+    if len(words) not in (1, 2) or (len(words) == 2 and not negate):
+        raise ParamError(key, f"expected 'always', a predicate name or 'not NAME', got {text!r}")
+    if name == "always" and not negate:
+        return Predicate("always", lambda state: True)
+    if name not in PREDICATES:
+        raise ParamError(key, PREDICATES.unknown_message(name) + " (or 'always')")
+    owner = PREDICATES.get(name).domain
+    if owner is not None and owner != ctx.domain:
+        raise ParamError(key, f"predicate {name!r} belongs to domain {owner!r}, not {ctx.domain!r}")
+    test = PREDICATES.get(name).build(ctx)
+    if negate:
+        return Predicate(f"not {name}", lambda state: not test(state))
+    return test
+
+
+@register_action(
+    "automata",
+    params=(
+        ParamSpec("children", "actions", required=True, minimum=1,
+                  doc="the nodes: each child's name is its node name"),
+        ParamSpec(
+            "transitions", "records", required=True, minimum=1,
+            doc="rules in order: a configuration produced by `from` goes to `to` when `when` "
+                "holds (`from: start` for entering ones, `to: goal` to leave)",
+            fields=(
+                ParamSpec("from", "str", required=True, doc="a node name, or start"),
+                ParamSpec("to", "str", required=True, doc="a node name, or goal"),
+                ParamSpec("when", "str", default="always",
+                          doc="always, a registered predicate, or 'not NAME'"),
+            ),
+        ),
+        ParamSpec("max_rounds", "int", default=100, minimum=1,
+                  doc="give up after this many node runs"),
+    ),
+    doc="§3.3.2: subactions as automaton nodes; transition rules route configurations.",
+)
+def _build_automata(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Action:
+    nodes = {child.name: child for child in params["children"]}
+    rules = [
+        Transition(t["from"], t["to"], _when(ctx, t["when"], f"transitions[{i}].when"))
+        for i, t in enumerate(params["transitions"])
+    ]
+    try:
+        return AutomataAction(name, nodes, rules, max_rounds=params["max_rounds"])
+    except ValueError as exc:
+        raise ParamError("transitions", str(exc).split(": ", 1)[-1]) from None
 
 
 # -- the gate domain ------------------------------------------------------------
