@@ -66,6 +66,7 @@ Use::
 
 from hcsp.scene import builtin as _builtin  # registers the built-in types
 from hcsp.scene import manipulation as _manipulation  # registers (lazy backends)
+from hcsp.scene import symbolic as _symbolic  # registers the PDDL action (lazy backends)
 from hcsp.scene.errors import SceneError
 from hcsp.scene.files import dump_scene, read_scene_data
 from hcsp.scene.loader import Scene, SceneDefaults, default_specs, load_scene, scene_from_dict
@@ -86,7 +87,7 @@ from hcsp.scene.registry import (
     schemas,
 )
 
-del _builtin, _manipulation
+del _builtin, _manipulation, _symbolic
 
 __all__ = [
     "ACTIONS",

@@ -4,11 +4,20 @@
 problem with a :class:`~hcsp.scene.errors.SceneError` naming the key path.
 Action mappings become :class:`ActionSpec` trees (validated, named, not yet
 built); :meth:`Checker.build` turns one into actions once the world exists.
+
+A ``templates`` parameter holds action mappings with ``{param}`` placeholders
+(e.g. the PDDL action's operator templates, thesis §3.3.1). They are checked
+as written when the scene is validated and handed to the builder as a
+:class:`Templates`, which grounds one — substitutes the placeholders in
+string values, nothing evaluated — and validates and builds it through this
+same checker, so a problem is reported at its real key path, e.g.
+``hierarchy.params.operators.GraspBlock.children[0].params.args.object``.
 """
 
 from __future__ import annotations
 
 import copy
+import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any, NoReturn
@@ -134,7 +143,23 @@ class Checker:
                 ]
             if spec.kind == "predicate" and out[spec.name] is not None:
                 self.predicate(out[spec.name], key_path)
+            if spec.kind == "templates":
+                for key, template in out[spec.name].items():
+                    self.template(template, join_path(key_path, key), key)
         return out
+
+    def template(self, value: Any, path: str, key: str) -> ActionSpec:
+        """Validate an action template as written (placeholders are plain text here).
+
+        Its root is named ``key``: the builder names each grounding, so a
+        ``name`` at the root is an error. Names inside must be unique within
+        the template (each grounding is a separate sub-tree).
+        """
+        given = self.mapping(value, path, "an action template")
+        if "name" in given:
+            self.fail(join_path(path, "name"),
+                      f"a template's root is named by its user (e.g. {key}(...)): remove 'name'")
+        return self.action({**given, "name": key}, path, {})
 
     def predicate(self, name: str, path: str) -> None:
         """Fail unless ``name`` is a predicate registered for this scene's domain."""
@@ -237,6 +262,9 @@ class Checker:
                 except Exception as exc:
                     where = join_path(spec.path, f"params.{pspec.name}")
                     self.fail(where, f"cannot build predicate {pname!r}: {exc}")
+            elif pspec.kind == "templates" and values.get(pspec.name) is not None:
+                where = join_path(spec.path, f"params.{pspec.name}")
+                values[pspec.name] = Templates(self, ctx, where, values[pspec.name])
         for key, sub in spec.sub.items():
             if isinstance(sub, list):
                 values[key] = [self.build(s, ctx) for s in sub]
@@ -254,4 +282,85 @@ class Checker:
             self.fail(spec.path, f"builder of {spec.type.name!r} returned {type(action).__name__}")
         return action
 
+
+_PLACEHOLDER = re.compile(r"\{\{|\}\}|\{([^{}]*)\}")
+
+
+def substitute(value: Any, bindings: Mapping[str, str], path: str, checker: Checker) -> Any:
+    """``value`` (plain data) with ``{name}`` placeholders in its strings replaced.
+
+    Only string values change (mapping keys, numbers and booleans stay as
+    they are); ``{{`` and ``}}`` stand for literal braces. Names match
+    ``bindings``' keys case-insensitively (PDDL names are case-insensitive);
+    an unknown one fails at the string's key path.
+    """
+    if isinstance(value, str):
+        def replace(match: re.Match[str]) -> str:
+            text = match.group(0)
+            if text in ("{{", "}}"):
+                return text[0]
+            name = match.group(1).strip().lower()
+            if name not in bindings:
+                known = ", ".join(sorted(bindings)) or "none"
+                checker.fail(path, f"unknown placeholder {text} (known: {known})")
+            return bindings[name]
+
+        return _PLACEHOLDER.sub(replace, value)
+    if isinstance(value, Mapping):
+        return {k: substitute(v, bindings, join_path(path, str(k)), checker)
+                for k, v in value.items()}
+    if isinstance(value, list):
+        return [substitute(v, bindings, f"{path}[{i}]", checker) for i, v in enumerate(value)]
+    return value
+
+
+class Templates:
+    """The action templates of a ``templates`` parameter, as a builder receives them.
+
+    Args:
+        checker: the scene's checker (reports against the scene file).
+        ctx: the build context the groundings are built in.
+        path: key path of the parameter, e.g. ``hierarchy.params.operators``.
+        raw: template name -> action mapping, as written.
+    """
+
+    def __init__(self, checker: Checker, ctx: BuildContext, path: str,
+                 raw: Mapping[str, Any]) -> None:
+        self._checker = checker
+        self._ctx = ctx
+        self.path = path
+        self.raw = dict(raw)
+
+    @property
+    def source(self) -> str:
+        """The scene file the templates are in (for messages)."""
+        return self._checker.source
+
+    def names(self) -> list[str]:
+        """The template names, as written."""
+        return list(self.raw)
+
+    def key_path(self, key: str) -> str:
+        """Where template ``key`` is in the scene file."""
+        return join_path(self.path, key)
+
+    def build(self, key: str, bindings: Mapping[str, str], *, name: str) -> Action:
+        """Ground template ``key`` with ``bindings`` (placeholder -> text) and build it.
+
+        The grounding's root action is called ``name``. Every problem is a
+        :class:`SceneError` at the key path inside the template, its message
+        starting with ``name`` (which grounding failed).
+
+        Raises:
+            KeyError: no template ``key``.
+            SceneError: the grounding is invalid or cannot be built.
+        """
+        path = self.key_path(key)
+        lowered = {k.lower(): v for k, v in bindings.items()}
+        try:
+            data = substitute(self.raw[key], lowered, path, self._checker)
+            spec = self._checker.action({**data, "name": name}, path, {})
+            return self._checker.build(spec, self._ctx)
+        except SceneError as exc:
+            raise SceneError(exc.source, exc.key_path, f"{name}: {exc.message}") from None
 

@@ -175,7 +175,7 @@ def _build_pose(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Acti
     params=(
         ParamSpec("sampler", "str", required=True,
                   doc="a registered pose sampler (side_grasp, top_grasp, place_on_surface, "
-                      "base_near)"),
+                      "base_near, block_top_grasp, place_on_object, place_next_to)"),
         ParamSpec("args", "mapping", default={}, doc="the sampler's parameters"),
         *_OVERRIDES,
     ),
@@ -183,6 +183,7 @@ def _build_pose(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Acti
 )
 def _build_sampled_pose_set(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Action:
     from hcsp.actions.manipulation import SampledPoseSetAction
+    from hcsp.manipulation import samplers_blocks  # noqa: F401 (registers the block samplers)
     from hcsp.manipulation.build import check_names
     from hcsp.manipulation.samplers import SAMPLERS
 

@@ -14,11 +14,11 @@ from typing import Any, Literal
 
 ParamKind = Literal[
     "int", "float", "str", "bool", "predicate", "action", "actions", "choice", "vector", "vectors",
-    "record", "records", "mapping",
+    "record", "records", "mapping", "templates",
 ]
 PARAM_KINDS: tuple[str, ...] = (
     "int", "float", "str", "bool", "predicate", "action", "actions", "choice", "vector", "vectors",
-    "record", "records", "mapping",
+    "record", "records", "mapping", "templates",
 )
 #: kinds that hold sub-actions: they are keys of the action mapping itself
 #: (``child:``, ``children:``), not entries of its ``params``.
@@ -38,7 +38,10 @@ class ParamSpec:
             ``vector`` (a list of numbers), ``vectors`` (a list of such lists),
             ``record`` (a mapping whose keys are the specs in ``fields``) or
             ``records`` (a list of such mappings), ``mapping`` (any mapping of
-            plain data, checked by the builder).
+            plain data, checked by the builder), ``templates`` (a mapping of
+            names to action mappings whose string values may hold ``{param}``
+            placeholders; the builder grounds and builds them through
+            :class:`~hcsp.scene.checker.Templates`).
         required: must the scene give it? (Otherwise ``default`` is used.)
         default: the value when not given (plain data, shown in forms).
         doc: one line for humans (form labels, ``--help``).
@@ -158,6 +161,11 @@ class ParamSpec:
             if not isinstance(value, Mapping):
                 raise ValueError(f"expected a mapping, got {_show(value)}")
             value = dict(value)
+        elif kind == "templates":
+            if not isinstance(value, Mapping):
+                raise ValueError(f"expected a mapping of names to action templates, "
+                                 f"got {_show(value)}")
+            value = dict(value)
         elif kind == "records":
             if not isinstance(value, list):
                 raise ValueError(f"expected a list of mappings, got {_show(value)}")
@@ -201,6 +209,7 @@ def _kind_noun(spec: ParamSpec) -> str:
         "record": "a mapping",
         "mapping": "a mapping",
         "records": "a list of mappings",
+        "templates": "a mapping of action templates",
     }[spec.kind]
 
 

@@ -1,0 +1,156 @@
+"""Ground atoms, geometric predicates and goal formulas (standard library only).
+
+A *ground atom* is ``(predicate, (object, ...))`` spelled with PDDL names in
+lower case (PDDL is case-insensitive; ``unified_planning`` reports names in
+lower case), e.g. ``("on", ("c", "a"))``. A *symbolic state* is the frozenset
+of the atoms that are true (closed world: every other atom is false).
+
+A *geometric predicate* decides one PDDL predicate from a configuration-space
+state: a registered function ``fn(world, state, *object_names) -> bool`` of a
+domain (e.g. ``On`` of ``manipulation``, :mod:`hcsp.manipulation.predicates`).
+Scene files never name functions: the PDDL action looks each predicate of its
+PDDL domain up here by name (case-insensitively).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from typing import Any
+
+Atom = tuple[str, tuple[str, ...]]
+#: a symbolic state: the true ground atoms
+Atoms = frozenset[Atom]
+
+PredicateFn = Callable[..., bool]
+
+
+@dataclass(frozen=True)
+class GeometricPredicate:
+    """A registered geometric predicate.
+
+    Attributes:
+        name: its name as registered (the thesis's spelling, e.g. ``"NextTo"``).
+        arity: the number of object arguments.
+        fn: ``fn(world, state, *names) -> bool``; ``names`` are the scene's
+            body names.
+        domain: the scene domain whose world ``fn`` understands.
+        doc: what it tests, with its tolerances (m, rad).
+    """
+
+    name: str
+    arity: int
+    fn: PredicateFn
+    domain: str
+    doc: str
+
+
+#: (domain, lower-case name) -> predicate
+GEOMETRIC_PREDICATES: dict[tuple[str, str], GeometricPredicate] = {}
+
+
+def register_geometric_predicate(
+    name: str, *, arity: int, domain: str, doc: str
+) -> Callable[[PredicateFn], PredicateFn]:
+    """Decorator registering ``fn(world, state, *names) -> bool`` as predicate ``name``."""
+
+    def deco(fn: PredicateFn) -> PredicateFn:
+        key = (domain, name.lower())
+        if key in GEOMETRIC_PREDICATES:
+            raise ValueError(f"geometric predicate {name!r} of {domain!r} is already registered")
+        GEOMETRIC_PREDICATES[key] = GeometricPredicate(name, arity, fn, domain, doc)
+        return fn
+
+    return deco
+
+
+def geometric_predicate(domain: str, name: str) -> GeometricPredicate:
+    """The predicate ``name`` (any case) of ``domain``; KeyError naming the known ones."""
+    try:
+        return GEOMETRIC_PREDICATES[(domain, name.lower())]
+    except KeyError:
+        known = sorted(p.name for (d, _), p in GEOMETRIC_PREDICATES.items() if d == domain)
+        raise KeyError(
+            f"PDDL predicate {name!r} has no geometric definition in domain {domain!r} "
+            f"(known: {', '.join(known) or 'none'})"
+        ) from None
+
+
+def format_atom(atom: Atom, *, names: Callable[[str], str] = str,
+                objects: Callable[[str], str] = str) -> str:
+    """``On(C,A)``-style text of an atom; ``names``/``objects`` respell its parts."""
+    pred, args = atom
+    return f"{names(pred)}({','.join(objects(a) for a in args)})"
+
+
+# -- goal formulas -------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Formula:
+    """A quantifier-free formula over ground atoms (a PDDL goal, quantifiers expanded).
+
+    ``op`` is ``"atom"`` (``atom`` set), ``"not"``, ``"and"``, ``"or"`` (over
+    ``args``) or ``"true"`` / ``"false"``.
+    """
+
+    op: str
+    args: tuple[Formula, ...] = ()
+    atom: Atom | None = None
+
+    def holds(self, atoms: Atoms) -> bool:
+        """Is the formula true in the symbolic state ``atoms`` (closed world)?"""
+        if self.op == "atom":
+            return self.atom in atoms
+        if self.op == "not":
+            return not self.args[0].holds(atoms)
+        if self.op == "and":
+            return all(a.holds(atoms) for a in self.args)
+        if self.op == "or":
+            return any(a.holds(atoms) for a in self.args)
+        return self.op == "true"
+
+    def literals(self) -> list[tuple[bool, Atom]]:
+        """The ``(positive, atom)`` literals a conjunction of literals asks for (else [])."""
+        if self.op == "atom":
+            return [(True, self.atom)]  # type: ignore[list-item]
+        if self.op == "not" and self.args[0].op == "atom":
+            return [(False, self.args[0].atom)]  # type: ignore[list-item]
+        if self.op == "and":
+            out: list[tuple[bool, Atom]] = []
+            for a in self.args:
+                sub = a.literals()
+                if not sub and a.op not in ("true",):
+                    return []
+                out.extend(sub)
+            return out
+        return []
+
+    def violations(self, atoms: Atoms, *, show: Callable[[Atom], str] = format_atom) -> str:
+        """Why the formula is false in ``atoms`` (one line), "" when it holds."""
+        if self.holds(atoms):
+            return ""
+        lits = self.literals()
+        if lits:
+            bad = [("" if pos else "not ") + show(a) for pos, a in lits if (a in atoms) != pos]
+            return "goal atoms false: " + ", ".join(bad)
+        return "the goal formula is false"
+
+
+def conjunction(parts: Iterable[Formula]) -> Formula:
+    """``and`` of ``parts`` (``true`` when empty)."""
+    items = tuple(parts)
+    if not items:
+        return Formula("true")
+    return items[0] if len(items) == 1 else Formula("and", items)
+
+
+def describe_atoms(atoms: Iterable[Atom], *, show: Callable[[Atom], str] = format_atom) -> str:
+    """The atoms as sorted text, e.g. ``"On(A,T) On(C,A)"`` ("nothing" when empty)."""
+    text = sorted(show(a) for a in atoms)
+    return " ".join(text) if text else "nothing"
+
+
+def as_plain(atoms: Iterable[Atom]) -> list[list[Any]]:
+    """Atoms as sorted JSON-ready lists ``[predicate, [objects]]``."""
+    return [[p, list(args)] for p, args in sorted(atoms)]
