@@ -145,7 +145,10 @@ class PDDLAction(MetaAction):
         plan = self._plans.get(atoms)
         if plan is None:
             self.planner_calls += 1
-            plan = self.planner.plan(atoms)
+            try:
+                plan = self.planner.plan(atoms)
+            except Exception as exc:  # a planner breaking its promise still only fails edges
+                plan = SymbolicPlan(None, f"the planner raised {type(exc).__name__}: {exc}")
             self._plans[atoms] = plan
         return plan
 

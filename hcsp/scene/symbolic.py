@@ -103,6 +103,8 @@ def _build_pddl(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Acti
 
 def _text(ctx: BuildContext, value: str, key: str) -> tuple[str, str, bool]:
     """``(text, label, is_file)`` of a ``domain``/``problem`` parameter."""
+    if not value.strip():
+        raise ParamError(key, "empty: give PDDL text or the name of a .pddl file")
     if value.lstrip().startswith(("(", ";")):
         return value, key, False
     path = value if os.path.isabs(value) else os.path.join(os.path.dirname(ctx.source), value)

@@ -25,6 +25,7 @@ import math
 import os
 import re
 import time
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -169,7 +170,9 @@ def read_task(domain: PDDLText, problem: PDDLText) -> PDDLTask:
 
     def parse(where: PDDLText, *texts: str) -> Any:
         try:
-            return PDDLReader(up.get_environment()).parse_problem_string(*texts)
+            with warnings.catch_warnings():  # the reader's own pyparsing deprecations
+                warnings.simplefilter("ignore", DeprecationWarning)
+                return PDDLReader(up.get_environment()).parse_problem_string(*texts)
         except Exception as exc:  # the reader raises many kinds; all are bad input here
             raise PDDLError(where.label, _error_line(exc, where.text),
                             f"not valid PDDL: {_error_text(exc)}") from None

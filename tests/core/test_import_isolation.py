@@ -9,7 +9,8 @@ import textwrap
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
-BLOCKED = ["pybullet", "ompl", "viser", "rerun", "yourdfpy", "trimesh"]
+BLOCKED = ["pybullet", "ompl", "viser", "rerun", "yourdfpy", "trimesh", "unified_planning",
+           "up_fast_downward"]
 
 SCRIPT = textwrap.dedent(
     """
