@@ -49,7 +49,22 @@ The built-in types (more come from other domains, see
   (``planner``, ``time_limit``, ``simplify``, ``resolution``, ``max_step``),
   ``acm_samples``; its actions ``plan_configuration``, ``pose``,
   ``sampled_pose_set`` (with a named pose sampler and its ``args``), ``tsr``,
-  ``hand``, ``grasp`` and ``release`` (:mod:`hcsp.scene.manipulation`).
+  ``hand``, ``grasp`` and ``release`` (:mod:`hcsp.scene.manipulation`);
+  its pose samplers include ``block_top_grasp``, ``place_on_object`` and
+  ``place_next_to`` for blocks (:mod:`hcsp.manipulation.samplers_blocks`);
+* action ``pddl`` (§3.3.1, any domain with geometric predicates; see
+  ``scenes/table_rearrangement.yaml`` and :mod:`hcsp.scene.symbolic`):
+  ``domain`` and ``problem`` (PDDL text inline, or ``.pddl`` file names
+  relative to the scene file), ``operators`` (a *templates* parameter:
+  operator name -> an action mapping whose strings may hold the operator's
+  parameters as ``{param}`` placeholders, ``{{``/``}}`` for literal braces;
+  each grounding is validated and built like any sub-action, named e.g.
+  ``GraspBlock(C)``), ``time_limit`` (s, default 30) and ``check_goal``
+  (default true). The PDDL predicates are decided from geometry by the
+  registered geometric predicates (:mod:`hcsp.symbolic.atoms`; the
+  manipulation domain's ``On``, ``NextTo``, ``RobotIsGrasping``,
+  ``Graspable`` are in :mod:`hcsp.manipulation.predicates`); PDDL objects
+  are the scene's bodies, names compared case-insensitively.
 
 Problems raise :class:`SceneError`, whose message is one line naming the file
 and the key path, e.g. ``scenes/x.yaml: hierarchy.children[1].type: unknown

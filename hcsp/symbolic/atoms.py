@@ -16,7 +16,6 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
-from typing import Any
 
 Atom = tuple[str, tuple[str, ...]]
 #: a symbolic state: the true ground atoms
@@ -149,8 +148,3 @@ def describe_atoms(atoms: Iterable[Atom], *, show: Callable[[Atom], str] = forma
     """The atoms as sorted text, e.g. ``"On(A,T) On(C,A)"`` ("nothing" when empty)."""
     text = sorted(show(a) for a in atoms)
     return " ".join(text) if text else "nothing"
-
-
-def as_plain(atoms: Iterable[Atom]) -> list[list[Any]]:
-    """Atoms as sorted JSON-ready lists ``[predicate, [objects]]``."""
-    return [[p, list(args)] for p, args in sorted(atoms)]

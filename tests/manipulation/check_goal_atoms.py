@@ -29,7 +29,8 @@ import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from replay_solution import _path, main as replay
+from replay_solution import _path
+from replay_solution import main as replay
 
 ON_GAP_M = 0.005
 TILT_RAD = 0.1

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -38,8 +39,8 @@ def planned(request, tmp_path_factory) -> tuple[dict, Path]:
 
 
 def test_every_goal_atom_holds_at_the_end_without_collision(planned) -> None:
-    result, out = planned
-    report = _check(out, GOAL + ["On(C,A)", "NextTo(A,B)"])
+    _, out = planned
+    report = _check(out, [*GOAL, "On(C,A)", "NextTo(A,B)"])
     assert report["collisions"] == [] and report["limit_violations"] == []
     assert report["max_step"] <= 0.05 + 1e-9
     assert report["atoms"] == {**dict.fromkeys(GOAL, True), "On(C,A)": False,
@@ -48,7 +49,7 @@ def test_every_goal_atom_holds_at_the_end_without_collision(planned) -> None:
 
 def test_the_start_is_the_thesis_start(planned) -> None:
     _, out = planned
-    report = _check(out, START + GOAL[1:], at=0)
+    report = _check(out, [*START, *GOAL[1:]], at=0)
     assert report["atoms"] == {**dict.fromkeys(START, True), **dict.fromkeys(GOAL[1:], False)}
 
 
@@ -74,3 +75,18 @@ def test_same_seed_same_tree_different_seed_different_tree() -> None:
     a, b, c = run(7), run(7), run(8)
     assert a == b
     assert a != c
+
+
+def test_another_process_with_other_hash_seeds_plans_the_same_solution(planned,
+                                                                       tmp_path) -> None:
+    result, _ = planned
+    out = tmp_path / "again.json"
+    env = {**os.environ, "PYTHONHASHSEED": "12345"}  # set iteration order differs
+    proc = subprocess.run(
+        [sys.executable, "-m", "hcsp", "plan", str(SCENE), "--seed", str(result["seed"]),
+         "--json", str(out)], capture_output=True, text=True, cwd=REPO, env=env, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    again = json.loads(out.read_text())
+    assert again["solution"] == result["solution"]
+    assert again["solution_nodes"] == result["solution_nodes"]
+    assert (again["nodes"], again["failed"]) == (result["nodes"], result["failed"])

@@ -161,7 +161,8 @@ def test_a_step_without_a_template_fails_its_edge_with_the_reason() -> None:
     planner = scene.planner(seed=0)
     planner.run(budget=30, until_solved=True)
     assert not planner.tree.solved
-    failed = {n.reason for n in planner.tree.nodes if n.failed and n.action_path[-1:] == ("unbuilt",)}
+    failed = {n.reason for n in planner.tree.nodes
+              if n.failed and n.action_path[-1:] == ("unbuilt",)}
     assert failed == {"rearrange: plan step 4 placeblockonblock(B,C) was not built: operator "
                       "'placeblockonblock' has no template under hierarchy.params.operators"}
 

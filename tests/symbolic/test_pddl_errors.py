@@ -113,7 +113,8 @@ def _edit(change):
          "PDDL predicate 'clear' has no geometric definition in domain 'manipulation' "
          "(known: Graspable, NextTo, On, RobotIsGrasping)"),
         (dict(problem=PROBLEM.replace("A B C - block", "A B C D - block")),
-         "hierarchy.params.problem", "PDDL object 'd' is no body of the scene (bodies: T, A, B, C)"),
+         "hierarchy.params.problem",
+         "PDDL object 'd' is no body of the scene (bodies: T, A, B, C)"),
         (dict(edit=_edit(lambda p: p["operators"].update(GrabBlock=p["operators"]["GraspBlock"]))),
          "hierarchy.params.operators.GrabBlock", "no operator 'GrabBlock' in the PDDL domain"),
         (dict(edit=_edit(lambda p: p["operators"]["GraspBlock"]["children"][0]["params"]["args"]
