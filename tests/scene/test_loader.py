@@ -186,7 +186,8 @@ def _delete(path: str):
 
 BAD = [
     (_set("hierarchy.child.type", "foo"), "hierarchy.child.type",
-     "unknown action type 'foo' (known: checkpoint, gate_move, parallel, repetition, sequence)"),
+     "unknown action type 'foo' (known: checkpoint, gate_move, parallel, pddl, repetition, "
+     "sequence)"),
     (_set("domain.type", "mars"), "domain.type",
      "unknown domain 'mars' (known: gates, manipulation)"),
     (_set("hierarchy.params.until", "never"), "hierarchy.params.until",

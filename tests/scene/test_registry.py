@@ -27,7 +27,7 @@ from hcsp.scene import (
 
 def test_builtin_catalogue() -> None:
     general = [a.name for a in ACTIONS if a.domain is None]
-    assert general == ["checkpoint", "parallel", "repetition", "sequence"]
+    assert general == ["checkpoint", "parallel", "pddl", "repetition", "sequence"]
     assert [a.name for a in ACTIONS if a.domain == "gates"] == ["gate_move"]
     assert [a.name for a in ACTIONS if a.domain == "manipulation"] == [
         "grasp", "hand", "plan_configuration", "pose", "release", "sampled_pose_set", "tsr"
