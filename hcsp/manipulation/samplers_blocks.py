@@ -13,7 +13,9 @@ The placements return the tool pose that puts the held object where it
 should be, through the attachment's fixed transform (``T_world_tool =
 T_world_obj · T_tool_obj⁻¹``). Frames as in :mod:`hcsp.manipulation.samplers`
 (object frames at the bottom centre, z up); distances in metres, angles in
-radians.
+radians. The ``sampled_pose_set`` builder imports this module, so scene files
+can name these samplers; code using :data:`~.samplers.SAMPLERS` directly
+imports it too.
 """
 
 from __future__ import annotations

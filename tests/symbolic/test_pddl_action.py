@@ -63,9 +63,9 @@ def test_other_start_configurations_give_other_sequences(scene) -> None:
     assert action.plan_names(beside) == ["GraspBlock(B)", "PlaceBlockOnBlock(B,C)"]
     # a tower A-C-B: B must come off first and go somewhere on the table
     tower = _at(s, B=(a[0], a[1], a[2] + 2 * (BLOCK + 0.001)))
-    plan = action.plan_names(tower)
-    assert plan is not None and plan[0] == "GraspBlock(B)" and len(plan) == 6
-    assert plan[-2:] == ["GraspBlock(B)", "PlaceBlockOnBlock(B,C)"]
+    assert action.plan_names(tower) == [
+        "GraspBlock(B)", "PlaceBlockOnTable(B,T)", "GraspBlock(C)", "PlaceBlockNextToBlock(C,A,T)",
+        "GraspBlock(B)", "PlaceBlockOnBlock(B,C)"]
     # already solved: nothing to do
     done = _at(s, C=(a[0] - 0.1, a[1], TOP), B=(a[0] - 0.1, a[1], TOP + BLOCK + 0.001))
     assert action.plan_names(done) == []
