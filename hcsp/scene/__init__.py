@@ -74,7 +74,7 @@ The built-in types (more come from other domains, see
 
 Problems raise :class:`SceneError`, whose message is one line naming the file
 and the key path, e.g. ``scenes/x.yaml: hierarchy.children[1].type: unknown
-action type 'foo' (known: checkpoint, gate_move, parallel, pddl,
+action type 'foo' (known: automata, checkpoint, gate_move, parallel, pddl,
 repetition, sequence)``. Files are parsed as plain data (a YAML SafeLoader) and nothing in
 them is evaluated or imported.
 

@@ -27,7 +27,7 @@ from hcsp.scene import (
 
 def test_builtin_catalogue() -> None:
     general = [a.name for a in ACTIONS if a.domain is None]
-    assert general == ["checkpoint", "parallel", "pddl", "repetition", "sequence"]
+    assert general == ["automata", "checkpoint", "parallel", "pddl", "repetition", "sequence"]
     assert [a.name for a in ACTIONS if a.domain == "gates"] == ["gate_move"]
     assert [a.name for a in ACTIONS if a.domain == "manipulation"] == [
         "grasp", "hand", "plan_configuration", "pose", "release", "sampled_pose_set", "tsr"
@@ -58,7 +58,7 @@ def test_schemas_are_json_plain_data() -> None:
 
 
 def test_unknown_lookup_lists_known() -> None:
-    with pytest.raises(KeyError, match=r"unknown action type 'x' \(known: checkpoint"):
+    with pytest.raises(KeyError, match=r"unknown action type 'x' \(known: automata, checkpoint"):
         ACTIONS.get("x")
 
 
