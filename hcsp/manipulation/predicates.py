@@ -115,3 +115,24 @@ def robot_is_grasping(world: ManipulationWorld, state: State, a: str) -> bool:
 def graspable(world: ManipulationWorld, state: State, a: str) -> bool:
     """Is ``a`` a movable body?"""
     return a in world.movable
+
+
+#: largest distance from the base's centre to a static body's top outline for BaseNear (m).
+BASE_NEAR_M = 1.0
+
+
+@register_geometric_predicate(
+    "BaseNear", arity=1, domain=DOMAIN,
+    doc=f"the base's centre is within {BASE_NEAR_M} m of b's outline (b static) or centre "
+        f"(b movable), horizontally",
+)
+def base_near(world: ManipulationWorld, state: State, b: str) -> bool:
+    """Is the robot's base within :data:`BASE_NEAR_M` of ``b`` (horizontally)?"""
+    if b not in world.bodies:
+        return False
+    xy = np.asarray(state["base"][:2], dtype=float)
+    if b in world.movable:
+        return bool(np.linalg.norm(xy - world.object_pose(state, b)[:2]) <= BASE_NEAR_M)
+    top = world.surface(b)
+    local = np.abs(xy - top.T_world_top[:2, 3]) - (top.half_x, top.half_y)
+    return bool(np.linalg.norm(np.maximum(local, 0.0)) <= BASE_NEAR_M)

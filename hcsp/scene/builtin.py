@@ -8,6 +8,8 @@ known. Other domains register theirs the same way (see
 
 from __future__ import annotations
 
+import importlib
+import re
 from collections.abc import Mapping
 from typing import Any
 
@@ -87,13 +89,51 @@ def _build_checkpoint(ctx: BuildContext, name: str, params: Mapping[str, Any]) -
     return CheckpointAction(name, params["child"])
 
 
+_ATOM = re.compile(r"^\s*(\w+)\s*\(([^()]*)\)\s*$")
+
+
+def _atom_test(ctx: BuildContext, text: str, key: str) -> Predicate:
+    """A geometric atom such as ``On(glass, table_2)`` as a predicate on states."""
+    from hcsp.scene.symbolic import PREDICATE_MODULES
+    from hcsp.symbolic.atoms import geometric_predicate
+
+    m = _ATOM.match(text)
+    assert m is not None
+    name, args = m.group(1), tuple(a.strip() for a in m.group(2).split(",") if a.strip())
+    if ctx.domain in PREDICATE_MODULES:
+        importlib.import_module(PREDICATE_MODULES[ctx.domain])
+    try:
+        pred = geometric_predicate(ctx.domain, name)
+    except KeyError as exc:
+        raise ParamError(key, str(exc.args[0]).replace("PDDL predicate", "predicate")) from None
+    if pred.arity != len(args):
+        raise ParamError(key, f"{pred.name} takes {pred.arity} argument(s), got {len(args)}")
+    bodies = getattr(ctx.world, "bodies", {})
+    for a in args:
+        if a not in bodies:
+            raise ParamError(key, f"unknown body {a!r} in {text.strip()!r} "
+                                  f"(bodies: {', '.join(bodies) or 'none'})")
+    world, fn = ctx.world, pred.fn
+    return Predicate(f"{pred.name}({','.join(args)})", lambda state: fn(world, state, *args))
+
+
 def _when(ctx: BuildContext, text: str, key: str) -> Predicate:
-    """A transition rule's condition: ``always``, a registered predicate, or ``not`` one."""
-    words = text.split()
-    negate = len(words) == 2 and words[0] == "not"
-    name = words[-1] if words else ""
-    if len(words) not in (1, 2) or (len(words) == 2 and not negate):
-        raise ParamError(key, f"expected 'always', a predicate name or 'not NAME', got {text!r}")
+    """A transition rule's condition: ``always``, a registered predicate, a geometric atom
+    (``On(glass, table_2)``), or ``not`` one of the last two."""
+    body = text.strip()
+    negate = body.startswith("not ")
+    if negate:
+        body = body[4:].strip()
+    if _ATOM.match(body):
+        test = _atom_test(ctx, body, key)
+        if negate:
+            return Predicate(f"not {test.name}", lambda state: not test(state))
+        return test
+    words = body.split()
+    name = words[0] if len(words) == 1 else ""
+    if not name:
+        raise ParamError(key, f"expected 'always', a predicate, an atom like 'On(a, b)' or "
+                              f"'not ...', got {text!r}")
     if name == "always" and not negate:
         return Predicate("always", lambda state: True)
     if name not in PREDICATES:
@@ -120,7 +160,8 @@ def _when(ctx: BuildContext, text: str, key: str) -> Predicate:
                 ParamSpec("from", "str", required=True, doc="a node name, or start"),
                 ParamSpec("to", "str", required=True, doc="a node name, or goal"),
                 ParamSpec("when", "str", default="always",
-                          doc="always, a registered predicate, or 'not NAME'"),
+                          doc="always, a registered predicate, a geometric atom such as "
+                              "'On(glass, table_2)', or 'not ...'"),
             ),
         ),
         ParamSpec("max_rounds", "int", default=100, minimum=1,

@@ -134,5 +134,5 @@ def test_scene_file_automata_and_its_errors(tmp_path) -> None:
     with pytest.raises(SceneError, match=r"hierarchy\.params\.transitions: .*unknown node 'hopp'"):
         scene_from_dict(scene([{"from": "start", "to": "hopp"},
                                {"from": "hop", "to": "goal"}]))
-    with pytest.raises(SceneError, match=r"transitions\[0\]\.when: expected 'always'"):
+    with pytest.raises(SceneError, match=r"transitions\[0\]\.when: expected 'always', a"):
         scene_from_dict(scene([{"from": "start", "to": "hop", "when": "maybe not x"}]))
