@@ -44,3 +44,21 @@ def test_the_automaton_routes_by_where_the_glass_started(tmp_path: Path, edit, v
     # no configuration ever entered the other delivery node
     other = "deliver_to_table_1" if via == "deliver_to_table_2" else "deliver_to_table_2"
     assert not any(len(n.action_path) > 1 and n.action_path[1] == other for n in tree)
+
+
+@pytest.mark.parametrize("when, message", [
+    ("On(glass)", "On takes 2 argument(s), got 1"),
+    ("On(glass, table_9)", "unknown body 'table_9'"),
+    ("Hovering(glass)", "predicate 'Hovering' has no geometric definition"),
+])
+def test_bad_atoms_in_rules_are_one_line_errors(tmp_path: Path, when: str, message: str) -> None:
+    from hcsp.scene import SceneError
+
+    def edit(data: dict) -> None:
+        data["hierarchy"]["params"]["transitions"][3]["when"] = when
+
+    with pytest.raises(SceneError) as err:
+        load_scene(edited_scene(SCENE, tmp_path, edit))
+    text = str(err.value)
+    assert "hierarchy.params.transitions[3].when" in text and message in text
+    assert "\n" not in text
