@@ -186,7 +186,8 @@ def _delete(path: str):
 
 BAD = [
     (_set("hierarchy.child.type", "foo"), "hierarchy.child.type",
-     "unknown action type 'foo' (known: automata, checkpoint, gate_move, parallel, pddl, repetition, "
+     "unknown action type 'foo' (known: automata, checkpoint, gate_move, parallel, pddl, "
+     "repetition, "
      "sequence)"),
     (_set("domain.type", "mars"), "domain.type",
      "unknown domain 'mars' (known: gates, manipulation)"),
