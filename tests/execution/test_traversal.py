@@ -111,10 +111,11 @@ def test_greedy_expected_traversals_match_section_6_1_2(k: int, n: int) -> None:
     counts = []
     for _ in range(3000):
         executor = None
-        for tree, ends in _chains(k, n, rng):
+        for tree, chain_ends in _chains(k, n, rng):
             if executor is None:
                 executor = Executor(tree, Greedy())
             executor.advance(10.0)  # planning slow enough for the robot to keep up
+            ends = chain_ends
         solution = ends[int(rng.integers(k + 1))]
         tree.add_child(solution, state=State({"x": [-1.0]}), status=EdgeStatus.SUCCEEDED,
                        trajectory=Trajectory("x", [[0.0], [1.0]], duration_s=1.0), is_goal=True)
