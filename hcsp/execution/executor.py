@@ -91,15 +91,23 @@ class Executor:
         self.toward: int | None = None  # the neighbour it is moving to
         self.remaining = 0.0  # seconds left on the current edge
         self.moves: list[Move] = []
+        self.known: int | None = None
         self._shape: TreeShape | None = None
         self._shape_size = -1
 
     # -- geometry of the tree ---------------------------------------------------
     def shape(self) -> TreeShape:
-        if self._shape is None or self._shape_size != len(self.tree):
-            self._shape = TreeShape.of(self.tree)
-            self._shape_size = len(self.tree)
+        """The tree as the robot knows it: the first :attr:`known` nodes."""
+        n = len(self.tree) if self.known is None else min(self.known, len(self.tree))
+        if self._shape is None or self._shape_size != n:
+            self._shape = TreeShape.of(self.tree, n=n)
+            self._shape_size = n
         return self._shape
+
+    def _solution_goal(self) -> int | None:
+        n = len(self.tree) if self.known is None else self.known
+        goals = [g for g in self.tree.goal_ids if g < n]
+        return goals[0] if goals else None
 
     def edge_duration(self, a: int, b: int) -> float:
         """Seconds to traverse the edge between neighbours ``a`` and ``b`` (either way)."""
@@ -108,18 +116,24 @@ class Executor:
         return 0.0 if traj is None else float(traj.duration_s)
 
     def target(self) -> int:
-        """Where the robot heads now: the first goal once solved, else the policy's choice."""
-        if self.tree.solved:
-            return self.tree.goal_ids[0]
-        return self.policy.target(self.shape(), self.at)
+        """Where the robot heads now: the first known goal once there is one, else the
+        policy's choice."""
+        goal = self._solution_goal()
+        return self.policy.target(self.shape(), self.at) if goal is None else goal
 
     @property
     def at_goal(self) -> bool:
-        return self.toward is None and self.tree.solved and self.at == self.tree.goal_ids[0]
+        goal = self._solution_goal()
+        return self.toward is None and goal is not None and self.at == goal
 
     # -- the clock --------------------------------------------------------------
-    def advance(self, dt: float) -> None:
-        """Let ``dt`` seconds pass (a planning iteration): move and decide at nodes."""
+    def advance(self, dt: float, *, known: int | None = None) -> None:
+        """Let ``dt`` seconds pass (a planning iteration): move and decide at nodes.
+
+        ``known``: only nodes with smaller ids exist for the robot during these
+        seconds (what the tree held when the iteration began); None: all.
+        """
+        self.known = known
         budget = float(dt)
         while True:
             if self.toward is None:
@@ -144,6 +158,7 @@ class Executor:
         Raises:
             ValueError: the tree holds no solution.
         """
+        self.known = None
         if not self.tree.solved:
             raise ValueError("no solution to execute")
         start = self.clock

@@ -63,8 +63,9 @@ class TreeShape:
     goal: np.ndarray
 
     @classmethod
-    def of(cls, tree: TrajectoryTree) -> TreeShape:
-        nodes = tree.nodes
+    def of(cls, tree: TrajectoryTree, *, n: int | None = None) -> TreeShape:
+        """The first ``n`` nodes of ``tree`` (None: all)."""
+        nodes = tree.nodes if n is None else tree.nodes[:n]
         return cls(
             np.array([-1 if n.parent is None else n.parent for n in nodes], dtype=np.int64),
             np.array([n.depth for n in nodes], dtype=np.int64),

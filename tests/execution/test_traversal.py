@@ -159,3 +159,25 @@ def test_the_executed_path_is_a_walk_on_succeeded_edges(policy) -> None:
     assert times == sorted(times)
     if isinstance(policy, MinExpectedTraversals) and policy.b is None:
         assert policy.b_used and min(policy.b_used) >= 1.0
+
+
+def test_interleaved_gate_runs_share_one_clock() -> None:
+    """On gates_3 (unit-duration moves): conservative executes the whole solution after
+    planning; greedy is never worse than walking back to the root and down again."""
+    from pathlib import Path
+
+    from hcsp.execution.interleave import run_interleaved
+    from hcsp.scene import load_scene
+
+    scene = load_scene(Path(__file__).resolve().parents[2] / "scenes" / "gates_3.yaml")
+    runs = {p.name: run_interleaved(scene, p, seed=5, iteration_time_s=0.5)
+            for p in (Conservative(), Greedy(), MinExpectedTraversals(None))}
+    for run in runs.values():
+        assert run.solved
+        assert run.iterations == runs["conservative"].iterations  # planning ignores the robot
+        assert run.planning_s == pytest.approx(0.5 * run.iterations)
+    solution_edges = 3  # one move per wall, 1 s each
+    assert runs["conservative"].execution_after_s == pytest.approx(solution_edges)
+    assert not [m for m in runs["conservative"].moves if m.t < runs["conservative"].planning_s]
+    greedy = runs["greedy"]
+    assert greedy.execution_after_s <= 2 * solution_edges + 1e-9
