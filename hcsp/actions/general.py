@@ -67,16 +67,27 @@ class ParallelAction(MetaAction):
 
     Every branch is an option at the node where the Parallel is entered; each
     expansion there picks one branch, so the children of that node spread over
-    all the alternatives.
+    all the alternatives: uniformly, or in proportion to ``weights`` (one
+    positive number per child; §2.2 item 3, "a subaction selected from a
+    distribution over actions").
     """
 
     type_name = "parallel"
 
-    def __init__(self, name: str, children: Seq[Action]) -> None:
+    def __init__(self, name: str, children: Seq[Action], *,
+                 weights: Seq[float] | None = None) -> None:
         super().__init__(name)
         if not children:
             raise ValueError(f"parallel {name!r} needs at least one child")
         self._children = tuple(children)
+        if weights is None:
+            weights = [1.0] * len(self._children)
+        if len(weights) != len(self._children):
+            raise ValueError(f"parallel {name!r}: {len(weights)} weights for "
+                             f"{len(self._children)} children")
+        if not all(w > 0 for w in weights):
+            raise ValueError(f"parallel {name!r}: weights must be > 0, got {list(weights)}")
+        self.weights = tuple(float(w) for w in weights)
 
     def children(self) -> tuple[Action, ...]:
         return self._children
@@ -86,7 +97,8 @@ class ParallelAction(MetaAction):
 
     def advance(self, data: Hashable, state: State, ctx: ExpansionContext) -> list[Step]:
         if data is None:
-            return [Call(child, i) for i, child in enumerate(self._children)]
+            return [Call(child, i, w)
+                    for i, (child, w) in enumerate(zip(self._children, self.weights, strict=True))]
         return [Done()]
 
 

@@ -137,10 +137,17 @@ Agenda = tuple[Frame, ...]  # bottom of the stack first
 
 @dataclass(frozen=True)
 class Call:
-    """A meta action's step: run ``child``, then resume self with ``data``."""
+    """A meta action's step: run ``child``, then resume self with ``data``.
+
+    ``weight`` (> 0) is the step's relative chance among the alternatives
+    offered together (a weighted Parallel, §2.2 item 3: "a subaction selected
+    from a distribution over actions"); it multiplies into the weight of every
+    option found below it.
+    """
 
     child: Action
     data: Hashable
+    weight: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -181,12 +188,15 @@ class MetaAction(Action):
 class Option:
     """One way to grow a node: run ``primitive``, then continue with ``agenda``.
 
-    ``path`` names the actions from the hierarchy's root to the primitive.
+    ``path`` names the actions from the hierarchy's root to the primitive;
+    ``weight`` is the option's relative chance of being chosen when a node is
+    grown (the product of the :class:`Call` weights that led to it).
     """
 
     primitive: PrimitiveAction
     agenda: Agenda
     path: tuple[str, ...]
+    weight: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -202,34 +212,38 @@ def _frame_names(agenda: Agenda) -> tuple[str, ...]:
     return tuple(f.action.name for f in agenda)
 
 
-def _enter(action: Action, rest: Agenda, state: State, ctx: ExpansionContext, out: _Acc, d: int):
+def _enter(action: Action, rest: Agenda, state: State, ctx: ExpansionContext, out: _Acc, d: int,
+           w: float = 1.0):
     if d > MAX_RESOLUTION_DEPTH:
         raise ActionError(
             f"action {action.name!r}: hierarchy resolves without reaching a primitive"
         )
     if isinstance(action, PrimitiveAction):
-        out.options.append(Option(action, rest, (*_frame_names(rest), action.name)))
+        out.options.append(Option(action, rest, (*_frame_names(rest), action.name), w))
         return
     assert isinstance(action, MetaAction)
-    _advance(Frame(action, action.begin(state, ctx)), rest, state, ctx, out, d + 1)
+    _advance(Frame(action, action.begin(state, ctx)), rest, state, ctx, out, d + 1, w)
 
 
-def _advance(frame: Frame, rest: Agenda, state: State, ctx: ExpansionContext, out: _Acc, d: int):
+def _advance(frame: Frame, rest: Agenda, state: State, ctx: ExpansionContext, out: _Acc, d: int,
+             w: float = 1.0):
     if d > MAX_RESOLUTION_DEPTH:
         raise ActionError(f"action {frame.action.name!r}: hierarchy loops without a primitive")
     for step in frame.action.advance(frame.data, state, ctx):
         if isinstance(step, Call):
-            _enter(step.child, (*rest, Frame(frame.action, step.data)), state, ctx, out, d + 1)
+            _enter(step.child, (*rest, Frame(frame.action, step.data)), state, ctx, out, d + 1,
+                   w * step.weight)
         else:
             out.events.extend(step.events)
-            _continue(rest, state, ctx, out, d + 1)
+            _continue(rest, state, ctx, out, d + 1, w)
 
 
-def _continue(agenda: Agenda, state: State, ctx: ExpansionContext, out: _Acc, d: int):
+def _continue(agenda: Agenda, state: State, ctx: ExpansionContext, out: _Acc, d: int,
+              w: float = 1.0):
     if not agenda:
         out.goal = True
         return
-    _advance(agenda[-1], agenda[:-1], state, ctx, out, d)
+    _advance(agenda[-1], agenda[:-1], state, ctx, out, d, w)
 
 
 @dataclass

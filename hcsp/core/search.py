@@ -4,7 +4,8 @@ Each :meth:`Planner.step`:
 
 1. asks the policy which node to grow (CHOOSESTARTGOALSETS);
 2. picks one of the node's options — the primitive the hierarchy offers
-   there (several under a Parallel; chosen uniformly at random);
+   there (several under a Parallel; chosen at random, uniformly unless the
+   Parallel weighs its branches);
 3. the primitive generates an intermediate state (GENERATEINTERMEDIATESTATES)
    and plans the edge to it (RUNPRIMITIVEPLANNER);
 4. adds the outcome to the tree (ADDTRAJECTORIESTOGRAPH) — a failed edge
@@ -100,6 +101,18 @@ def expand_option(
     return sample, result
 
 
+def choose_option(options: tuple[Option, ...], rng: np.random.Generator) -> Option:
+    """One of a node's options: uniformly when their weights are equal (the usual
+    case: one integer draw), else with probability proportional to the weights."""
+    if len(options) == 1:
+        return options[0]
+    weights = [o.weight for o in options]
+    if all(w == weights[0] for w in weights):
+        return options[int(rng.integers(len(options)))]
+    p = np.asarray(weights, dtype=float)
+    return options[int(rng.choice(len(options), p=p / p.sum()))]
+
+
 class Planner:
     """Grows a :class:`TrajectoryTree` for an action hierarchy, one step at a time.
 
@@ -167,8 +180,7 @@ class Planner:
         parent = self.tree[selection.node_id]
         parent.times_selected += 1
         rng = expansion_rng(self.seed, it)
-        options = parent.options
-        option = options[int(rng.integers(len(options)))] if len(options) > 1 else options[0]
+        option = choose_option(parent.options, rng)
         new_id = len(self.tree)
         ctx = ExpansionContext(node_id=new_id, iteration=it)
         t_plan = time.perf_counter()

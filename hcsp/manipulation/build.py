@@ -78,7 +78,7 @@ def check_names(world: ManipulationWorld, args: Mapping[str, Any], prefix: str) 
     static = [n for n in world.bodies if n not in movable]
     for key, value in args.items():
         where = f"{prefix}.{key}" if prefix else key
-        if key == "object" and value not in movable:
+        if key in ("object", "plate") and value not in movable:
             raise ParamError(where, f"unknown movable object {value!r} "
                                     f"(known: {', '.join(movable) or 'none'})")
         if key == "surface" and value not in static:

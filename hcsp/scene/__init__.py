@@ -39,7 +39,8 @@ The built-in types (more come from other domains, see
 * domain ``gates`` (§5.3): ``walls`` (int >= 1, required), ``world_seed``
   (int >= 0, default 0), ``c`` (float > 0, default 0.12), ``gates_per_wall``
   (int >= 1, default 3), ``gate_fraction`` (float in (0, 1], default 0.2);
-* actions ``sequence`` (children), ``parallel`` (children), ``repetition``
+* actions ``sequence`` (children), ``parallel`` (children; params ``weights``:
+  the relative chance of each child, default equal), ``repetition``
   (child; params ``until``: predicate, ``max_repeats``: int >= 1, default
   1000), ``checkpoint`` (child) — §3.1 — and ``gate_move`` (gates only);
 * predicate ``passed_all_walls`` (gates only);
@@ -50,6 +51,15 @@ The built-in types (more come from other domains, see
   ``acm_samples``; its actions ``plan_configuration``, ``pose``,
   ``sampled_pose_set`` (with a named pose sampler and its ``args``), ``tsr``,
   ``hand``, ``grasp`` and ``release`` (:mod:`hcsp.scene.manipulation`).
+* table clearing (§4.3, manipulation domain; see ``scenes/table_clearing.yaml``):
+  actions ``slide`` (push a held plate in a straight line along its table
+  until it overhangs an ``edge``; params ``object``, ``edge``, ``overhang_min``,
+  ``overhang_max``, ``lateral``, ``step``, ``max_joint_step``) and
+  ``cartesian_move`` (the tool by a world ``offset`` in a straight line); the
+  predicate ``plate_at_edge`` (the body named ``plate`` rests upright,
+  overhanging its table's edge by >= 0.04 m); pose samplers
+  ``plate_top_contact``, ``plate_edge_grasp`` and ``place_clear_of_slide``
+  (:mod:`hcsp.scene.table_clearing`).
 
 Problems raise :class:`SceneError`, whose message is one line naming the file
 and the key path, e.g. ``scenes/x.yaml: hierarchy.children[1].type: unknown
@@ -66,6 +76,7 @@ Use::
 
 from hcsp.scene import builtin as _builtin  # registers the built-in types
 from hcsp.scene import manipulation as _manipulation  # registers (lazy backends)
+from hcsp.scene import table_clearing as _table_clearing  # registers (§4.3)
 from hcsp.scene.errors import SceneError
 from hcsp.scene.files import dump_scene, read_scene_data
 from hcsp.scene.loader import Scene, SceneDefaults, default_specs, load_scene, scene_from_dict
@@ -86,7 +97,7 @@ from hcsp.scene.registry import (
     schemas,
 )
 
-del _builtin, _manipulation
+del _builtin, _manipulation, _table_clearing
 
 __all__ = [
     "ACTIONS",

@@ -21,6 +21,7 @@ from hcsp.actions.general import (
 )
 from hcsp.core.action import Action
 from hcsp.domains import gates
+from hcsp.scene.errors import ParamError
 from hcsp.scene.registry import (
     BuildContext,
     BuiltDomain,
@@ -50,11 +51,22 @@ def _build_sequence(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> 
         ParamSpec(
             "children", "actions", required=True, minimum=1, doc="alternatives; one must succeed"
         ),
+        ParamSpec(
+            "weights", "vector", default=None, nullable=True,
+            doc="relative chance of each child when a node is grown (null: equal)",
+        ),
     ),
     doc="§3.1.2: alternative subactions, only one of which must be performed.",
 )
 def _build_parallel(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Action:
-    return ParallelAction(name, params["children"])
+    weights = params["weights"]
+    if weights is not None:
+        if len(weights) != len(params["children"]):
+            raise ParamError("weights", f"expected {len(params['children'])} weights (one per "
+                                        f"child), got {len(weights)}")
+        if not all(w > 0 for w in weights):
+            raise ParamError("weights", f"weights must be > 0, got {weights}")
+    return ParallelAction(name, params["children"], weights=weights)
 
 
 @register_action(

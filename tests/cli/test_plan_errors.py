@@ -49,7 +49,7 @@ CASES = [
     ("unknown domain", lambda d: d["domain"].update(type="mars"), "domain.type",
      "unknown domain 'mars' (known: gates, manipulation)"),
     ("unknown predicate", lambda d: d["hierarchy"]["params"].update(until="never"),
-     "hierarchy.params.until", "unknown predicate 'never' (known: passed_all_walls)"),
+     "hierarchy.params.until", "unknown predicate 'never' (known: passed_all_walls"),
     ("unknown strategy", lambda d: d["defaults"].update(strategy="greedy"),
      "defaults.strategy", "unknown strategy 'greedy'"),
     ("negative walls", lambda d: d["domain"]["params"].update(walls=-1),

@@ -190,7 +190,7 @@ BAD = [
     (_set("domain.type", "mars"), "domain.type",
      "unknown domain 'mars' (known: gates, manipulation)"),
     (_set("hierarchy.params.until", "never"), "hierarchy.params.until",
-     "unknown predicate 'never' (known: passed_all_walls)"),
+     "unknown predicate 'never' (known: passed_all_walls"),
     (_set("defaults", {"strategy": "greedy"}), "defaults.strategy", "unknown strategy 'greedy'"),
     (_set("domain.params.walls", -1), "domain.params.walls", "must be >= 1, got -1"),
     (_set("domain.params.walls", 2.5), "domain.params.walls", "expected an integer"),

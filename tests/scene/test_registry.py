@@ -30,10 +30,11 @@ def test_builtin_catalogue() -> None:
     assert general == ["checkpoint", "parallel", "repetition", "sequence"]
     assert [a.name for a in ACTIONS if a.domain == "gates"] == ["gate_move"]
     assert [a.name for a in ACTIONS if a.domain == "manipulation"] == [
-        "grasp", "hand", "plan_configuration", "pose", "release", "sampled_pose_set", "tsr"
+        "cartesian_move", "grasp", "hand", "plan_configuration", "pose", "release",
+        "sampled_pose_set", "slide", "tsr",
     ]
     assert DOMAINS.names() == ["gates", "manipulation"]
-    assert "passed_all_walls" in PREDICATES
+    assert "passed_all_walls" in PREDICATES and "plate_at_edge" in PREDICATES
     rep = ACTIONS.get("repetition")
     assert [(p.name, p.kind, p.required) for p in rep.params] == [
         ("child", "action", True),
@@ -58,7 +59,7 @@ def test_schemas_are_json_plain_data() -> None:
 
 
 def test_unknown_lookup_lists_known() -> None:
-    with pytest.raises(KeyError, match=r"unknown action type 'x' \(known: checkpoint"):
+    with pytest.raises(KeyError, match=r"unknown action type 'x' \(known: [a-z_, ]*checkpoint"):
         ACTIONS.get("x")
 
 
