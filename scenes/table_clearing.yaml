@@ -14,7 +14,7 @@
 # scenes/table_clearing_blocked_0.yaml and _1.yaml are the same task with 0
 # and 1 blocking glasses: only the glass poses differ. To change the number of
 # glasses, add or remove a `glass_i` body and its `move_glass_i` branch (every
-# branch is the same six steps with the glass's name).
+# branch is the same seven steps with the glass's name).
 #
 # As §4.3 assumes, the base stands where the arm reaches the table (it never
 # drives). Scene files are plain data: every `type`, `sampler` and model name
@@ -36,13 +36,15 @@ domain:
     bodies:
       # pybullet_data's table: a 1.5 x 1.0 m slab, top at z = 0.625 (legs are visual only)
       - {name: table_1, urdf: "pybullet_data:table/table.urdf", pose: [0.0, 0.0, 0.0, 0, 0, 0]}
-      # the plate (radius 0.11 m) slides along y = -0.12 to the +x edge (x = 0.75)
+      # the plate (radius 0.11 m) slides along y = -0.15 to the +x edge (x = 0.75)
       - {name: plate, urdf: "assets:plate", pose: [0.28, -0.15, 0.626, 0, 0, 0], movable: true}
-      # glasses (radius 0.03 m); the slide corridor is |y + 0.12| < 0.145 for x > 0.12
-      - {name: glass_1, urdf: "assets:glass", pose: [0.45, -0.14, 0.626, 0, 0, 0], movable: true}
-      - {name: glass_2, urdf: "assets:glass", pose: [0.64, -0.05, 0.626, 0, 0, 0], movable: true}
-      - {name: glass_3, urdf: "assets:glass", pose: [0.00, -0.36, 0.626, 0, 0, 0], movable: true}
-      - {name: glass_4, urdf: "assets:glass", pose: [0.35, 0.10, 0.626, 0, 0, 0], movable: true}
+      # glasses (radius 0.03 m); the slide corridor is |y + 0.15| < 0.145, x > 0.28 - 0.145:
+      # glass_1 stands in its middle, glass_2 where the plate ends; glass_3 and glass_4
+      # are in nobody's way (but the search does not know that)
+      - {name: glass_1, urdf: "assets:glass", pose: [0.50, -0.17, 0.626, 0, 0, 0], movable: true}
+      - {name: glass_2, urdf: "assets:glass", pose: [0.66, -0.06, 0.626, 0, 0, 0], movable: true}
+      - {name: glass_3, urdf: "assets:glass", pose: [-0.05, -0.30, 0.626, 0, 0, 0], movable: true}
+      - {name: glass_4, urdf: "assets:glass", pose: [0.45, 0.10, 0.626, 0, 0, 0], movable: true}
     workspace: [-1.0, 1.5, -1.5, 1.0]
     motion:
       planner: rrtconnect
@@ -59,10 +61,13 @@ hierarchy:
   children:
     - type: repetition
       name: clear_the_way               # until the plate overhangs the edge
-      params: {until: plate_at_edge, max_repeats: 5}
+      params: {until: plate_at_edge, max_repeats: 5}   # at most one more than glasses
       child:
         type: parallel
         name: move_a_glass_or_slide     # each repetition does one of these
+        # a node picks its branch at random with these odds: sliding as often as
+        # moving any glass (equal odds would try the slide only 1 time in 5)
+        params: {weights: [1, 1, 1, 1, 4]}
         children:
           # -- pick and place glass_1 (§4.1 without the drive: the base is fixed) ----
           - type: sequence
@@ -80,6 +85,9 @@ hierarchy:
                                 spread: 1.2}
               - {type: hand, name: open_on_glass_1, params: {opening: 0.04}}
               - {type: release, name: release_glass_1, params: {object: glass_1}}
+              - type: cartesian_move     # back the hand out along its approach axis
+                name: retreat_from_glass_1
+                params: &retreat {offset: [0.0, 0.0, -0.08], frame: tool}
           # -- pick and place glass_2 ----------------------------------------------------
           - type: sequence
             name: move_glass_2
@@ -92,6 +100,7 @@ hierarchy:
                  params: {sampler: place_clear_of_slide, args: {<<: *place, object: glass_2}}}
               - {type: hand, name: open_on_glass_2, params: {opening: 0.04}}
               - {type: release, name: release_glass_2, params: {object: glass_2}}
+              - {type: cartesian_move, name: retreat_from_glass_2, params: *retreat}
           # -- pick and place glass_3 ----------------------------------------------------
           - type: sequence
             name: move_glass_3
@@ -104,6 +113,7 @@ hierarchy:
                  params: {sampler: place_clear_of_slide, args: {<<: *place, object: glass_3}}}
               - {type: hand, name: open_on_glass_3, params: {opening: 0.04}}
               - {type: release, name: release_glass_3, params: {object: glass_3}}
+              - {type: cartesian_move, name: retreat_from_glass_3, params: *retreat}
           # -- pick and place glass_4 ----------------------------------------------------
           - type: sequence
             name: move_glass_4
@@ -116,6 +126,7 @@ hierarchy:
                  params: {sampler: place_clear_of_slide, args: {<<: *place, object: glass_4}}}
               - {type: hand, name: open_on_glass_4, params: {opening: 0.04}}
               - {type: release, name: release_glass_4, params: {object: glass_4}}
+              - {type: cartesian_move, name: retreat_from_glass_4, params: *retreat}
           # -- slide the plate to the +x edge -------------------------------------------
           - type: sequence
             name: slide_plate

@@ -5,8 +5,8 @@ motion: the tool translates along a straight line without turning, the held
 object (attached by a preceding :class:`~hcsp.actions.manipulation.GraspAction`,
 a virtual attach) moving with it and collision-checked at every step.
 
-* :class:`CartesianMoveAction`: the tool by a fixed world offset (e.g. a lift
-  after a grasp).
+* :class:`CartesianMoveAction`: the tool by a fixed offset in the world or
+  the tool frame (a lift after a grasp, a retreat after a release).
 * :class:`SlideAction`: the thesis's *slide plate*: the held plate pushed
   along its table's top, at its height and upright, until it overhangs a
   chosen edge by a sampled amount. A glass in the way makes the edge fail
@@ -82,20 +82,34 @@ class _LineAction(PrimitiveAction):
 
 
 class CartesianMoveAction(_LineAction):
-    """Move the tool by a fixed world ``offset`` (m) in a straight line, without turning."""
+    """Move the tool by a fixed ``offset`` (m) in a straight line, without turning.
+
+    Args:
+        offset: the displacement, in the world frame (``frame="world"``) or in
+            the tool's frame where the move starts (``frame="tool"``: e.g.
+            ``(0, 0, -0.08)`` backs the hand out along its approach axis).
+    """
 
     type_name = "cartesian_move"
 
     def __init__(self, name: str, world: ManipulationWorld, offset: Any, *,
-                 settings: LineSettings | None = None) -> None:
+                 frame: str = "world", settings: LineSettings | None = None) -> None:
         super().__init__(name, world, settings=settings)
+        if frame not in ("world", "tool"):
+            raise ValueError(f"frame must be 'world' or 'tool', got {frame!r}")
         self.offset = np.asarray(offset, dtype=float).reshape(3)
+        self.frame = frame
+
+    def _world_offset(self, source: State) -> np.ndarray:
+        if self.frame == "world":
+            return self.offset
+        return self.world.T_world_tool(source)[:3, :3] @ self.offset
 
     def sample(self, source: State, rng: np.random.Generator, ctx: ExpansionContext) -> Sample:
-        return self._target(source, self.offset, rng)
+        return self._target(source, self._world_offset(source), rng)
 
     def _offset(self, source: State, target: State) -> np.ndarray:
-        return self.offset
+        return self._world_offset(source)
 
 
 class SlideAction(_LineAction):

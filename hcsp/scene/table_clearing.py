@@ -2,8 +2,9 @@
 
 * action ``slide``: push a held object (the plate) along its table in a
   straight line until it overhangs an edge (:class:`~hcsp.actions.slide.SlideAction`);
-* action ``cartesian_move``: the tool by a fixed world offset in a straight
-  line (:class:`~hcsp.actions.slide.CartesianMoveAction`), e.g. a lift;
+* action ``cartesian_move``: the tool by a fixed offset (world or tool frame)
+  in a straight line (:class:`~hcsp.actions.slide.CartesianMoveAction`), e.g.
+  a lift or a retreat;
 * predicate ``plate_at_edge``: the movable body named ``plate`` rests upright,
   not held, on a table top that it overhangs by at least
   :data:`~hcsp.manipulation.tabletop.PLATE_EDGE_OVERHANG_M` (0.04 m) with its
@@ -92,15 +93,18 @@ def _build_slide(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Act
     primitive=True,
     params=(
         ParamSpec("offset", "vector", length=3, required=True,
-                  doc="the tool's displacement in the world frame (m)"),
+                  doc="the tool's displacement (m) in `frame`"),
+        ParamSpec("frame", "choice", choices=("world", "tool"), default="world",
+                  doc="`world`, or `tool`: the tool's frame where the move starts "
+                      "(z points out of the hand)"),
         *_LINE,
     ),
-    doc="Move the tool in a straight line by a world offset without turning (e.g. a lift).",
+    doc="Move the tool in a straight line by an offset without turning (a lift, a retreat).",
 )
 def _build_cartesian_move(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Action:
     from hcsp.actions.slide import CartesianMoveAction
 
-    return CartesianMoveAction(name, ctx.world, params["offset"],
+    return CartesianMoveAction(name, ctx.world, params["offset"], frame=params["frame"],
                                settings=_line_settings(params))
 
 
