@@ -193,22 +193,37 @@ def run_trial(strategy: str, index: int, config: PickPlaceConfig) -> PickPlaceTr
     )
 
 
-def _collect(
-    config: PickPlaceConfig, workers: int, progress: ProgressFn | None
-) -> dict[str, list[PickPlaceTrial]]:
-    """Every (strategy, trial) job, in-process or on ``workers`` spawned processes."""
-    jobs = [(name, i) for i in range(config.trials) for name in config.strategies]
-    out: dict[str, list[PickPlaceTrial]] = {name: [] for name in config.strategies}
+def _load_scenes(paths: tuple[str, ...]) -> None:
+    """Worker initializer: load every scene once."""
+    for path in paths:
+        _scene(path)
+
+
+def run_jobs(
+    run: Callable[..., Any],
+    jobs: list[tuple[str, tuple[Any, ...]]],
+    *,
+    workers: int,
+    scenes: tuple[str, ...],
+    progress: ProgressFn | None = None,
+) -> dict[str, list[Any]]:
+    """``run(*args)`` for every ``(key, args)`` job, grouped by key (in completion order).
+
+    In-process when ``workers <= 1``, else on ``workers`` spawned processes
+    that each load ``scenes`` once first; ``progress(key, 1)`` after each job.
+    ``run`` must be a module-level function (it is pickled).
+    """
+    out: dict[str, list[Any]] = {key: [] for key, _ in jobs}
     if workers <= 1:
-        for name, i in jobs:
-            out[name].append(run_trial(name, i, config))
+        for key, args in jobs:
+            out[key].append(run(*args))
             if progress:
-                progress(name, 1)
+                progress(key, 1)
         return out
     ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_scene,
-                             initargs=(config.scene,)) as pool:
-        futures = {pool.submit(run_trial, name, i, config): name for name, i in jobs}
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_load_scenes,
+                             initargs=(tuple(scenes),)) as pool:
+        futures = {pool.submit(run, *args): key for key, args in jobs}
         try:
             for fut in as_completed(futures):
                 out[futures[fut]].append(fut.result())
@@ -218,6 +233,14 @@ def _collect(
             pool.shutdown(wait=False, cancel_futures=True)
             raise
     return out
+
+
+def _collect(
+    config: PickPlaceConfig, workers: int, progress: ProgressFn | None
+) -> dict[str, list[PickPlaceTrial]]:
+    """Every (strategy, trial) job, in-process or on ``workers`` spawned processes."""
+    jobs = [(name, (name, i, config)) for i in range(config.trials) for name in config.strategies]
+    return run_jobs(run_trial, jobs, workers=workers, scenes=(config.scene,), progress=progress)
 
 
 def _ratio(num: float, den: float) -> float | None:
