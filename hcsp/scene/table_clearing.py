@@ -11,8 +11,9 @@
   centre still over the top — the goal of the table-clearing repetition;
 * pose samplers ``plate_top_contact``, ``plate_edge_grasp`` and
   ``place_clear_of_slide`` (:mod:`hcsp.manipulation.samplers_table`),
-  registered in the sampled pose set action's registry when this module is
-  imported (the samplers need numpy only, no backend).
+  registered in the sampled pose set action's registry by
+  :mod:`hcsp.manipulation` itself (so importing this module pulls in no
+  backend, and the registry never lacks them).
 
 See ``scenes/table_clearing.yaml`` for the hierarchy they make up.
 """
@@ -24,11 +25,9 @@ from typing import Any
 
 from hcsp.actions.general import Predicate
 from hcsp.core.action import Action
-from hcsp.manipulation import samplers_table as _samplers_table  # registers the samplers
 from hcsp.scene.errors import ParamError
 from hcsp.scene.registry import BuildContext, ParamSpec, register_action, register_predicate
 
-del _samplers_table
 DOMAIN = "manipulation"
 #: the name the ``plate_at_edge`` predicate looks for.
 PLATE = "plate"

@@ -9,7 +9,8 @@ prints one JSON line of findings::
 
 Collision rules (its own, not the planner's): the robot against every body;
 a held object against every body but the robot's hand; a free object against
-the robot; robot self-collision between links more than two joints apart
+the robot and against other movable objects (free objects may only rest on
+static bodies); robot self-collision between links more than two joints apart
 in the kinematic tree. A contact counts when it penetrates more than 1 mm.
 """
 
@@ -60,6 +61,7 @@ def main(result_path: str) -> dict:
         )
     names = {v: k for k, v in bodies.items()}
     names[robot] = "robot"
+    movable = {b["name"] for b in sol["world"] if b["movable"]}
 
     def chain(i: int) -> list[int]:
         out = [i]
@@ -103,7 +105,7 @@ def main(result_path: str) -> dict:
                 if joint_distance(la, lb) <= 2:
                     continue
             elif "robot" not in (na, nb):
-                if not (na in held or nb in held):
+                if not (na in held or nb in held) and not (na in movable and nb in movable):
                     continue  # free objects resting on tables
             else:
                 other = nb if na == "robot" else na
