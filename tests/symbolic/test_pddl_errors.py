@@ -111,7 +111,7 @@ def _edit(change):
                                     "(Graspable ?a - object) (Clear ?a - object)")),
          "hierarchy.params.domain",
          "PDDL predicate 'clear' has no geometric definition in domain 'manipulation' "
-         "(known: Graspable, NextTo, On, RobotIsGrasping)"),
+         "(known: BaseNear, Graspable, NextTo, On, RobotIsGrasping)"),
         (dict(problem=PROBLEM.replace("A B C - block", "A B C D - block")),
          "hierarchy.params.problem",
          "PDDL object 'd' is no body of the scene (bodies: T, A, B, C)"),
