@@ -21,11 +21,9 @@ arm configurations.
 from __future__ import annotations
 
 import math
-import multiprocessing
 import os
 import time
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
@@ -33,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from hcsp.bench.gates import default_workers, planner_seed
+from hcsp.bench.pool import run_jobs
 from hcsp.bench.stats import (
     budget_grid,
     compare,
@@ -197,26 +196,16 @@ def _collect(
     config: PickPlaceConfig, workers: int, progress: ProgressFn | None
 ) -> dict[str, list[PickPlaceTrial]]:
     """Every (strategy, trial) job, in-process or on ``workers`` spawned processes."""
-    jobs = [(name, i) for i in range(config.trials) for name in config.strategies]
+    jobs = [(name, i, config) for i in range(config.trials) for name in config.strategies]
     out: dict[str, list[PickPlaceTrial]] = {name: [] for name in config.strategies}
-    if workers <= 1:
-        for name, i in jobs:
-            out[name].append(run_trial(name, i, config))
-            if progress:
-                progress(name, 1)
-        return out
-    ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_scene,
-                             initargs=(config.scene,)) as pool:
-        futures = {pool.submit(run_trial, name, i, config): name for name, i in jobs}
-        try:
-            for fut in as_completed(futures):
-                out[futures[fut]].append(fut.result())
-                if progress:
-                    progress(futures[fut], 1)
-        except BaseException:
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
+
+    def done(job: tuple, trial: PickPlaceTrial) -> None:
+        out[job[0]].append(trial)
+        if progress:
+            progress(job[0], 1)
+
+    run_jobs(run_trial, jobs, workers=workers, initializer=_scene, initargs=(config.scene,),
+             done=done)
     return out
 
 

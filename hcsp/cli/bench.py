@@ -39,7 +39,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     one_line_errors(parser)
     bench_sub = parser.add_subparsers(dest="benchmark", metavar="BENCHMARK")
-    from hcsp.cli import bench_pick_place, bench_record  # noqa: F401  (they register)
+    from hcsp.cli import bench_interleave, bench_pick_place, bench_record  # noqa: F401  (they register)
 
     for add in BENCHMARKS:
         add(bench_sub)

@@ -64,14 +64,19 @@ def run_interleaved(scene: Scene, policy: TraversalPolicy, *, seed: int, strateg
 
     planner.subscribe(observe)
     result = planner.run(budget=budget, time_limit=time_limit, until_solved=True)
+    return conclude(executor, solved=result.solved, iterations=result.iterations)
+
+
+def conclude(executor: Executor, *, solved: bool, iterations: int) -> InterleavedRun:
+    """Planning has stopped: finish executing (if solved) and summarise the run."""
     planning_s = executor.clock
-    after = executor.finish() if result.solved else None  # now the whole tree is known
+    after = executor.finish() if solved else None  # now the whole tree is known
     return InterleavedRun(
-        solved=result.solved,
-        iterations=result.iterations,
+        solved=solved,
+        iterations=iterations,
         planning_s=planning_s,
         execution_after_s=after,
-        traversals_after=executor.traversals_since(planning_s) if result.solved else 0,
+        traversals_after=executor.traversals_since(planning_s) if solved else 0,
         moves=tuple(executor.moves),
-        policy=policy.name,
+        policy=executor.policy.name,
     )

@@ -73,7 +73,8 @@ def frame_name(world: ManipulationWorld, name: str, key: str) -> str:
 
 
 def check_names(world: ManipulationWorld, args: Mapping[str, Any], prefix: str) -> None:
-    """Object, surface and target names in ``args`` must name bodies of the right kind."""
+    """Object, surface, target and container names in ``args`` must name bodies of the
+    right kind."""
     movable = world.movable
     static = [n for n in world.bodies if n not in movable]
     for key, value in args.items():
@@ -85,6 +86,13 @@ def check_names(world: ManipulationWorld, args: Mapping[str, Any], prefix: str) 
             raise ParamError(where, f"unknown static body {value!r} (known: {', '.join(static)})")
         if key == "target" and value not in world.bodies:
             raise ParamError(where, f"unknown body {value!r} (known: {', '.join(world.bodies)})")
+        if key == "container":
+            from hcsp.manipulation.containers import container
+
+            try:
+                container(world, value)
+            except ValueError as exc:
+                raise ParamError(where, str(exc)) from None
 
 
 def tsr_from(params: Mapping[str, Any], prefix: str) -> TSR:

@@ -70,7 +70,16 @@ The built-in types (more come from other domains, see
   registered geometric predicates (:mod:`hcsp.symbolic.atoms`; the
   manipulation domain's ``On``, ``NextTo``, ``RobotIsGrasping``,
   ``Graspable`` are in :mod:`hcsp.manipulation.predicates`); PDDL objects
-  are the scene's bodies, names compared case-insensitively.
+  are the scene's bodies, names compared case-insensitively;
+* containers (§6.2, see ``scenes/glasses_to_bin.yaml`` and
+  :mod:`hcsp.scene.containers`): a static body with the bin model
+  (``assets:bin``, any ``scale`` and yaw) is a container; the hand sampler
+  ``above_container`` (args ``object``, ``container``, ``clearance``,
+  ``margin``, ``spacing``, ``spread``, ``reach``, ``tries``) holds the grasped
+  object upright over a free spot of its opening, and the virtual action
+  ``drop_into`` (params ``object``, ``container``, ``margin``, ``clearance``,
+  ``max_tilt``) lets go: the object lands upright on the container's floor
+  straight below, or the edge fails with what it would land in.
 
 Problems raise :class:`SceneError`, whose message is one line naming the file
 and the key path, e.g. ``scenes/x.yaml: hierarchy.children[1].type: unknown
@@ -86,6 +95,7 @@ Use::
 """
 
 from hcsp.scene import builtin as _builtin  # registers the built-in types
+from hcsp.scene import containers as _containers  # registers above_container, drop_into
 from hcsp.scene import manipulation as _manipulation  # registers (lazy backends)
 from hcsp.scene import symbolic as _symbolic  # registers the PDDL action (lazy backends)
 from hcsp.scene.errors import SceneError
@@ -108,7 +118,7 @@ from hcsp.scene.registry import (
     schemas,
 )
 
-del _builtin, _manipulation, _symbolic
+del _builtin, _containers, _manipulation, _symbolic
 
 __all__ = [
     "ACTIONS",

@@ -1,0 +1,62 @@
+"""Running benchmark jobs in-process or on spawned worker processes.
+
+``spawn`` processes, never ``fork``: pybullet and OMPL keep native state that
+must not be copied into a child. Each worker runs ``initializer(*initargs)``
+once (e.g. loads the scene) and then many jobs.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from typing import Any, TypeVar
+
+R = TypeVar("R")
+
+
+def run_jobs(
+    fn: Callable[..., R],
+    jobs: Sequence[tuple[Any, ...]],
+    *,
+    workers: int,
+    initializer: Callable[..., Any] | None = None,
+    initargs: Iterable[Any] = (),
+    done: Callable[[tuple[Any, ...], R], None] | None = None,
+) -> list[R]:
+    """``[fn(*job) for job in jobs]``, on ``workers`` processes when ``workers > 1``.
+
+    Args:
+        fn: a module-level function (picklable).
+        jobs: argument tuples.
+        workers: 1 runs in this process, in order.
+        initializer, initargs: run once in each worker process.
+        done: called in this process as each job finishes (in completion order),
+            with the job's arguments and its result.
+
+    Returns:
+        The results in the order of ``jobs``.
+    """
+    if workers <= 1:
+        out = []
+        for job in jobs:
+            result = fn(*job)
+            if done:
+                done(job, result)
+            out.append(result)
+        return out
+    ctx = multiprocessing.get_context("spawn")
+    results: dict[int, R] = {}
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=initializer,
+                             initargs=tuple(initargs)) as pool:
+        futures = {pool.submit(fn, *job): k for k, job in enumerate(jobs)}
+        try:
+            for fut in as_completed(futures):
+                k = futures[fut]
+                results[k] = fut.result()
+                if done:
+                    done(jobs[k], results[k])
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+    return [results[k] for k in range(len(jobs))]
