@@ -1,7 +1,8 @@
 """The ``above_container`` hand sampler: hold an object over a container's opening.
 
-Registered into :data:`~hcsp.manipulation.samplers.SAMPLERS` (the
-registration module :mod:`hcsp.scene.containers` imports this one). It
+Registered into :data:`~hcsp.manipulation.samplers.SAMPLERS` when this module
+is imported (the ``sampled_pose_set`` builder does; code using ``SAMPLERS``
+directly imports it too). It
 returns the tool pose that holds the grasped object upright with its bottom
 ``clearance`` above the container's rim, its axis over a point of the
 interior where it will fit (``margin`` inside the walls, ``spacing`` clear of

@@ -1,8 +1,11 @@
 """Registrations for putting objects into containers (thesis §6.2, Fig. 6.2).
 
-* the hand sampler ``above_container`` (:mod:`hcsp.manipulation.samplers_containers`),
-  usable in a ``sampled_pose_set`` action: a held object over a free spot of
-  a container's opening;
+* the hand sampler ``above_container``, usable in a ``sampled_pose_set``
+  action: a held object over a free spot of a container's opening. Like the
+  block samplers it registers itself in its module,
+  :mod:`hcsp.manipulation.samplers_containers`, which the ``sampled_pose_set``
+  builder imports (importing it here would make a cycle: the sampler registry
+  imports :mod:`hcsp.scene.params`);
 * the action type ``drop_into`` (:mod:`hcsp.actions.containers`), a virtual
   primitive: the held object lands upright on the container's floor straight
   below, or the edge fails with what it would land in.
@@ -18,10 +21,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from hcsp.core.action import Action
-from hcsp.manipulation import samplers_containers as _samplers  # registers the sampler
 from hcsp.scene.registry import BuildContext, ParamSpec, register_action
-
-del _samplers
 
 
 @register_action(

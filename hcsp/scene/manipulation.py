@@ -183,7 +183,10 @@ def _build_pose(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Acti
 )
 def _build_sampled_pose_set(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Action:
     from hcsp.actions.manipulation import SampledPoseSetAction
-    from hcsp.manipulation import samplers_blocks  # noqa: F401 (registers the block samplers)
+    from hcsp.manipulation import (  # noqa: F401 (they register their samplers)
+        samplers_blocks,
+        samplers_containers,
+    )
     from hcsp.manipulation.build import check_names
     from hcsp.manipulation.samplers import SAMPLERS
 

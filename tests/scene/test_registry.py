@@ -30,7 +30,8 @@ def test_builtin_catalogue() -> None:
     assert general == ["automata", "checkpoint", "parallel", "pddl", "repetition", "sequence"]
     assert [a.name for a in ACTIONS if a.domain == "gates"] == ["gate_move"]
     assert [a.name for a in ACTIONS if a.domain == "manipulation"] == [
-        "grasp", "hand", "plan_configuration", "pose", "release", "sampled_pose_set", "tsr"
+        "drop_into", "grasp", "hand", "plan_configuration", "pose", "release", "sampled_pose_set",
+        "tsr",
     ]
     assert DOMAINS.names() == ["gates", "manipulation"]
     assert "passed_all_walls" in PREDICATES
