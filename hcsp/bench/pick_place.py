@@ -21,11 +21,9 @@ arm configurations.
 from __future__ import annotations
 
 import math
-import multiprocessing
 import os
 import time
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
@@ -33,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from hcsp.bench.gates import default_workers, planner_seed
+from hcsp.bench.pool import run_jobs
 from hcsp.bench.stats import (
     budget_grid,
     compare,
@@ -193,54 +192,21 @@ def run_trial(strategy: str, index: int, config: PickPlaceConfig) -> PickPlaceTr
     )
 
 
-def _load_scenes(paths: tuple[str, ...]) -> None:
-    """Worker initializer: load every scene once."""
-    for path in paths:
-        _scene(path)
-
-
-def run_jobs(
-    run: Callable[..., Any],
-    jobs: list[tuple[str, tuple[Any, ...]]],
-    *,
-    workers: int,
-    scenes: tuple[str, ...],
-    progress: ProgressFn | None = None,
-) -> dict[str, list[Any]]:
-    """``run(*args)`` for every ``(key, args)`` job, grouped by key (in completion order).
-
-    In-process when ``workers <= 1``, else on ``workers`` spawned processes
-    that each load ``scenes`` once first; ``progress(key, 1)`` after each job.
-    ``run`` must be a module-level function (it is pickled).
-    """
-    out: dict[str, list[Any]] = {key: [] for key, _ in jobs}
-    if workers <= 1:
-        for key, args in jobs:
-            out[key].append(run(*args))
-            if progress:
-                progress(key, 1)
-        return out
-    ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_load_scenes,
-                             initargs=(tuple(scenes),)) as pool:
-        futures = {pool.submit(run, *args): key for key, args in jobs}
-        try:
-            for fut in as_completed(futures):
-                out[futures[fut]].append(fut.result())
-                if progress:
-                    progress(futures[fut], 1)
-        except BaseException:
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
-    return out
-
-
 def _collect(
     config: PickPlaceConfig, workers: int, progress: ProgressFn | None
 ) -> dict[str, list[PickPlaceTrial]]:
     """Every (strategy, trial) job, in-process or on ``workers`` spawned processes."""
-    jobs = [(name, (name, i, config)) for i in range(config.trials) for name in config.strategies]
-    return run_jobs(run_trial, jobs, workers=workers, scenes=(config.scene,), progress=progress)
+    jobs = [(name, i, config) for i in range(config.trials) for name in config.strategies]
+    out: dict[str, list[PickPlaceTrial]] = {name: [] for name in config.strategies}
+
+    def done(job: tuple, trial: PickPlaceTrial) -> None:
+        out[job[0]].append(trial)
+        if progress:
+            progress(job[0], 1)
+
+    run_jobs(run_trial, jobs, workers=workers, initializer=_scene, initargs=(config.scene,),
+             done=done)
+    return out
 
 
 def _ratio(num: float, den: float) -> float | None:

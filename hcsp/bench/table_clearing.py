@@ -11,7 +11,7 @@ whether that glass stood in the plate's slide corridor when it was picked up
 (:func:`~hcsp.manipulation.tabletop.blocks_slide`, the corridor of the
 scene's ``slide`` action to its largest overhang).
 
-Trials run on spawned worker processes (:func:`~hcsp.bench.pick_place.run_jobs`),
+Trials run on spawned worker processes (:func:`~hcsp.bench.pool.run_jobs`),
 each loading the three scenes once; results are sorted by trial index, so
 they do not depend on ``workers`` (measured times do).
 """
@@ -26,7 +26,8 @@ from pathlib import Path
 from typing import Any
 
 from hcsp.bench.gates import default_workers, planner_seed
-from hcsp.bench.pick_place import ProgressFn, _distribution, _scene, run_jobs
+from hcsp.bench.pick_place import ProgressFn, _distribution, _scene
+from hcsp.bench.pool import run_jobs
 from hcsp.policies import make_policy
 
 SCENES_DIR = Path(__file__).resolve().parents[2] / "scenes"
@@ -256,6 +257,12 @@ def _variant_json(trials: list[TableClearingTrial]) -> dict[str, Any]:
     return out
 
 
+def _load_scenes(paths: tuple[str, ...]) -> None:
+    """Worker initializer: load every layout's scene once."""
+    for path in paths:
+        _scene(path)
+
+
 def run_table_clearing(
     config: TableClearingConfig, *, progress: ProgressFn | None = None
 ) -> dict[str, Any]:
@@ -274,7 +281,16 @@ def run_table_clearing(
     workers = max(1, min(workers, config.trials * len(config.variants)))
     jobs = [(str(v), (v, i, config)) for i in range(config.trials) for v in config.variants]
     t0 = time.perf_counter()
-    raw = run_jobs(run_trial, jobs, workers=workers, scenes=config.scenes(), progress=progress)
+    raw: dict[str, list[TableClearingTrial]] = {key: [] for key, _ in jobs}
+
+    def done(job: tuple, trial: TableClearingTrial) -> None:
+        key = str(job[0])
+        raw[key].append(trial)
+        if progress:
+            progress(key, 1)
+
+    run_jobs(run_trial, [args for _, args in jobs], workers=workers,
+             initializer=_load_scenes, initargs=(config.scenes(),), done=done)
     wall = time.perf_counter() - t0
     settings = asdict(config)
     settings.update(workers=workers, variants=list(config.variants))

@@ -71,7 +71,7 @@ The built-in types (more come from other domains, see
   registered geometric predicates (:mod:`hcsp.symbolic.atoms`; the
   manipulation domain's ``On``, ``NextTo``, ``RobotIsGrasping``,
   ``Graspable`` are in :mod:`hcsp.manipulation.predicates`); PDDL objects
-  are the scene's bodies, names compared case-insensitively.
+  are the scene's bodies, names compared case-insensitively;
 * table clearing (§4.3, manipulation domain; see ``scenes/table_clearing.yaml``):
   actions ``slide`` (push a held plate in a straight line along its table
   until it overhangs an ``edge``; params ``object``, ``edge``, ``overhang_min``,
@@ -80,7 +80,16 @@ The built-in types (more come from other domains, see
   predicate ``plate_at_edge`` (the body named ``plate`` rests upright,
   overhanging its table's edge by >= 0.04 m); pose samplers
   ``plate_top_contact``, ``plate_edge_grasp`` and ``place_clear_of_slide``
-  (:mod:`hcsp.scene.table_clearing`).
+  (:mod:`hcsp.scene.table_clearing`);
+* containers (§6.2, see ``scenes/glasses_to_bin.yaml`` and
+  :mod:`hcsp.scene.containers`): a static body with the bin model
+  (``assets:bin``, any ``scale`` and yaw) is a container; the hand sampler
+  ``above_container`` (args ``object``, ``container``, ``clearance``,
+  ``margin``, ``spacing``, ``spread``, ``reach``, ``tries``) holds the grasped
+  object upright over a free spot of its opening, and the virtual action
+  ``drop_into`` (params ``object``, ``container``, ``margin``, ``clearance``,
+  ``max_tilt``) lets go: the object lands upright on the container's floor
+  straight below, or the edge fails with what it would land in.
 
 Problems raise :class:`SceneError`, whose message is one line naming the file
 and the key path, e.g. ``scenes/x.yaml: hierarchy.children[1].type: unknown
@@ -96,6 +105,7 @@ Use::
 """
 
 from hcsp.scene import builtin as _builtin  # registers the built-in types
+from hcsp.scene import containers as _containers  # registers above_container, drop_into
 from hcsp.scene import manipulation as _manipulation  # registers (lazy backends)
 from hcsp.scene import symbolic as _symbolic  # registers the PDDL action (lazy backends)
 from hcsp.scene import table_clearing as _table_clearing  # registers (§4.3)
@@ -119,7 +129,7 @@ from hcsp.scene.registry import (
     schemas,
 )
 
-del _builtin, _manipulation, _symbolic, _table_clearing
+del _builtin, _containers, _manipulation, _symbolic, _table_clearing
 
 __all__ = [
     "ACTIONS",

@@ -1,4 +1,4 @@
-"""The table-clearing scenes end to end: ``hcsp plan`` per layout, the independent replay, determinism.
+"""Table clearing end to end: ``hcsp plan`` per layout, the independent replay, determinism.
 
 One planner seed per layout, chosen among the seeds of ``hcsp bench
 table-clearing --seed 0`` that solve quickly (8, 31 and 160 iterations). The
@@ -13,6 +13,7 @@ process that knows nothing of hcsp.
 
 from __future__ import annotations
 
+import itertools
 import json
 import subprocess
 import sys
@@ -62,7 +63,7 @@ def test_the_plate_ends_held_past_the_edge_and_the_glasses_upright_on_the_table(
     _, result, replay = planned
     top = replay["tops"]["table_1"]
     plate = replay["final"]["plate"]
-    x, y, z = plate["pose"][:3]
+    x, _, z = plate["pose"][:3]
     assert plate["attached"] == "hcsp_tool" and plate["tilt_rad"] < 0.01
     assert x + 0.11 > top["x"][1] + 0.04  # its rim overhangs the +x edge by > 4 cm
     assert x < top["x"][1]  # held by the overhanging rim, its centre still over the top
@@ -93,7 +94,7 @@ def test_the_repetition_moves_the_glasses_in_the_way_then_slides(planned) -> Non
     assert all(wps[k]["attached"]["plate"] == "hcsp_tool"
                for k in range(slide["start"], slide["end"] + 1))
     xs = [wps[k]["objects"]["plate"][0] for k in range(slide["start"], slide["end"] + 1)]
-    assert xs[-1] - xs[0] > 0.3 and all(b >= a - 1e-4 for a, b in zip(xs, xs[1:], strict=False))
+    assert xs[-1] - xs[0] > 0.3 and all(b >= a - 1e-4 for a, b in itertools.pairwise(xs))
     for glass in moved:
         place = next(s for s in segments if s["action"] == f"place_{glass}")
         a, b = wps[place["start"]]["objects"][glass], wps[place["end"]]["objects"][glass]

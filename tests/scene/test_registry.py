@@ -30,8 +30,8 @@ def test_builtin_catalogue() -> None:
     assert general == ["automata", "checkpoint", "parallel", "pddl", "repetition", "sequence"]
     assert [a.name for a in ACTIONS if a.domain == "gates"] == ["gate_move"]
     assert [a.name for a in ACTIONS if a.domain == "manipulation"] == [
-        "cartesian_move", "grasp", "hand", "plan_configuration", "pose", "release",
-        "sampled_pose_set", "slide", "tsr",
+        "cartesian_move", "drop_into", "grasp", "hand", "plan_configuration", "pose",
+        "release", "sampled_pose_set", "slide", "tsr",
     ]
     assert DOMAINS.names() == ["gates", "manipulation"]
     assert "passed_all_walls" in PREDICATES and "plate_at_edge" in PREDICATES
@@ -59,7 +59,8 @@ def test_schemas_are_json_plain_data() -> None:
 
 
 def test_unknown_lookup_lists_known() -> None:
-    with pytest.raises(KeyError, match=r"unknown action type 'x' \(known: automata, [a-z_, ]*checkpoint"):
+    with pytest.raises(KeyError,
+                       match=r"unknown action type 'x' \(known: automata, [a-z_, ]*checkpoint"):
         ACTIONS.get("x")
 
 
