@@ -155,7 +155,7 @@ class RenderLoop:
     @property
     def pending(self) -> bool:
         """Something changed that a throttled part (charts, 3-D layers) has yet to draw."""
-        return self._pending or self.bench.charts.pending
+        return self._pending or self.bench.charts.pending or self.bench.execution.pending
 
     def scene_interval(self, n: int) -> float:
         """Least time between 3-D redraws for an ``n``-node tree (seconds)."""
@@ -277,6 +277,7 @@ class RenderLoop:
         if (view is not None and view.scene is s.scene
                 and self._changed("samples", (tree, version), every=every_3d)):
             view.set_samples(tree)  # reads the tree: under the lock (it sends little)
+        b.execution.prepare()  # the executing robot (app.execution_view)
         view_node = n - 1 if s.running else shown
         view_state = None
         if not self.scrubbing and self._changed("view", (tree, view_node), every=every_3d):
@@ -312,6 +313,7 @@ class RenderLoop:
         if snap.tree is not None:
             b.tree_view.update(snap.tree, solution=snap.solution, selected=snap.shown,
                                shade=snap.shade, shade_key=snap.shade_key)
+        b.execution.draw()
         if snap.inspector is not None:
             b.inspector.content = snap.inspector
         if snap.candidates is not None:

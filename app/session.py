@@ -71,6 +71,10 @@ class PlanningSession:
         on_change: called (with :attr:`lock` held, from whichever thread made
             the change) each time :attr:`version` grows; keep it short, e.g.
             set an event that wakes a render loop.
+
+    :attr:`watchers` are called with every planner event (on the planner's
+    thread, :attr:`lock` held), whichever planner a reset makes; e.g.
+    :class:`app.executing.ExecutionDriver`.
     """
 
     def __init__(
@@ -91,6 +95,7 @@ class PlanningSession:
         self._closed = False
         self._status = _Status()
         self.last_selection: Selection | None = None
+        self.watchers: list[Callable[[Event], None]] = []
         self.scene: Scene
         self.planner: Planner
         self.settings: SessionSettings
@@ -232,6 +237,8 @@ class PlanningSession:
     def _observe(self, event: Event) -> None:
         if isinstance(event, NodeSelected):
             self.last_selection = event.selection
+        for watcher in self.watchers:
+            watcher(event)
 
     def _loop(self) -> None:
         while True:

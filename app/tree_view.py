@@ -148,6 +148,7 @@ class TreeView:
         self.panel = Panel.beside(np.array([-1.0, -1.0, 0.0]), np.array([1.0, 1.0, 1.0]))
         self._lock = threading.Lock()
         self._positions = np.zeros((0, 3))
+        self._edges: Edges | None = None
         self._point_size = 0.02
         self._handles: dict[str, Layer] = {}
         self._key: tuple | None = None
@@ -164,6 +165,23 @@ class TreeView:
         if not 0 <= node_id < len(pos):
             raise KeyError(f"node {node_id} is not drawn")
         return pos[node_id].copy()
+
+    def edge_points(self, parent: int, child: int) -> np.ndarray:
+        """World points (4, 3) (metres) of the drawn edge ``parent`` → ``child``: the
+        parent, the foot of its connector on its bar, the child's top on that bar, the
+        child. KeyError if not drawn."""
+        with self._lock:
+            edges = self._edges
+        if edges is None or not (0 <= parent < len(edges.positions)
+                                 and 0 <= child < len(edges.positions)):
+            raise KeyError(f"edge {parent} → {child} is not drawn")
+        return np.stack([edges.positions[parent], edges.feet[parent], edges.tops[child],
+                         edges.positions[child]])
+
+    @property
+    def point_size(self) -> float:
+        """Diameter of a drawn node (metres)."""
+        return self._point_size
 
     @property
     def size(self) -> int:
@@ -219,7 +237,7 @@ class TreeView:
             ring = pos[[selected]] if selected is not None and 0 <= selected < len(pos) else None
             self._points("selected", ring, SELECTED_COLOR, 2.5 * size)
         with self._lock:
-            self._positions, self._point_size = pos, size
+            self._positions, self._point_size, self._edges = pos, size, edges
         self._key = key
         return True
 

@@ -29,6 +29,7 @@ import viser
 
 from app.charts import Charts
 from app.controls import Controls, scene_choices
+from app.execution_view import ExecutionView
 from app.inspector import selection_markdown
 from app.playback import Scrubber
 from app.render import RenderLoop
@@ -160,6 +161,7 @@ class Workbench:
             gui.add_markdown(LEGEND)
         self.shading.on_update(lambda _: self.render.wake())
         self.select_input.on_update(self._on_select_input)
+        self.execution = ExecutionView(self)  # the Execution folder (app.execution_view)
         with gui.add_folder("Inspector"):
             self.inspector = gui.add_markdown("No node selected.")
         with gui.add_folder("Last selection", expand_by_default=True):
