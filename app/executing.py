@@ -297,8 +297,11 @@ class ExecutionDriver:
             if last is None:
                 return False
             before = (ex.at, ex.toward, ex.remaining)
+            start = ex.clock
             ex.advance(max(now - last, 0.0) * self.speed, known=None)
             self._known = len(ex.tree)
+            if ex.at_goal and ex.moves and ex.moves[-1].t > start:
+                ex.clock = ex.moves[-1].t  # the clock stops when the robot arrives
             return (ex.at, ex.toward, ex.remaining) != before
 
     # -- reading -------------------------------------------------------------------------------
