@@ -6,6 +6,7 @@ viser 1.1.1 renders its GUI with Mantine components; what these helpers rely on:
 * a number input, text input or dropdown is an ``<input>`` named by a ``<label for=id>``
   beside it (a dropdown is a Mantine Select: ``role="combobox"``, its options open as
   ``role="option"`` elements in a portal);
+* a checkbox is an ``<input type="checkbox">`` named by a ``<label for=id>`` the same way;
 * a slider's ``<label for=id>`` names the Mantine Slider root, whose thumb carries
   ``role="slider"`` and ``aria-valuemin/max/now``; its track is ``.mantine-Slider-track``;
 * markdown renders as ``<p>`` text; a notification is ``.mantine-Notification-root``
@@ -233,6 +234,13 @@ def set_number(page: Page, label: str, value: float | str) -> None:
     box = labelled(page, label)
     box.fill(str(value))
     box.press("Enter")
+
+
+def set_checkbox(page: Page, label: str, checked: bool) -> None:
+    """Tick (or untick) the checkbox ``label`` with a click, as a user does."""
+    box = labelled(page, label)
+    box.scroll_into_view_if_needed()
+    box.set_checked(checked)
 
 
 def input_value(page: Page, label: str) -> str:
