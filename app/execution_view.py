@@ -6,7 +6,7 @@ picks where the robot heads while no solution is known (conservative, greedy,
 minimum expected edge traversals with dynamic b, or with **Fixed b**);
 **Execution speed** scales the shared clock (1 = the planner's measured
 iteration times, then real time). The text below them says where the robot
-is (``Robot: at node 3`` or ``Robot: at edge 3 → 7 (42 %)``), the phase, the
+is (``Robot: at node 3`` or ``Robot: on edge 3 → 7 (42 %)``), the phase, the
 policy, the clock and the edges traversed.
 
 Drawn in :data:`ROBOT_RGB` (magenta, a colour neither the tree nor the world

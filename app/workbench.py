@@ -74,7 +74,9 @@ class Workbench:
     iterations**, **Seed**, **Budget**, **Select node**, **Speed**; dropdowns
     **Scene**, **Strategy**, **Shading**; slider **Scrub**; the status text
     (``State:``, ``Iteration:``, ``Nodes:``, ``Failed:``, ``Solved:``,
-    ``Updates:``) and the inspector's ``### Node <id>``.
+    ``Updates:``) and the inspector's ``### Node <id>``; the Execution folder
+    (:mod:`app.execution_view`): checkbox **Execute while planning**, dropdown
+    **Traversal policy**, numbers **Fixed b**, **Execution speed**, text ``Robot:``.
 
     Args:
         scene_path: the scene file to open.
