@@ -95,8 +95,10 @@ def test_execute_while_planning_shows_the_robot_on_the_tree_and_walks_to_the_goa
 
     # the robot at the root, drawn in the page
     b.choose_option(page, "Traversal policy", "greedy")
-    b.set_number(page, "Execution speed", 1000)  # gate iterations take ~0.2 ms, edges 1 s
-    wait_until(lambda: view.driver.speed == 1000, what="the server's speed")
+    # gate iterations take ~0.5 ms here and their edges 1 s: at 200x a Step of 4 iterations
+    # moves the robot ~0.4 s along, so it is mostly part-way along an edge when we look
+    b.set_number(page, "Execution speed", 200)
+    wait_until(lambda: view.driver.speed == 200, what="the server's speed")
     b.set_checkbox(page, "Execute while planning", True)
     first = wait_robot(page, lambda t: t.get("Robot") == "at node 0", what="Robot: at node 0")
     assert first["Phase"] == "planning" and first["Policy"] == "greedy", first
@@ -125,6 +127,7 @@ def test_execute_while_planning_shows_the_robot_on_the_tree_and_walks_to_the_goa
         wait_until(lambda p=pos: view.status.content == p.markdown(), what="the drawn text")
         assert view.marker_position is not None
         markers.add(tuple(np.round(view.marker_position, 6)))
+    print(f"\n[execution] places shown while stepping: {sorted(places)}")
     assert len(places) >= 3, places  # at node 0, on edges, at other nodes
     assert any(p.startswith("on edge") for p in places), places
     assert len(markers) >= 3, markers
