@@ -91,11 +91,11 @@ class PlanningSession:
         self.version = 0
         self.on_error = on_error
         self.on_change = on_change
+        self.watchers: list[Callable[[Event], None]] = []
         self._wake = threading.Condition(self.lock)
         self._closed = False
         self._status = _Status()
         self.last_selection: Selection | None = None
-        self.watchers: list[Callable[[Event], None]] = []
         self.scene: Scene
         self.planner: Planner
         self.settings: SessionSettings
