@@ -173,12 +173,13 @@ class ExecutionView:
     # -- commands -------------------------------------------------------------------------
 
     def _apply(self) -> None:
-        """Attach, detach or re-policy the driver from the widgets."""
+        """Attach, detach or re-policy the driver from the widgets (a bad fixed b keeps
+        the policy in use, with a notification)."""
         try:
             policy = make_policy(str(self.policy.value), float(self.fixed_b.value))
         except ValueError as exc:
             self.bench.notify(str(exc))
-            return
+            policy = self.driver.policy
         if self.toggle.value:
             self.driver.enable(policy)
         else:

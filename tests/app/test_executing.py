@@ -263,9 +263,18 @@ def test_markers_follow_the_executor_and_hide_when_off() -> None:
         assert not driver.enabled and view.marker_position is None
         assert not view._marker.visible and not view.ghost.frame.visible
 
+        view.policy.value = "fixed b"
+        assert driver.policy.name == "b=1.5"
+        view.fixed_b.value = 0.5  # a bad b: a notification, the policy in use stays
+        assert bench.notices[-1] == "the branching factor b must be >= 1, got 0.5"
+        assert driver.policy.name == "b=1.5"
+        view.fixed_b.value = 4.0
+        assert driver.policy.name == "b=4"
+
         view.toggle.value = True  # on again: a fresh robot at the root of the tree as it is
         pos = driver.position()
         assert pos is not None and (pos.at, pos.clock_s, pos.traversed) == (0, 0.0, 0)
+        assert pos.policy == "b=4"
         wait_until(lambda: view.marker_position is not None and view._marker.visible,
                    what="the marker again")
         np.testing.assert_allclose(view.marker_position, bench.node_position(0), atol=1e-6)
