@@ -119,10 +119,11 @@ class RobotPosition:
 
 
 class _Executor(Executor):
-    """An :class:`Executor` that keeps up with a growing tree in time per *new* node.
+    """An :class:`Executor` that keeps up with a growing tree cheaply.
 
     Tree nodes are append-only and never change status, so the robot's
-    :class:`TreeShape` grows by the new nodes only, and a decision (the
+    :class:`TreeShape` is extended by the new nodes only (Python work per new
+    node; the arrays are re-joined by numpy), and a decision (the
     policy's target) depends only on where the robot is and on the reached
     and goal nodes it knows of — not on failed samples: it is reused while
     those are the same. The walk is exactly :class:`Executor`'s.
