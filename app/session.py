@@ -71,6 +71,10 @@ class PlanningSession:
         on_change: called (with :attr:`lock` held, from whichever thread made
             the change) each time :attr:`version` grows; keep it short, e.g.
             set an event that wakes a render loop.
+
+    :attr:`watchers` are called with every planner event (on the planner's
+    thread, :attr:`lock` held), whichever planner a reset makes; e.g.
+    :class:`app.executing.ExecutionDriver`.
     """
 
     def __init__(
@@ -87,6 +91,7 @@ class PlanningSession:
         self.version = 0
         self.on_error = on_error
         self.on_change = on_change
+        self.watchers: list[Callable[[Event], None]] = []
         self._wake = threading.Condition(self.lock)
         self._closed = False
         self._status = _Status()
@@ -232,6 +237,8 @@ class PlanningSession:
     def _observe(self, event: Event) -> None:
         if isinstance(event, NodeSelected):
             self.last_selection = event.selection
+        for watcher in self.watchers:
+            watcher(event)
 
     def _loop(self) -> None:
         while True:
