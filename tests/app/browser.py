@@ -151,10 +151,12 @@ def wait_for_notification(page: Page, pattern: str, *, timeout: float = 15.0) ->
     )
 
 
-def dismiss_notifications(page: Page, *, timeout: float = 10.0) -> None:
+def dismiss_notifications(page: Page, *, timeout: float = 30.0) -> None:
     """Close every notification (e.g. chromium's "Software WebGL rendering detected").
 
     Toasts that arrive while closing are closed too; fails naming those that stay.
+    The wait is generous: on a loaded 2-core machine mantine's close animation
+    can take seconds.
     """
     from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
@@ -174,6 +176,8 @@ def dismiss_notifications(page: Page, *, timeout: float = 10.0) -> None:
             return
         except PlaywrightTimeout:
             continue
+    if page.evaluate("() => !document.querySelector('.mantine-Notification-root')"):
+        return
     raise AssertionError(f"notifications would not close: {notifications(page)}")
 
 
