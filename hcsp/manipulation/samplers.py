@@ -81,7 +81,8 @@ def sampler(name: str) -> SamplerType:
 
 # -- grasps ---------------------------------------------------------------------
 
-_OBJECT = ParamSpec("object", "str", required=True, doc="the movable object to grasp")
+_OBJECT = ParamSpec("object", "str", required=True, ref="movable",
+                    doc="the movable object to grasp")
 
 
 def _approach_yaw(mw: ManipulationWorld, state: State, obj_xy: np.ndarray) -> float:
@@ -166,7 +167,8 @@ def _point_on_top(
     kind="hand",
     params=(
         _OBJECT,
-        ParamSpec("surface", "str", required=True, doc="the body whose top to place on"),
+        ParamSpec("surface", "str", required=True, ref="static",
+                  doc="the body whose top to place on"),
         ParamSpec("margin", "float", default=0.08, minimum=0.0,
                   doc="keep the object this far inside the top's edges (m)"),
         ParamSpec("clearance", "float", default=0.002, minimum=0.0,
@@ -207,7 +209,7 @@ def place_on_surface(
     "base_near",
     kind="base",
     params=(
-        ParamSpec("target", "str", required=True,
+        ParamSpec("target", "str", required=True, ref="body",
                   doc="an object (its position) or a body with a top (a point on it)"),
         ParamSpec("distance_min", "float", default=0.55, minimum=0.0, doc="metres"),
         ParamSpec("distance_max", "float", default=0.75, minimum=0.0, doc="metres"),

@@ -34,7 +34,7 @@ from hcsp.scene.params import ParamSpec
 if TYPE_CHECKING:
     from hcsp.manipulation.domain import ManipulationWorld
 
-_OBJECT = ParamSpec("object", "str", required=True, doc="the movable block")
+_OBJECT = ParamSpec("object", "str", required=True, ref="movable", doc="the movable block")
 _YAW_JITTER = ParamSpec("yaw_jitter", "float", default=0.1, minimum=0.0, maximum=math.pi / 4,
                         doc="uniform yaw noise around the face-aligned yaws (rad)")
 
@@ -91,7 +91,8 @@ def _held(state: State, name: str) -> None:
     kind="hand",
     params=(
         _OBJECT,
-        ParamSpec("target", "str", required=True, doc="the object to stack the block on"),
+        ParamSpec("target", "str", required=True, ref="body",
+                  doc="the object to stack the block on"),
         ParamSpec("jitter", "float", default=0.005, minimum=0.0,
                   doc="uniform offset of the centre from the target's top centre, per axis (m)"),
         ParamSpec("clearance", "float", default=0.002, minimum=0.0,
@@ -125,8 +126,10 @@ def place_on_object(
     kind="hand",
     params=(
         _OBJECT,
-        ParamSpec("target", "str", required=True, doc="the object to place the block beside"),
-        ParamSpec("surface", "str", required=True, doc="the static body both rest on"),
+        ParamSpec("target", "str", required=True, ref="body",
+                  doc="the object to place the block beside"),
+        ParamSpec("surface", "str", required=True, ref="static",
+                  doc="the static body both rest on"),
         ParamSpec("distance_min", "float", default=0.09, minimum=0.0,
                   doc="smallest distance between the two centres (m)"),
         ParamSpec("distance_max", "float", default=0.12, minimum=0.0,

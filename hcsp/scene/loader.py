@@ -93,6 +93,10 @@ class Scene:
     start_state: State
     defaults: SceneDefaults = field(default_factory=SceneDefaults)
 
+    def built_domain(self) -> BuiltDomain:
+        """The world and start state, to build another hierarchy in (see ``built``)."""
+        return BuiltDomain(self.world, self.start_state)
+
     def planner(
         self,
         *,
@@ -124,8 +128,16 @@ def load_scene(path: str | os.PathLike[str]) -> Scene:
     return scene_from_dict(read_scene_data(path), source=os.fspath(path))
 
 
-def scene_from_dict(data: Any, *, source: str = "<dict>") -> Scene:
+def scene_from_dict(
+    data: Any, *, source: str = "<dict>", built: BuiltDomain | None = None
+) -> Scene:
     """Validate and build a scene from plain data (as :func:`yaml.safe_load` gives).
+
+    ``built`` is a world already built from this scene's ``domain`` section
+    (e.g. :meth:`Scene.built_domain` of an earlier load of it): the actions
+    are built in it instead of building the domain again. The caller makes
+    sure it matches (same type and parameters); worlds are reusable across
+    planners.
 
     Raises:
         SceneError: the first problem found, with its key path.
@@ -165,7 +177,8 @@ def scene_from_dict(data: Any, *, source: str = "<dict>") -> Scene:
     spec = ck.action(top["hierarchy"], "hierarchy", {})
 
     try:
-        built = dtype.build(dparams)
+        if built is None:
+            built = dtype.build(dparams)
     except ParamError as exc:
         ck.fail(f"domain.params.{exc.key}", exc.message)
     except Exception as exc:

@@ -45,7 +45,7 @@ _ROBOT_FIELDS = (
               doc="opening of each finger (m)"),
 )
 _MOTION_FIELDS = (
-    ParamSpec("planner", "str", default="rrtconnect", doc="OMPL geometric planner"),
+    ParamSpec("planner", "str", default="rrtconnect", ref="planner", doc="OMPL geometric planner"),
     ParamSpec("time_limit", "float", default=5.0, minimum=0.0, exclusive_minimum=True,
               doc="seconds per planner call (a safety net; max_checks decides first)"),
     ParamSpec("max_checks", "int", default=20000, minimum=1, nullable=True,
@@ -87,7 +87,7 @@ def _build_manipulation(params: Mapping[str, Any]) -> BuiltDomain:
 # -- motion overrides shared by the planned actions ----------------------------------
 
 _OVERRIDES = (
-    ParamSpec("planner", "str", default=None, nullable=True,
+    ParamSpec("planner", "str", default=None, nullable=True, ref="planner",
               doc="OMPL planner for this action's edges (null: the domain's)"),
     ParamSpec("time_limit", "float", default=None, nullable=True, minimum=0.0,
               exclusive_minimum=True, doc="seconds per planner call (null: the domain's)"),
@@ -150,7 +150,7 @@ def _build_plan_configuration(ctx: BuildContext, name: str, params: Mapping[str,
     params=(
         ParamSpec("pose", "vector", required=True,
                   doc="tool pose in `frame`: x y z roll pitch yaw, or x y z qx qy qz qw"),
-        ParamSpec("frame", "str", default="world", doc="`world` or a body name"),
+        ParamSpec("frame", "str", default="world", ref="frame", doc="`world` or a body name"),
         *_OVERRIDES,
     ),
     doc="§3.2.2: move the arm so the tool reaches a pose (IK, then a planned edge).",
@@ -173,10 +173,11 @@ def _build_pose(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Acti
     domain=DOMAIN,
     primitive=True,
     params=(
-        ParamSpec("sampler", "str", required=True,
+        ParamSpec("sampler", "str", required=True, ref="sampler",
                   doc="a registered pose sampler (side_grasp, top_grasp, place_on_surface, "
                       "base_near, block_top_grasp, place_on_object, place_next_to)"),
-        ParamSpec("args", "mapping", default={}, doc="the sampler's parameters"),
+        ParamSpec("args", "mapping", default={}, ref="args:sampler",
+                  doc="the sampler's parameters"),
         *_OVERRIDES,
     ),
     doc="§3.2.3: move to a pose drawn from a named sampler (arm via IK, or the base).",
@@ -217,7 +218,8 @@ _TSR_FIELDS = (
     primitive=True,
     params=(
         *_TSR_FIELDS,
-        ParamSpec("frame", "str", default="world", doc="`world` or the body T0_w is relative to"),
+        ParamSpec("frame", "str", default="world", ref="frame",
+                  doc="`world` or the body T0_w is relative to"),
         ParamSpec("path_tsr", "record", fields=_TSR_FIELDS, default=None, nullable=True,
                   doc="a region (world frame) the tool must stay in along the edge"),
         ParamSpec("tolerance", "float", default=1e-3, minimum=0.0, exclusive_minimum=True,
@@ -258,7 +260,7 @@ def _build_hand(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Acti
     return HandMovementAction(name, ctx.world, params["opening"])
 
 
-_OBJ = ParamSpec("object", "str", required=True, doc="a movable object")
+_OBJ = ParamSpec("object", "str", required=True, ref="movable", doc="a movable object")
 
 
 @register_action(

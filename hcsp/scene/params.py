@@ -53,6 +53,13 @@ class ParamSpec:
         length: the number of entries of a ``vector`` (of each vector of
             ``vectors``); None: any. ``minimum``/``maximum`` bound the
             number of vectors of ``vectors``.
+        ref: what a string names, for forms that offer the choices (the
+            builder checks them): ``movable`` (a movable object), ``static``
+            (a static body), ``body`` (any body), ``frame`` (``world`` or a
+            body), ``sampler`` (a registered pose sampler), ``planner`` (a
+            motion planner); for a ``mapping``, ``args:<param>``: its keys are
+            the parameters of the sampler named by the sibling ``<param>``.
+            Empty: a free value.
     """
 
     name: str
@@ -68,6 +75,7 @@ class ParamSpec:
     length: int | None = None
     #: the keys of a ``record`` / of each entry of ``records``.
     fields: tuple[ParamSpec, ...] = ()
+    ref: str = ""
 
     def __post_init__(self) -> None:
         if self.kind not in PARAM_KINDS:
@@ -101,6 +109,7 @@ class ParamSpec:
             "nullable": self.nullable,
             "length": self.length,
             "fields": [f.to_dict() for f in self.fields],
+            "ref": self.ref,
         }
 
     def check(self, value: Any) -> Any:
