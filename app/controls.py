@@ -103,6 +103,17 @@ class Controls:
             )
             self.reset = gui.add_button("Reset", icon=viser.Icon.REFRESH)
 
+    def add_scene(self, path: Path) -> str:
+        """Make ``path`` a **Scene** choice (e.g. a file the builder saved); its label."""
+        path = Path(path).resolve()
+        for label, known in self.scenes.items():
+            if known == path:
+                return label
+        label = path.name if path.name not in self.scenes else str(path)
+        self.scenes[label] = path
+        self.scene.options = tuple(self.scenes)
+        return label
+
     def show_settings(self, settings: SessionSettings) -> None:
         """Make the inputs read ``settings`` (after a reset, or to undo bad input)."""
         self.scene.value = scene_label(self.scenes, settings.scene_path)

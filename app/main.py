@@ -36,6 +36,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="folder whose *.yaml files the Scene dropdown lists (default: the scene's folder)",
     )
+    parser.add_argument(
+        "--replay",
+        type=Path,
+        default=None,
+        metavar="RUN.rrd",
+        help="open a recorded run (hcsp plan SCENE --record RUN.rrd) and scrub its iterations",
+    )
+    parser.add_argument(
+        "--allow-save-anywhere",
+        action="store_true",
+        help="let the builder save and load scene files outside the project folder",
+    )
 
 
 def run(args: argparse.Namespace) -> int:

@@ -220,7 +220,11 @@ class RenderLoop:
         with session.lock:
             scene = session.scene
         if scene is not self._scene:
-            self.rebuild_scene(scene)
+            if (self._scene is not None and self.scene_view is not None
+                    and scene.world is self._scene.world):  # an edited hierarchy, same world
+                self._scene = self.scene_view.scene = scene
+            else:
+                self.rebuild_scene(scene)
         # One atomic message window per frame, so the browser applies (and renders) a
         # frame's changes at once; entered only once the lock is ours.
         with contextlib.ExitStack() as atomic:

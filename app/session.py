@@ -15,6 +15,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from hcsp.core.events import Event, NodeSelected
 from hcsp.core.policy import Selection
@@ -91,6 +92,9 @@ class PlanningSession:
         self._closed = False
         self._status = _Status()
         self.last_selection: Selection | None = None
+        #: showing a recorded run (:meth:`show_replay`) rather than planning
+        self.replaying = False
+        self._shelved: Scene | None = None
         self.scene: Scene
         self.planner: Planner
         self.settings: SessionSettings
@@ -141,7 +145,7 @@ class PlanningSession:
         """
         s = self.settings
         path = Path(scene_path) if scene_path is not None else s.scene_path
-        same_scene = path == s.scene_path
+        same_scene = path == s.scene_path and not self.replaying
         self._load(
             path,
             strategy if strategy is not None else s.strategy,
@@ -149,6 +153,37 @@ class PlanningSession:
             budget if budget is not None else s.budget,
             reuse=self.scene if same_scene else None,
         )
+
+    def use_scene(self, scene: Scene, path: str | Path | None = None) -> None:
+        """A fresh tree for an already built ``scene`` (e.g. the builder's edited one).
+
+        Strategy, seed and budget stay; ``path`` (default: the current one) becomes
+        the scene file the settings name. The old scene's world is closed unless
+        ``scene`` shares it.
+        """
+        s = self.settings
+        self._load(Path(path) if path is not None else s.scene_path, s.strategy, s.seed,
+                   s.budget, reuse=scene)
+
+    def show_replay(self, scene: Scene, planner: Any) -> None:
+        """Show a recorded run: ``planner`` is a stand-in that never plans (its
+        ``exhausted`` is true), ``scene`` the recording's. The settings stay; a later
+        :meth:`reset` loads the settings' scene file again."""
+        with self.lock:
+            if not self.replaying:
+                self._shelved = self.scene  # its world is closed with the replay's
+            self.scene, self.planner = scene, planner
+            self.replaying = True
+            self._status.running = False
+            self._status.steps_wanted = 0
+            self._status.history = []
+            self.last_selection = None
+            self._changed()
+
+    def touch(self) -> None:
+        """Tell readers the tree changed (e.g. a replay moved to another iteration)."""
+        with self.lock:
+            self._changed()
 
     def close(self) -> None:
         """Stop the worker thread (the planner is left as it is)."""
@@ -208,18 +243,22 @@ class PlanningSession:
             int(budget) if budget is not None else d.budget,
         )
         with self.lock:
-            old = getattr(self, "scene", None)
+            stale = [getattr(self, "scene", None), self._shelved]
+            self._shelved = None
             planner = scene.planner(
                 strategy=settings.strategy, seed=settings.seed, observers=[self._observe]
             )
             self.scene, self.planner, self.settings = scene, planner, settings
+            self.replaying = False
             self._status.running = False
             self._status.steps_wanted = 0
             self._status.history = []
             self.last_selection = None
             self._changed()
-        if old is not None and old is not scene:
-            close = getattr(old.world, "close", None)
+        worlds = {id(o.world): o.world for o in stale if o is not None}
+        worlds.pop(id(scene.world), None)
+        for world in worlds.values():  # worlds no scene uses any more
+            close = getattr(world, "close", None)
             if close is not None:
                 close()
 

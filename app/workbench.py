@@ -85,6 +85,9 @@ class Workbench:
         scenes_dir: folder whose ``*.yaml`` files the Scene dropdown lists
             (default: the scene's folder).
         fps: most redraws per second.
+        project_dir: the folder the builder saves and loads scene files in
+            (default: the repository); ``allow_save_anywhere`` lifts that limit.
+        replay: a recorded run (``.rrd``) to show at once (see :mod:`app.replay_view`).
 
     Raises:
         hcsp.scene.SceneError: the scene file has errors.
@@ -102,6 +105,9 @@ class Workbench:
         strategy: str | None = None,
         scenes_dir: str | Path | None = None,
         fps: float = 20.0,
+        project_dir: str | Path | None = None,
+        allow_save_anywhere: bool = False,
+        replay: str | Path | None = None,
     ) -> None:
         scene_path = Path(scene_path)
         self.notices: list[str] = []
@@ -130,8 +136,13 @@ class Workbench:
         self.tree_view = TreeView(self.server)
         self._build_gui()
         self.render = RenderLoop(self, wake=wake, fps=fps)
+        self._build_extensions(project_dir, allow_save_anywhere)
         self.render.rebuild_scene(self.session.scene)
         self.render.start()
+        if replay is not None and not self.replay.open(Path(replay)):
+            error = self.notices[-1] if self.notices else f"{replay}: cannot replay"
+            self.close()
+            raise ValueError(error)
 
     # -- GUI ----------------------------------------------------------------------------
 
@@ -168,6 +179,17 @@ class Workbench:
             self.charts = Charts(gui)
         self.scrubber = Scrubber(gui, on_frame=self._on_scrub_frame)
         self.server.scene.on_click()(self._on_scene_click)
+
+    def _build_extensions(self, project_dir: str | Path | None, anywhere: bool) -> None:
+        """The builder and replay folders (issue 8)."""
+        from app.builder.files import FilePolicy
+        from app.builder.panel import BuilderPanel
+        from app.main import REPO
+        from app.replay_view import ReplayPanel
+
+        root = Path(project_dir) if project_dir is not None else REPO
+        self.builder = BuilderPanel(self, files=FilePolicy(root, anywhere=anywhere))
+        self.replay = ReplayPanel(self)
 
     def _command(self, what: str) -> None:
         self.render.scrubbing = False
@@ -241,6 +263,7 @@ class Workbench:
                 self._selected = None
                 self.render.scrubbing = False
                 self.scrubber.set_frames((), (), what="")  # stops playback of the old tree
+                self.builder.sync()
         if error is not None:
             self.notify(error)
         self.render.wake()
@@ -351,7 +374,9 @@ def serve(args: argparse.Namespace) -> int:
     scene = args.scene if args.scene is not None else DEFAULT_SCENE
     try:
         bench = Workbench(scene, host=args.host, port=args.port, seed=args.seed,
-                          strategy=args.strategy, scenes_dir=args.scenes)
+                          strategy=args.strategy, scenes_dir=args.scenes,
+                          allow_save_anywhere=getattr(args, "allow_save_anywhere", False),
+                          replay=getattr(args, "replay", None))
     except (SceneError, ValueError, OSError) as exc:
         raise UserError(str(exc).splitlines()[0] if str(exc) else type(exc).__name__) from None
     print(f"hcsp workbench: {bench.url}", flush=True)

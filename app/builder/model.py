@@ -302,7 +302,9 @@ class SceneDraft:
 
     def empty_copy(self) -> SceneDraft:
         """The same world, name and defaults with an empty hierarchy ("New hierarchy")."""
-        return SceneDraft({**self.top, "hierarchy": None}, Hierarchy())
+        data = self.to_data()
+        data["hierarchy"] = None
+        return SceneDraft(data, Hierarchy())
 
     def to_data(self) -> dict[str, Any]:
         """The scene's data, keys in the order they were loaded."""

@@ -1,0 +1,159 @@
+"""The hierarchy as an indented tree of buttons, and the selected action's form.
+
+viser has no tree widget: each action is a button (``name · type``; blue the
+selected one, red with ``✖`` the one a validation error is in), and the
+sub-actions of a container sit in an unlabelled folder beneath it, which
+indents them. :class:`TreeWidget` rebuilds the buttons only when the tree's
+shape changes and otherwise relabels and recolours them in place.
+:class:`FormWidget` renders :func:`app.builder.fields.fields_for`'s fields
+and rebuilds only when the set of fields changes, so typing into an input
+never loses its focus.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import viser
+
+from app.builder.fields import Field, FieldContext, choice_text, fields_for
+from app.builder.model import ActionNode, Hierarchy
+from hcsp.scene import ACTIONS
+
+
+def row_label(name: str, type_name: str, *, error: bool) -> str:
+    """A tree button's text, e.g. ``reach_glass · sampled_pose_set`` (``✖ ...`` if wrong)."""
+    return f"{'✖ ' if error else ''}{name} · {type_name}"
+
+
+class _Rebuilt:
+    """A folder made afresh (at the same place: ``order`` in ``parent``) on every rebuild."""
+
+    def __init__(self, gui: viser.GuiApi, parent: viser.GuiFolderHandle, label: str,
+                 order: float) -> None:
+        self.gui, self.parent, self.label, self.order = gui, parent, label, order
+        self.folder: viser.GuiFolderHandle | None = None
+
+    def fresh(self) -> viser.GuiFolderHandle:
+        if self.folder is not None:
+            self.folder.remove()
+        with self.parent:
+            self.folder = self.gui.add_folder(self.label, order=self.order)
+        return self.folder
+
+
+class TreeWidget:
+    """The tree's buttons in a folder **Hierarchy**; ``on_select(uid)`` on a click."""
+
+    def __init__(self, gui: viser.GuiApi, parent: viser.GuiFolderHandle, order: float,
+                 on_select: Callable[[int], None]) -> None:
+        self.gui = gui
+        self._box = _Rebuilt(gui, parent, "Hierarchy", order)
+        self.on_select = on_select
+        self._shape: tuple | None = None
+        self._buttons: dict[int, viser.GuiButtonHandle] = {}
+
+    def draw(self, hierarchy: Hierarchy, selected: int | None, error_uid: int | None) -> None:
+        """Show ``hierarchy`` with ``selected`` and ``error_uid`` marked."""
+        rows = hierarchy.rows()
+        shape = tuple((r.node.uid, r.depth, r.node.is_container) for r in rows)
+        if shape != self._shape:
+            self._rebuild(hierarchy)
+            self._shape = shape
+        for r in rows:
+            button = self._buttons[r.node.uid]
+            label = row_label(r.display_name, r.node.type, error=r.node.uid == error_uid)
+            color = "red" if r.node.uid == error_uid else (
+                "blue" if r.node.uid == selected else "gray")
+            if button.label != label:
+                button.label = label
+            if button.color != color:
+                button.color = color
+
+    def _rebuild(self, hierarchy: Hierarchy) -> None:
+        self._buttons = {}
+        names = {r.node.uid: r.display_name for r in hierarchy.rows()}
+        with self._box.fresh():
+            if hierarchy.root is None:
+                self.gui.add_markdown(
+                    "*Empty: choose an **Action type** and press **Add child**.*")
+            else:
+                self._add(hierarchy.root, names)
+
+    def _add(self, node: ActionNode, names: dict[int, str]) -> None:
+        button = self.gui.add_button(row_label(names[node.uid], node.type, error=False),
+                                     color="gray")
+        button.on_click(lambda _event, uid=node.uid: self.on_select(uid))
+        self._buttons[node.uid] = button
+        if not node.is_container:
+            return
+        with self.gui.add_folder(""):  # an unlabelled folder: indents the sub-actions
+            for kid in node.children():
+                self._add(kid, names)
+            if not node.children():
+                self.gui.add_markdown("*(no sub-actions yet)*")
+
+
+class FormWidget:
+    """The selected action's name and parameter inputs in a folder **Selected action**.
+
+    ``on_name(uid, text)`` and ``on_field(uid, field, value)`` are called when
+    the user changes an input (not when Python sets one).
+    """
+
+    def __init__(self, gui: viser.GuiApi, parent: viser.GuiFolderHandle, order: float, *,
+                 on_name: Callable[[int, str], None],
+                 on_field: Callable[[int, Field, Any], None]) -> None:
+        self.gui = gui
+        self._box = _Rebuilt(gui, parent, "Selected action", order)
+        self.on_name = on_name
+        self.on_field = on_field
+        self._key: tuple | None = None
+        self.inputs: dict[str, Any] = {}
+
+    def invalidate(self) -> None:
+        """Rebuild on the next :meth:`draw` (e.g. after an undo)."""
+        self._key = None
+
+    def draw(self, node: ActionNode | None, display_name: str, ctx: FieldContext) -> None:
+        fields = fields_for(node, ctx) if node is not None else []
+        key = None if node is None else (
+            node.uid, node.type, tuple((f.label, f.widget, f.options) for f in fields))
+        if key == self._key:
+            return
+        self._key = key
+        self.inputs = {}
+        with self._box.fresh():
+            if node is None:
+                self.gui.add_markdown("No action selected.")
+                return
+            doc = ACTIONS.get(node.type).doc
+            self.gui.add_markdown(f"**{display_name}** · `{node.type}`  \n{doc}")
+            name = self.gui.add_text("Name", node.name or "",
+                                     hint=f"unique in the scene; blank: {display_name}")
+            name.on_update(lambda e, uid=node.uid, h=name: self._user(
+                e, lambda: self.on_name(uid, h.value)))
+            for f in fields:
+                handle = self._input(f)
+                handle.on_update(lambda e, uid=node.uid, f=f, h=handle: self._user(
+                    e, lambda: self.on_field(uid, f, h.value)))
+                self.inputs[f.label] = handle
+
+    @staticmethod
+    def _user(event: viser.GuiEvent, call: Callable[[], None]) -> None:
+        if event.client is not None:  # set from Python: nothing to do
+            call()
+
+    def _input(self, f: Field) -> Any:
+        gui, hint = self.gui, f.hint
+        if f.widget == "int":
+            return gui.add_number(f.label, int(f.value), step=1, hint=hint)
+        if f.widget == "float":
+            return gui.add_number(f.label, float(f.value), step=0.0001, hint=hint)
+        if f.widget == "bool":
+            return gui.add_checkbox(f.label, bool(f.value), hint=hint)
+        if f.widget == "choice":
+            return gui.add_dropdown(f.label, f.options,
+                                    initial_value=choice_text(f.spec, f.value), hint=hint)
+        return gui.add_text(f.label, f.text(), hint=hint)
