@@ -278,9 +278,9 @@ class BuilderPanel:
         """Save the hierarchy with its world to the file ``text`` names; the path saved."""
         with self._lock:
             try:
-                path = self.files.resolve(text)
                 if not self.verdict.ok:
                     raise PathError(f"not saved: the hierarchy has errors ({self.verdict.message})")
+                path = self.files.resolve(text)
                 save_scene_data(self.draft.to_data(), path)
             except (PathError, ValueError) as exc:
                 self.bench.notify(str(exc))
