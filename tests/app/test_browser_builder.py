@@ -119,7 +119,7 @@ def rename(page: Page, name: str, type_name: str) -> None:
 
 def choose(page: Page, label: str, option: str, *, rebuilds: bool = False) -> None:
     old = control_id(page, "Name")
-    b.choose_option(page, label, option)
+    b.choose_option(page, label, option, wait=not rebuilds)  # a rebuilt form has a new box
     if rebuilds:
         wait_new_form(page, old)
 
@@ -137,6 +137,21 @@ def _param(bench: Any, key: list[str]) -> Any:
     for k in key:
         value = value.get(k) if isinstance(value, dict) else None
     return value
+
+
+def with_sampler_defaults(action: dict[str, Any]) -> dict[str, Any]:
+    """A normalized action mapping with its pose samplers' default args filled in too."""
+    from hcsp.manipulation.samplers import SAMPLERS
+
+    out = dict(action)
+    params = out.get("params", {})
+    if out["type"] == "sampled_pose_set":
+        defaults = {p.name: p.default for p in SAMPLERS[params["sampler"]].params
+                    if not p.required}
+        out["params"] = {**params, "args": {**defaults, **params["args"]}}
+    if "children" in out:
+        out["children"] = [with_sampler_defaults(c) for c in out["children"]]
+    return out
 
 
 def build_pick_and_place(page: Page, bench: Any) -> None:
@@ -188,14 +203,18 @@ def test_build_pick_and_place_from_an_empty_hierarchy_save_reload_and_solve(
     written = load_scene(PICK)
     try:
         # the session already plans what was built (same normalized hierarchy)
-        assert bench.session.scene.normalized["hierarchy"] == written.normalized["hierarchy"]
+        assert with_sampler_defaults(bench.session.scene.normalized["hierarchy"]) == \
+            with_sampler_defaults(written.normalized["hierarchy"])
 
         type_text(page, "Scene file", "built.yaml")
         wait_until(lambda: bench.builder.path_input.value == "built.yaml", what="the path")
         b.click_button(page, "Save")
         b.wait_for_notification(page, r"Saved built\.yaml")
         saved = load_scene(tmp_path / "built.yaml")  # what `hcsp plan` reads
-        assert saved.normalized == {**written.normalized, "name": saved.name}
+        assert {**saved.normalized, "hierarchy": None} == {**written.normalized,
+                                                           "hierarchy": None}
+        assert with_sampler_defaults(saved.normalized["hierarchy"]) == \
+            with_sampler_defaults(written.normalized["hierarchy"])
         saved.world.close()
 
         # reload it: back from the file, into the builder and the planner
