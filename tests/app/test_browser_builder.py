@@ -279,23 +279,29 @@ def test_an_invalid_edit_marks_the_action_and_is_not_planned(
 
 def test_an_edit_during_a_run_asks_first(page: Page, workbench: WorkbenchFactory,
                                          tmp_path: Path) -> None:
-    bench = workbench(SCENES / "gates_8.yaml", seed=0, strategy="random", project_dir=tmp_path)
+    # a grasp that never holds: the run goes on (slowly: each iteration plans motions)
+    endless = tmp_path / "endless.yaml"
+    endless.write_text(PICK.read_text().replace("params: {object: glass}",
+                                                "params: {object: glass, max_distance: 0.0}", 1))
+    bench = workbench(endless, seed=0, project_dir=tmp_path)
     open_bench(page, bench.url)
-    b.set_number(page, "Budget", 1_000_000)
-    wait_until(lambda: bench.session.settings.budget == 1_000_000, what="the budget")
     b.click_button(page, "Run")
-    b.wait_for_status(page, lambda s: int(s.get("Iteration", 0)) > 20, what="a run")
-    select(page, "move")
-    rename(page, "step_once", "gate_move")
+    b.wait_for_status(page, lambda s: int(s.get("Iteration", 0)) > 2, what="a run")
+    select(page, "tuck_arm")
+    rename(page, "tuck", "plan_configuration")
     b.wait_for_text(page, r"A run is in progress")
-    b.click_button(page, "Undo edit")
-    tree_button(page, "move").wait_for()
     assert bench.session.running
-    rename(page, "step_once", "gate_move")
+    b.click_button(page, "Undo edit")
+    tree_button(page, "tuck_arm").wait_for()
+    assert bench.session.running and "tuck_arm" in bench.session.scene.data["hierarchy"][
+        "children"][2].values()
+    type_text(page, "Name", "tuck")
+    b.wait_for_text(page, r"A run is in progress")
     b.click_button(page, "Apply and reset")
-    b.wait_for_status(page, lambda s: s.get("Iteration") == 0, what="a fresh tree")
+    b.wait_for_status(page, lambda s: s.get("Iteration") == 0 and s.get("Nodes") == 1,
+                      what="a fresh tree")
     assert not bench.session.running
-    assert bench.session.scene.normalized["hierarchy"]["child"]["name"] == "step_once"
+    assert bench.session.scene.normalized["hierarchy"]["children"][2]["name"] == "tuck"
     assert not page.errors, page.errors  # type: ignore[attr-defined]
 
 
