@@ -281,8 +281,9 @@ def test_an_edit_during_a_run_asks_first(page: Page, workbench: WorkbenchFactory
                                          tmp_path: Path) -> None:
     # a grasp that never holds: the run goes on (slowly: each iteration plans motions)
     endless = tmp_path / "endless.yaml"
-    endless.write_text(PICK.read_text().replace("params: {object: glass}",
-                                                "params: {object: glass, max_distance: 0.0}", 1))
+    text = PICK.read_text().replace("max_checks: 20000", "max_checks: 300")  # short steps
+    endless.write_text(text.replace("params: {object: glass}",
+                                    "params: {object: glass, max_distance: 0.0}", 1))
     bench = workbench(endless, seed=0, project_dir=tmp_path)
     open_bench(page, bench.url)
     b.click_button(page, "Run")
