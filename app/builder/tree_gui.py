@@ -110,6 +110,7 @@ class FormWidget:
         self.on_name = on_name
         self.on_field = on_field
         self._key: tuple | None = None
+        self._header: Any = None
         self.inputs: dict[str, Any] = {}
 
     def invalidate(self) -> None:
@@ -120,16 +121,20 @@ class FormWidget:
         fields = fields_for(node, ctx) if node is not None else []
         key = None if node is None else (
             node.uid, node.type, tuple((f.label, f.widget, f.options) for f in fields))
+        header = "" if node is None else \
+            f"**{display_name}** · `{node.type}`  \n{ACTIONS.get(node.type).doc}"
         if key == self._key:
+            if self._header is not None and self._header.content != header:
+                self._header.content = header  # renamed
             return
         self._key = key
         self.inputs = {}
         with self._box.fresh():
             if node is None:
+                self._header = None
                 self.gui.add_markdown("No action selected.")
                 return
-            doc = ACTIONS.get(node.type).doc
-            self.gui.add_markdown(f"**{display_name}** · `{node.type}`  \n{doc}")
+            self._header = self.gui.add_markdown(header)
             name = self.gui.add_text("Name", node.name or "",
                                      hint=f"unique in the scene; blank: {display_name}")
             name.on_update(lambda e, uid=node.uid, h=name: self._user(
