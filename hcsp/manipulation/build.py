@@ -73,18 +73,26 @@ def frame_name(world: ManipulationWorld, name: str, key: str) -> str:
 
 
 def check_names(world: ManipulationWorld, args: Mapping[str, Any], prefix: str) -> None:
-    """Object, surface and target names in ``args`` must name bodies of the right kind."""
+    """Object, surface, target and container names in ``args`` must name bodies of the
+    right kind."""
     movable = world.movable
     static = [n for n in world.bodies if n not in movable]
     for key, value in args.items():
         where = f"{prefix}.{key}" if prefix else key
-        if key == "object" and value not in movable:
+        if key in ("object", "plate") and value not in movable:
             raise ParamError(where, f"unknown movable object {value!r} "
                                     f"(known: {', '.join(movable) or 'none'})")
         if key == "surface" and value not in static:
             raise ParamError(where, f"unknown static body {value!r} (known: {', '.join(static)})")
         if key == "target" and value not in world.bodies:
             raise ParamError(where, f"unknown body {value!r} (known: {', '.join(world.bodies)})")
+        if key == "container":
+            from hcsp.manipulation.containers import container
+
+            try:
+                container(world, value)
+            except ValueError as exc:
+                raise ParamError(where, str(exc)) from None
 
 
 def tsr_from(params: Mapping[str, Any], prefix: str) -> TSR:
