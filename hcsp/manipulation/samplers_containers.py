@@ -37,8 +37,9 @@ if TYPE_CHECKING:
     "above_container",
     kind="hand",
     params=(
-        ParamSpec("object", "str", required=True, doc="the held object"),
-        ParamSpec("container", "str", required=True, doc="a container body (assets:bin)"),
+        ParamSpec("object", "str", required=True, ref="movable", doc="the held object"),
+        ParamSpec("container", "str", required=True, ref="static",
+                  doc="a container body (assets:bin)"),
         ParamSpec("clearance", "float", default=0.02, minimum=0.0,
                   doc="height of the object's bottom above the rim (m)"),
         ParamSpec("margin", "float", default=0.01, minimum=0.0,

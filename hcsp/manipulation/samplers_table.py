@@ -66,7 +66,7 @@ def _plate_edge(mw: ManipulationWorld, state: State, plate: str, edge_name: str)
     "plate_top_contact",
     kind="hand",
     params=(
-        ParamSpec("object", "str", required=True, doc="the plate to press on"),
+        ParamSpec("object", "str", required=True, ref="movable", doc="the plate to press on"),
         _EDGE,
         ParamSpec("radius", "float", default=0.05, minimum=0.0,
                   doc="contact points lie within this distance of the plate's axis (m)"),
@@ -104,7 +104,7 @@ def plate_top_contact(
     "plate_edge_grasp",
     kind="hand",
     params=(
-        ParamSpec("object", "str", required=True, doc="the plate to grasp"),
+        ParamSpec("object", "str", required=True, ref="movable", doc="the plate to grasp"),
         ParamSpec("min_overhang", "float", default=PLATE_EDGE_OVERHANG_M, minimum=0.0,
                   doc="the plate must overhang its table's edge by this much (m)"),
         ParamSpec("depth_min", "float", default=0.012, minimum=0.0,
@@ -169,7 +169,8 @@ _PLACE = SAMPLERS["place_on_surface"]
     kind="hand",
     params=(
         *_PLACE.params,
-        ParamSpec("plate", "str", required=True, doc="the plate whose slide to keep clear"),
+        ParamSpec("plate", "str", required=True, ref="movable",
+                  doc="the plate whose slide to keep clear"),
         _EDGE,
         ParamSpec("overhang", "float", default=0.08, minimum=0.0,
                   doc="the slide's largest overhang beyond the edge (m)"),

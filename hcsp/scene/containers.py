@@ -29,8 +29,9 @@ from hcsp.scene.registry import BuildContext, ParamSpec, register_action
     domain="manipulation",
     primitive=True,
     params=(
-        ParamSpec("object", "str", required=True, doc="the held object"),
-        ParamSpec("container", "str", required=True, doc="a container body (assets:bin)"),
+        ParamSpec("object", "str", required=True, ref="movable", doc="the held object"),
+        ParamSpec("container", "str", required=True, ref="static",
+                  doc="a container body (assets:bin)"),
         ParamSpec("margin", "float", default=0.0, minimum=0.0,
                   doc="the object's side must be this far inside the walls (m)"),
         ParamSpec("clearance", "float", default=0.001, minimum=0.0,

@@ -59,7 +59,8 @@ def _held_object(ctx: BuildContext, params: Mapping[str, Any]) -> str:
     domain=DOMAIN,
     primitive=True,
     params=(
-        ParamSpec("object", "str", required=True, doc="the held object (a plate) to slide"),
+        ParamSpec("object", "str", required=True, ref="movable",
+                  doc="the held object (a plate) to slide"),
         ParamSpec("edge", "choice", choices=("+x", "-x", "+y", "-y"), default="+x",
                   doc="the edge of its table to slide it to (outward normal, table frame)"),
         ParamSpec("overhang_min", "float", default=0.06, minimum=0.0,

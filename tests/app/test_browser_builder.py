@@ -118,6 +118,8 @@ def rename(page: Page, name: str, type_name: str) -> None:
 
 
 def choose(page: Page, label: str, option: str, *, rebuilds: bool = False) -> None:
+    if rebuilds and b.input_value(page, label) == option:
+        return  # already chosen: nothing changes
     old = control_id(page, "Name")
     b.choose_option(page, label, option, wait=not rebuilds)  # a rebuilt form has a new box
     if rebuilds:
@@ -157,7 +159,8 @@ def with_sampler_defaults(action: dict[str, Any]) -> dict[str, Any]:
 def build_pick_and_place(page: Page, bench: Any) -> None:
     """The hierarchy of scenes/pick_and_place.yaml, click by click."""
     add(page, "sequence", "pick_and_place")
-    add(page, "sampled_pose_set", "drive_to_glass")  # sampler base_near to start with
+    add(page, "sampled_pose_set", "drive_to_glass")
+    choose(page, "sampler", "base_near", rebuilds=True)
     choose(page, "args.target", "glass")
     select(page, "pick_and_place")
     add(page, "sequence", "grasp")
@@ -173,6 +176,7 @@ def build_pick_and_place(page: Page, bench: Any) -> None:
     choose(page, "goal", "carry_side")
     select(page, "pick_and_place")
     add(page, "sampled_pose_set", "drive_to_table")
+    choose(page, "sampler", "base_near", rebuilds=True)
     choose(page, "args.target", "table_2")
     number(page, bench, "args.distance_min", 0.45)
     number(page, bench, "args.distance_max", 0.8)

@@ -221,8 +221,12 @@ def test_fields_come_from_the_schemas_and_the_world(pick_scene) -> None:
         "configs"] == [[0, 1, 2]]
     with pytest.raises(EditError, match="not valid YAML"):
         apply_field(_by_name(draft, "tuck_arm"), tuck["configs"], "[[0, 1", ctx)
-    assert starter_params("sampled_pose_set", ctx) == {"sampler": "base_near",
-                                                        "args": {"target": "table_1"}}
+    start = starter_params("sampled_pose_set", ctx)  # the first sampler, its required args
+    first = next(iter(ctx.samplers))
+    assert start == {"sampler": first, "args": {
+        s.name: ctx.choices(s.ref)[0] if s.ref else "" for s in ctx.samplers[first]
+        if s.required}}
+    assert all(v in pick_scene.world.bodies for v in start["args"].values())
     assert starter_params("hand", ctx) == {"opening": 0.0}
 
 
