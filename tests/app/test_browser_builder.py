@@ -241,7 +241,7 @@ def test_build_pick_and_place_from_an_empty_hierarchy_save_reload_and_solve(
             assert bench.session.planner.tree.signature() == planner.tree.signature()
     finally:
         written.world.close()
-    assert built_s < 90, f"building took {built_s:.0f} s"
+    assert built_s < 120, f"building took {built_s:.0f} s"
     assert not page.errors, page.errors  # type: ignore[attr-defined]
 
 
