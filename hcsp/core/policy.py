@@ -58,6 +58,19 @@ class Policy(ABC):
     def observe(self, tree: TrajectoryTree, node_id: int) -> None:  # noqa: B027
         """Fold in a node just added to the tree (succeeded or failed)."""
 
+    def add_pending(self, tree: TrajectoryTree, node_id: int) -> None:  # noqa: B027
+        """An expansion of ``node_id`` was dispatched and has not come back yet.
+
+        Parallel search (:mod:`hcsp.parallel`, thesis §7.1.1) keeps several
+        expansions in flight; a policy may count them when it selects the next
+        one (e.g. MCTS's virtual loss), until :meth:`remove_pending`. Called
+        once per pending expansion, never by the one-at-a-time planner.
+        """
+
+    def remove_pending(self, tree: TrajectoryTree, node_id: int) -> None:  # noqa: B027
+        """Undo one :meth:`add_pending` of ``node_id`` (its outcome is about to be
+        observed, or was abandoned)."""
+
     def on_locked(self, tree: TrajectoryTree, node_ids: Sequence[int]) -> None:  # noqa: B027
         """Nodes a checkpoint froze; they must never be selected again."""
 

@@ -16,7 +16,10 @@ Each :meth:`Planner.step`:
 All randomness flows from ``seed``: the policy's generator is
 ``SeedSequence([seed, 0])`` and iteration ``i`` expands with a generator from
 ``SeedSequence([seed, 1, i])``, so one expansion is a function of plain data
-(source state, action, seed, iteration) and can later run elsewhere.
+(source state, action, seed, iteration) and can run elsewhere: steps 1–2 are
+:meth:`Planner.propose`, steps 4–5 :meth:`Planner.commit`, and step 3 runs
+between them — here in :meth:`Planner.step`, or in another process or on
+another machine (:mod:`hcsp.parallel`, thesis §7.1.1).
 """
 
 from __future__ import annotations
@@ -73,6 +76,26 @@ class RunResult:
     planning_time_s: float
     stopped_by: str  # "solved" | "budget" | "time_limit" | "exhausted"
     solution: tuple[int, ...] = field(default=())
+
+
+@dataclass(frozen=True, eq=False)
+class Expansion:
+    """Steps 1–2 of an iteration, decided where the tree lives: what to grow, and how.
+
+    Attributes:
+        iteration: the iteration (1-based).
+        selection: the policy's choice; ``selection.node_id`` is the source node.
+        option: the option chosen at the source node.
+        rng: the iteration's generator, positioned after the option draw; the
+            sample and the plan continue from it. Its state
+            (``rng.bit_generator.state``) is plain data, so the rest of the
+            expansion can run in another process (:mod:`hcsp.parallel`).
+    """
+
+    iteration: int
+    selection: Selection
+    option: Option
+    rng: np.random.Generator
 
 
 def expansion_rng(seed: int, iteration: int) -> np.random.Generator:
@@ -162,42 +185,86 @@ class Planner:
             obs(event)
 
     # -- one iteration ------------------------------------------------------
+    def start(self) -> None:
+        """Emit :class:`SearchStarted` (once) and, when the start state already lies in
+        the goal set, :class:`SolutionFound` at the root."""
+        if self._started:
+            return
+        self._started = True
+        self._emit(SearchStarted(self.tree))
+        if self.tree.solved:
+            self._emit(SolutionFound(0, self.tree.goal_ids[0], (0,)))
+
+    def emit(self, event: Event) -> None:
+        """Send ``event`` to every observer (for drivers stepping the planner themselves,
+        such as :class:`hcsp.parallel.ParallelPlanner`)."""
+        self._emit(event)
+
+    def propose(self, *, announce: bool = True) -> Expansion | None:
+        """Steps 1–2 of the next iteration: the policy's choice and the option to grow it.
+
+        Counts the iteration and the node's selection; with ``announce`` emits
+        :class:`NodeSelected` (a parallel driver announces it when the outcome
+        is folded in instead). Returns None, counting nothing, when no node is
+        expandable.
+        """
+        it = self.iteration + 1
+        selection = self.policy.select(self.tree, it)
+        if selection is None:
+            return None
+        self.iteration = it
+        if announce:
+            self._emit(NodeSelected(it, selection))
+        parent = self.tree[selection.node_id]
+        parent.times_selected += 1
+        rng = expansion_rng(self.seed, it)
+        option = choose_option(parent.options, rng)
+        return Expansion(it, selection, option, rng)
+
+    def commit(
+        self, expansion: Expansion, sample: Sample, result: PlanResult, plan_time_s: float
+    ) -> Node:
+        """Steps 4–5: add the expansion's outcome to the tree, resolve what comes next,
+        tell the policy and emit :class:`NodeAdded` (then any :class:`NodesLocked` and
+        :class:`SolutionFound`). The new node gets the next id."""
+        it = expansion.iteration
+        ctx = ExpansionContext(node_id=len(self.tree), iteration=it)
+        node, checkpoints = self._add(
+            expansion.selection.node_id, expansion.option, sample, result, plan_time_s, ctx
+        )
+        self.policy.observe(self.tree, node.id)
+        self._emit(NodeAdded(it, node))
+        # checkpoints complete only after the node exists for the policy and observers
+        for event in checkpoints:
+            self._lock(event.checkpoint, event.entry_node, node.id, it)
+        if node.is_goal and not self._solution_announced:
+            self._solution_announced = True
+            self._emit(SolutionFound(it, node.id, tuple(self.tree.path_to(node.id))))
+        return node
+
     def step(self) -> StepResult:
         """Perform exactly one SEARCHCONFIGURATIONSPACE iteration."""
         if not self._started:
             self._started = True
             self._emit(SearchStarted(self.tree))
         t0 = time.perf_counter()
-        self.iteration += 1
-        it = self.iteration
-        selection = self.policy.select(self.tree, it)
-        if selection is None:
+        expansion = self.propose()
+        if expansion is None:
+            self.iteration += 1
+            it = self.iteration
             self._exhausted = True
             self._emit(SearchExhausted(it))
             self._finish(it, t0)
             return StepResult(it, None, None, None, self.tree.solved, exhausted=True)
-        self._emit(NodeSelected(it, selection))
-        parent = self.tree[selection.node_id]
-        parent.times_selected += 1
-        rng = expansion_rng(self.seed, it)
-        option = choose_option(parent.options, rng)
-        new_id = len(self.tree)
-        ctx = ExpansionContext(node_id=new_id, iteration=it)
+        it = expansion.iteration
+        parent = self.tree[expansion.selection.node_id]
+        ctx = ExpansionContext(node_id=len(self.tree), iteration=it)
         t_plan = time.perf_counter()
-        sample, result = expand_option(option, parent.state, rng, ctx)
+        sample, result = expand_option(expansion.option, parent.state, expansion.rng, ctx)
         plan_time = time.perf_counter() - t_plan
-        node, checkpoints = self._add(parent.id, option, sample, result, plan_time, ctx)
-        self.policy.observe(self.tree, node.id)
-        self._emit(NodeAdded(it, node))
-        # checkpoints complete only after the node exists for the policy and observers
-        for event in checkpoints:
-            self._lock(event.checkpoint, event.entry_node, node.id, it)
-        solved_now = node.is_goal and not self._solution_announced
-        if solved_now:
-            self._solution_announced = True
-            self._emit(SolutionFound(it, node.id, tuple(self.tree.path_to(node.id))))
+        node = self.commit(expansion, sample, result, plan_time)
         self._finish(it, t0)
-        return StepResult(it, selection, node.id, node.status, self.tree.solved)
+        return StepResult(it, expansion.selection, node.id, node.status, self.tree.solved)
 
     def _add(
         self,
@@ -264,11 +331,7 @@ class Planner:
         start_it = self.iteration
         t_start = time.perf_counter()
         stopped_by = "budget"
-        if not self._started:  # the start state may already be a goal
-            self._started = True
-            self._emit(SearchStarted(self.tree))
-            if self.tree.solved:
-                self._emit(SolutionFound(0, self.tree.goal_ids[0], (0,)))
+        self.start()  # the start state may already be a goal
         while True:
             if until_solved and self.tree.solved:
                 stopped_by = "solved"

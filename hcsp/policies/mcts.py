@@ -25,6 +25,11 @@ exact and sub-linear (:class:`~hcsp.policies.topk.UpperBoundIndex`). An
 iteration costs O(depth · changed nodes) plus O(nodes / 512) for the bounds.
 ``tests/policies/test_mcts.py`` checks convergence against a direct
 evaluation of the equations.
+
+Parallel search (§7.1.1, :mod:`hcsp.parallel`) keeps several expansions in
+flight; :meth:`MCTSPolicy.add_pending` applies a *virtual loss*: a pending
+expansion counts in its source's score as a failed child until its outcome
+is observed. With nothing pending the arithmetic is the one above, bit for bit.
 """
 
 from __future__ import annotations
@@ -89,6 +94,7 @@ class MCTSPolicy(Policy):
         self._sweep_cursor = 0
         self._last_t = 1
         self.expandable: list[bool] = []
+        self._pending: dict[int, int] = {}  # node id -> expansions in flight (parallel search)
         self.index = UpperBoundIndex()
         self._changes: list[float] | None = [] if getattr(self, "_tracking", False) else None
         self._add_node(tree, 0)
@@ -96,7 +102,12 @@ class MCTSPolicy(Policy):
     def _sync(self, node_id: int) -> None:
         """Tell the score index a node's μ, σ or expandability changed."""
         mu = self.value[node_id]
-        sigma = math.sqrt(max(mu * (1.0 - mu), 0.0) / (self.n_children[node_id] + 2.0))
+        n = self.n_children[node_id]
+        pending = self._pending.get(node_id) if self._pending else None
+        if pending:  # virtual loss: each pending expansion scores as a failed child
+            mu = mu * (1.0 + n) / (1.0 + n + pending)
+            n += pending
+        sigma = math.sqrt(max(mu * (1.0 - mu), 0.0) / (n + 2.0))
         self.index.set(node_id, mu, sigma, self.expandable[node_id])
         if self._changes is not None:  # flat, so no tuple per change for the GC to track
             self._changes += (node_id, mu, sigma)
@@ -208,6 +219,25 @@ class MCTSPolicy(Policy):
             self._refresh(self._sweep_cursor % n, dirty)
             self._sweep_cursor = (self._sweep_cursor + 1) % n
         self._propagate(dirty)
+
+    def add_pending(self, tree: TrajectoryTree, node_id: int) -> None:
+        """Virtual loss: until its outcome is observed, a pending expansion of
+        ``node_id`` counts in that node's *score* as one more child of value 0 —
+        ``μ' = (μ_prior + Σ_c E[c]) / (1 + N + P)`` and σ with ``N + P`` children,
+        P the node's pending expansions — so the next selection spreads to other
+        states unless this one still wins. The statistics other nodes read (means,
+        priors, group sums) are untouched, so removing the last pending count
+        restores the node's score exactly."""
+        self._pending[node_id] = self._pending.get(node_id, 0) + 1
+        self._sync(node_id)
+
+    def remove_pending(self, tree: TrajectoryTree, node_id: int) -> None:
+        left = self._pending.get(node_id, 0) - 1
+        if left > 0:
+            self._pending[node_id] = left
+        else:
+            self._pending.pop(node_id, None)
+        self._sync(node_id)
 
     def on_locked(self, tree: TrajectoryTree, node_ids: Sequence[int]) -> None:
         for i in node_ids:
