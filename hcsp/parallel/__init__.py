@@ -1,0 +1,59 @@
+"""Parallel search across processes and machines (thesis §7.1.1).
+
+Modules need only exchange start and goal states, so expansions — sample an
+intermediate state, plan the edge to it — run elsewhere while the tree, the
+policy and the observers stay in one driver:
+
+* :mod:`hcsp.parallel.jobs`: an expansion as plain data
+  (:class:`ExpansionJob` -> :class:`ExpansionOutcome`), run by
+  :func:`run_job` in whichever process has built the scene;
+* :mod:`hcsp.parallel.backend`: what a backend does (worker slots, a queue,
+  crashes and per-expansion timeouts cost one expansion);
+* :mod:`hcsp.parallel.local`: spawned local processes (``--workers N``);
+* :mod:`hcsp.parallel.ray_backend`: Ray actors, locally or on a cluster
+  (``--ray [ADDRESS]``);
+* :mod:`hcsp.parallel.driver`: :class:`ParallelPlanner`, k expansions in
+  flight with pending counts (MCTS's virtual loss), folded in dispatch order
+  (deterministic) or as they arrive.
+
+Nothing here is imported by the core; ray is imported only by the Ray backend.
+"""
+
+from hcsp.parallel.backend import Backend, BackendError
+from hcsp.parallel.driver import (
+    ExpansionAbandoned,
+    ExpansionDispatched,
+    ParallelPlanner,
+    ParallelRunResult,
+    parallel_planner,
+)
+from hcsp.parallel.jobs import (
+    FAULT_ENV,
+    ExpansionJob,
+    ExpansionOutcome,
+    SceneSpec,
+    decode_state,
+    encode_state,
+    run_job,
+    worker_scene,
+)
+from hcsp.parallel.local import LocalBackend
+
+__all__ = [
+    "FAULT_ENV",
+    "Backend",
+    "BackendError",
+    "ExpansionAbandoned",
+    "ExpansionDispatched",
+    "ExpansionJob",
+    "ExpansionOutcome",
+    "LocalBackend",
+    "ParallelPlanner",
+    "ParallelRunResult",
+    "SceneSpec",
+    "decode_state",
+    "encode_state",
+    "parallel_planner",
+    "run_job",
+    "worker_scene",
+]

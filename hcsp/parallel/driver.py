@@ -1,0 +1,270 @@
+"""The parallel driver: one tree, one policy, k expansions in flight (thesis §7.1.1).
+
+:class:`ParallelPlanner` drives an ordinary :class:`~hcsp.core.search.Planner`
+— its tree, policy, seed and observers stay here — and sends step 3 of each
+iteration (sample an intermediate state, plan the edge) to a
+:class:`~hcsp.parallel.backend.Backend` as a plain-data
+:class:`~hcsp.parallel.jobs.ExpansionJob`:
+
+1. **dispatch**: while fewer than ``k`` iterations are unfolded, the planner
+   proposes the next one (:meth:`Planner.propose`: the policy's choice, the
+   option, the iteration's generator) and the job goes out;
+2. **pending counts**: before each further choice, every expansion still in
+   flight is reported to the policy once (:meth:`Policy.add_pending`), and
+   withdrawn just before its outcome is observed. MCTS applies a *virtual
+   loss* — a pending expansion counts as a failed child in its source's
+   score — so k choices spread over the tree instead of piling onto one
+   state; normalized already counts each choice when it is made; random and
+   backtracking ignore the count (backtracking grows its current state k
+   times);
+3. **fold**: outcomes are added to the tree (:meth:`Planner.commit`), the
+   policy told and the usual events emitted (:class:`NodeSelected`,
+   :class:`NodeAdded`, :class:`StepFinished` per iteration, in that order).
+
+``deterministic=True`` (the default) folds outcomes in dispatch order: the
+oldest unfolded iteration is folded first, later ones wait. Each choice then
+sees exactly the same tree and pending set whatever the timing, so the same
+scene, seed and ``k`` give the same tree on any backend, node for node
+(lost expansions aside: a crash is not reproducible). With ``k = 1`` nothing
+is ever pending at a choice and the tree is the in-process planner's.
+``deterministic=False`` folds in arrival order (no worker waits for a slow
+sibling) at the price of reproducibility.
+
+Times are wall-clock seconds; :attr:`Planner.planning_time_s` grows by the
+wall time between folds, so it is the search's wall time.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+from hcsp.core.events import NodeSelected, SearchExhausted, StepFinished
+from hcsp.core.search import Expansion, Planner, RunResult
+from hcsp.core.tree import Node
+from hcsp.parallel.backend import Backend
+from hcsp.parallel.jobs import ExpansionJob, ExpansionOutcome, SceneSpec
+
+
+@dataclass(frozen=True)
+class ExpansionDispatched:
+    """Iteration ``iteration``'s expansion of ``node_id`` through ``action_path`` left
+    for a worker (it is pending until the :class:`NodeAdded` of that iteration)."""
+
+    iteration: int
+    node_id: int
+    action_path: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class ExpansionAbandoned:
+    """The run stopped (solved, time limit) before this expansion was folded in."""
+
+    iteration: int
+    node_id: int
+
+
+@dataclass(frozen=True)
+class ParallelRunResult(RunResult):
+    """:class:`RunResult` plus what parallel search adds.
+
+    Attributes:
+        expansions: expansions folded into the tree this run.
+        abandoned: dispatched but not folded (the run stopped first).
+        lost: folded as failed because their worker crashed or timed out.
+        wall_s: wall time of the run (s), from the first dispatch to the stop.
+    """
+
+    expansions: int = 0
+    abandoned: int = 0
+    lost: int = 0
+    wall_s: float = 0.0
+
+
+@dataclass(eq=False)
+class _Flight:
+    expansion: Expansion
+    source: int
+    ticket: int = -1
+    marked: bool = False
+    outcome: ExpansionOutcome | None = None
+
+
+class ParallelPlanner:
+    """Grows ``planner``'s tree with ``k`` expansions in flight on ``backend``.
+
+    Args:
+        planner: a fresh planner (e.g. ``scene.planner(seed=...)``); its tree,
+            policy and observers are used as they are.
+        backend: a started backend (:meth:`Backend.start` with ``spec``), or
+            one this driver starts.
+        spec: the scene the backend's workers build (the planner's scene).
+
+    Keyword Args:
+        in_flight: k, the most iterations dispatched and not yet folded
+            (default: the backend's workers).
+        deterministic: fold in dispatch order (see the module docstring).
+    """
+
+    def __init__(self, planner: Planner, backend: Backend, spec: SceneSpec, *,
+                 in_flight: int | None = None, deterministic: bool = True) -> None:
+        k = backend.workers if in_flight is None else int(in_flight)
+        if k < 1:
+            raise ValueError(f"in_flight must be >= 1, got {k}")
+        self.planner = planner
+        self.backend = backend
+        self.spec = spec
+        self.k = k
+        self.deterministic = bool(deterministic)
+        self._index = {id(a): i for i, a in enumerate(planner.root_action.walk())}
+        self._flight: dict[int, _Flight] = {}  # by iteration, in dispatch order
+        self._last_fold = time.perf_counter()
+        self.exhausted = False
+        self.lost = 0
+        if backend.spec is None:
+            backend.start(spec)
+        elif backend.spec.key != spec.key:
+            raise ValueError("the backend's workers were started on another scene")
+
+    @property
+    def tree(self):
+        return self.planner.tree
+
+    @property
+    def in_flight(self) -> dict[int, int]:
+        """Iteration -> source node of every expansion dispatched and not yet folded."""
+        return {it: f.source for it, f in self._flight.items()}
+
+    # -- one dispatch, one fold -----------------------------------------------------------
+    def dispatch(self) -> bool:
+        """Propose the next iteration and send its expansion; False if nothing is
+        expandable now (expansions in flight may change that)."""
+        policy, tree = self.planner.policy, self.planner.tree
+        for f in self._flight.values():
+            if not f.marked:
+                policy.add_pending(tree, f.source)
+                f.marked = True
+        exp = self.planner.propose(announce=False)
+        if exp is None:
+            return False
+        source = exp.selection.node_id
+        job = ExpansionJob.of(exp, tree[source].state, node_id=len(tree) + len(self._flight),
+                              action_index=self._index[id(exp.option.primitive)],
+                              scene_key=self.spec.key)
+        self._flight[exp.iteration] = _Flight(exp, source, self.backend.submit(job))
+        self.planner.emit(ExpansionDispatched(exp.iteration, source, exp.option.path))
+        return True
+
+    def _fold(self, it: int) -> Node:
+        f = self._flight.pop(it)
+        assert f.outcome is not None
+        if f.marked:
+            self.planner.policy.remove_pending(self.planner.tree, f.source)
+        if f.outcome.lost:
+            self.lost += 1
+        self.planner.emit(NodeSelected(it, f.expansion.selection))
+        sample, result = f.outcome.results()
+        node = self.planner.commit(f.expansion, sample, result, f.outcome.plan_time_s)
+        now = time.perf_counter()
+        elapsed, self._last_fold = now - self._last_fold, now
+        self.planner.planning_time_s += elapsed
+        self.planner.emit(StepFinished(it, elapsed))
+        return node
+
+    def _ready(self) -> list[int]:
+        """Iterations that may be folded now, in the order to fold them."""
+        if not self.deterministic:
+            return [it for it, f in self._flight.items() if f.outcome is not None]
+        out = []
+        for it, f in self._flight.items():
+            if f.outcome is None:
+                break
+            out.append(it)
+        return out
+
+    def abandon(self) -> int:
+        """Drop every expansion in flight (the backend ignores their outcomes)."""
+        policy, tree = self.planner.policy, self.planner.tree
+        for it, f in self._flight.items():
+            if f.marked:
+                policy.remove_pending(tree, f.source)
+            self.planner.emit(ExpansionAbandoned(it, f.source))
+        n = len(self._flight)
+        self.backend.discard([f.ticket for f in self._flight.values()])
+        self._flight.clear()
+        return n
+
+    def _fill(self, budget: int | None, start_it: int) -> None:
+        """Dispatch until k iterations are unfolded, the budget is spent or nothing is
+        expandable."""
+        while len(self._flight) < self.k and (
+                budget is None or self.planner.iteration - start_it < budget):
+            if not self.dispatch():
+                return
+
+    # -- the loop ---------------------------------------------------------------------------
+    def run(self, *, budget: int | None = None, time_limit: float | None = None,
+            until_solved: bool = True, arrivals: list[tuple[int, int]] | None = None
+            ) -> ParallelRunResult:
+        """Grow the tree until solved (if ``until_solved``), ``budget`` more iterations
+        dispatched and folded, ``time_limit`` seconds of wall time, or exhaustion.
+
+        Expansions still in flight when it stops are abandoned. ``arrivals``, if
+        given, collects ``(iteration, position)`` as outcomes arrive (a test aid
+        that shows whether the backend returned them out of order).
+        """
+        if budget is None and time_limit is None and not until_solved:
+            raise ValueError("run() needs a budget, a time limit or until_solved=True")
+        planner = self.planner
+        planner.start()
+        start_it, folded, lost0 = planner.iteration, 0, self.lost
+        t0 = self._last_fold = time.perf_counter()
+        stopped_by = "budget"
+        while True:
+            if until_solved and planner.tree.solved:
+                stopped_by = "solved"
+                break
+            over = time_limit is not None and time.perf_counter() - t0 >= time_limit
+            if over:
+                stopped_by = "time_limit"
+                break
+            self._fill(budget, start_it)
+            if not self._flight:
+                if budget is None or planner.iteration - start_it < budget:
+                    self.exhausted = True
+                    planner.emit(SearchExhausted(planner.iteration))
+                    stopped_by = "exhausted"
+                break
+            left = None if time_limit is None else max(time_limit - (time.perf_counter() - t0),
+                                                        0.0)
+            for ticket, out in self.backend.wait(left):
+                f = self._flight.get(out.iteration)
+                if f is not None and f.ticket == ticket and f.outcome is None:
+                    f.outcome = out
+                    if arrivals is not None:
+                        arrivals.append((out.iteration, len(arrivals)))
+            for it in self._ready():
+                self._fold(it)
+                folded += 1
+                if until_solved and planner.tree.solved:
+                    break
+                # refill after every fold, so each choice sees the same tree and
+                # pending set however many outcomes arrived together
+                self._fill(budget, start_it)
+        abandoned = self.abandon()
+        wall = time.perf_counter() - t0
+        return ParallelRunResult(
+            solved=planner.tree.solved, iterations=planner.iteration,
+            planning_time_s=planner.planning_time_s, stopped_by=stopped_by,
+            solution=tuple(planner.tree.solution()), expansions=folded, abandoned=abandoned,
+            lost=self.lost - lost0, wall_s=wall)
+
+
+def parallel_planner(scene: Any, backend: Backend, *, strategy: str | None = None,
+                     seed: int | None = None, observers: Any = (), in_flight: int | None = None,
+                     deterministic: bool = True) -> ParallelPlanner:
+    """A :class:`ParallelPlanner` for a loaded scene (``scene.planner`` + its spec)."""
+    planner = scene.planner(strategy=strategy, seed=seed, observers=observers)
+    return ParallelPlanner(planner, backend, SceneSpec.from_scene(scene),
+                           in_flight=in_flight, deterministic=deterministic)
