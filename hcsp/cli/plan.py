@@ -29,6 +29,18 @@ examples:
   hcsp plan scenes/gates_3.yaml --time-limit 2.5 --json result.json
   hcsp plan scenes/pick_and_place.yaml --seed 3 --json pick.json
   hcsp plan scenes/gates_8.yaml --record run.rrd     # then: hcsp replay run.rrd --check
+  hcsp plan scenes/table_clearing.yaml --workers 2   # expansions on 2 local processes
+  hcsp plan scenes/table_clearing.yaml --ray         # on Ray actors (a local Ray instance)
+  hcsp plan scenes/table_clearing.yaml --ray HOST:6379 --workers 16   # on a Ray cluster
+
+parallel search (thesis §7.1.1): with --workers N or --ray, each expansion
+(sample a state, plan its edge) runs as a plain-data job on a worker that
+built the scene once; the tree and the policy stay here. K = --in-flight
+expansions (default N) are in flight; MCTS counts each pending one as a
+failed child of its source (virtual loss). Outcomes are folded in dispatch
+order, so the same seed and K give the same tree on either backend (K = 1:
+the in-process tree); --as-completed folds them as they arrive instead. A
+worker that crashes, or exceeds --expansion-timeout, costs one failed edge.
 
 exit status: 0 solved, 1 not solved within the budget/time limit,
 2 bad input (the scene file or a flag; one line on stderr).
@@ -113,6 +125,21 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="keep planning after the first solution, until the budget or time limit",
     )
+    par = parser.add_argument_group("parallel search (thesis §7.1.1)")
+    par.add_argument("--workers", type=_positive_int, metavar="N",
+                     help="expand on N worker processes (local spawned processes, or Ray "
+                     "actors with --ray; default with --ray: the cluster's CPUs)")
+    par.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
+                     help="expand on Ray actors: a new local Ray instance, or the cluster at "
+                     "ADDRESS (HOST:PORT, ray://HOST:PORT or auto)")
+    par.add_argument("--in-flight", type=_positive_int, metavar="K",
+                     help="expansions in flight at once (default: the workers)")
+    par.add_argument("--as-completed", action="store_true",
+                     help="fold outcomes as they arrive (no waiting for the oldest; the tree "
+                     "then depends on timing)")
+    par.add_argument("--expansion-timeout", type=_seconds, default=300.0, metavar="SECONDS",
+                     help="a worker taking longer over one expansion is replaced and the "
+                     "expansion counts as failed (default 300)")
     parser.add_argument(
         "--record",
         metavar="FILE.rrd",
@@ -137,18 +164,18 @@ def run(args: argparse.Namespace) -> int:
     budget = scene.defaults.budget if args.budget is None else args.budget
     time_limit = scene.defaults.time_limit if args.time_limit is None else args.time_limit
 
-    planner = scene.planner(strategy=strategy, seed=seed)
-    recorder = None
-    if args.record is not None:
-        recorder = _recorder(args.record, scene, strategy, seed, budget, time_limit,
-                             until_solved=not args.keep_going)
-        recorder.attach(planner)
-    try:
-        result = planner.run(budget=budget, time_limit=time_limit,
-                             until_solved=not args.keep_going)
-    finally:
-        if recorder is not None:
-            recorder.close(locals().get("result"))
+    if args.workers is not None or args.ray is not None:
+        if args.record is not None:
+            raise UserError("--record cannot be combined with --workers or --ray "
+                            "(hcsp replay --check re-plans one expansion at a time)")
+        result, planner, par_info = _run_parallel(args, scene, strategy, seed, budget,
+                                                  time_limit)
+    else:
+        if args.in_flight is not None or args.as_completed:
+            flag = "--in-flight" if args.in_flight is not None else "--as-completed"
+            raise UserError(f"{flag} needs --workers or --ray")
+        result, planner, par_info = _run_serial(args, scene, strategy, seed, budget,
+                                                time_limit)
     report = plan_report(planner.tree, result)
     report = {
         "scene": scene.name,
@@ -157,6 +184,7 @@ def run(args: argparse.Namespace) -> int:
         "seed": seed,
         "budget": budget,
         "time_limit": time_limit,
+        **({"parallel": par_info} if par_info else {}),
         **report,
     }
     if args.json is not None:
@@ -175,6 +203,60 @@ def run(args: argparse.Namespace) -> int:
     if args.record is not None:
         print(f"recorded {args.record} (replay: hcsp replay {args.record})")
     return 0 if result.solved else 1
+
+
+def _run_parallel(args: argparse.Namespace, scene, strategy: str, seed: int, budget: int,
+                  time_limit: float | None):
+    """Plan with expansions on local processes or Ray actors (thesis §7.1.1)."""
+    from hcsp.parallel import BackendError, LocalBackend, SceneSpec, parallel_planner
+
+    spec = SceneSpec.from_scene(scene)
+    try:
+        if args.ray is not None:
+            from hcsp.parallel.ray_backend import RayBackend
+
+            backend = RayBackend(workers=args.workers, address=args.ray or None,
+                                 timeout_s=args.expansion_timeout)
+        else:
+            backend = LocalBackend(workers=args.workers, timeout_s=args.expansion_timeout)
+        with backend:
+            backend.start(spec)
+            driver = parallel_planner(scene, backend, strategy=strategy, seed=seed,
+                                      in_flight=args.in_flight,
+                                      deterministic=not args.as_completed)
+            result = driver.run(budget=budget, time_limit=time_limit,
+                                until_solved=not args.keep_going)
+    except BackendError as exc:
+        raise UserError(str(exc)) from None
+    info = {
+        "backend": backend.name,
+        "workers": backend.workers,
+        "in_flight": driver.k,
+        "deterministic": driver.deterministic,
+        "expansions": result.expansions,
+        "abandoned": result.abandoned,
+        "lost": result.lost,
+        "wall_s": result.wall_s,
+        "restarts": backend.stats.restarts,
+    }
+    return result, driver.planner, info
+
+
+def _run_serial(args: argparse.Namespace, scene, strategy: str, seed: int, budget: int,
+                time_limit: float | None):
+    planner = scene.planner(strategy=strategy, seed=seed)
+    recorder = None
+    if args.record is not None:
+        recorder = _recorder(args.record, scene, strategy, seed, budget, time_limit,
+                             until_solved=not args.keep_going)
+        recorder.attach(planner)
+    try:
+        result = planner.run(budget=budget, time_limit=time_limit,
+                             until_solved=not args.keep_going)
+    finally:
+        if recorder is not None:
+            recorder.close(locals().get("result"))
+    return result, planner, None
 
 
 def _recorder(path: Path, scene, strategy: str, seed: int, budget: int,
@@ -230,6 +312,16 @@ def _state_text(data: dict[str, Any]) -> str:
     return " ".join(parts)
 
 
+def _parallel_line(info: dict[str, Any] | None) -> list[str]:
+    if not info:
+        return []
+    order = "dispatch order" if info["deterministic"] else "as completed"
+    return [f"parallel    {info['backend']}, {info['workers']} workers, {info['in_flight']} in "
+            f"flight, folded in {order}: {info['expansions']} expansions "
+            f"({info['abandoned']} abandoned, {info['lost']} lost to worker failures), "
+            f"{info['wall_s']:.2f} s wall"]
+
+
 def format_summary(report: dict[str, Any]) -> str:
     """A few lines for a human: outcome, counts, the solution step by step."""
     limit = report["time_limit"]
@@ -240,6 +332,7 @@ def format_summary(report: dict[str, Any]) -> str:
         f"solved      {'yes' if report['solved'] else 'no'} (stopped: {report['stopped_by']})",
         f"iterations  {report['iterations']}",
         f"planning    {report['planning_time_s']:.4f} s",
+        *_parallel_line(report.get("parallel")),
         f"nodes       {report['nodes']} ({report['edges']} edges: "
         f"{report['succeeded']} succeeded, {report['failed']} failed)",
     ]
