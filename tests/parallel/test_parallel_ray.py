@@ -1,0 +1,59 @@
+"""The Ray backend in local mode: the same trees as the local backend, faults survived.
+
+Few and quick: one Ray instance for the module (``num_cpus=2``), two workers.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from hcsp.core.tree import EdgeStatus
+from hcsp.parallel import FAULT_ENV, LocalBackend, parallel_planner
+from hcsp.parallel.ray_backend import RayBackend
+
+
+@pytest.fixture(scope="module")
+def ray_session():
+    import ray
+
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    yield ray
+    ray.shutdown()
+
+
+def _tree(scene, backend, *, seed: int, k: int, budget: int = 200):
+    driver = parallel_planner(scene, backend, seed=seed, in_flight=k)
+    result = driver.run(budget=budget, until_solved=False)
+    backend.drain()
+    return driver.tree, result
+
+
+def test_ray_and_local_grow_the_same_tree(ray_session, gates8, gates8_spec) -> None:
+    with RayBackend(workers=2, timeout_s=60.0) as ray_backend:
+        ray_backend.start(gates8_spec)
+        a, ra = _tree(gates8, ray_backend, seed=5, k=2)
+        b, _ = _tree(gates8, ray_backend, seed=5, k=2)
+        c, _ = _tree(gates8, ray_backend, seed=5, k=3)
+    assert ray_session.is_initialized()  # the backend leaves a Ray it did not start running
+    with LocalBackend(workers=2) as local:
+        local.start(gates8_spec)
+        d, _ = _tree(gates8, local, seed=5, k=2)
+    assert ra.expansions == 200 and len(a) == 201
+    assert a.signature() == b.signature() == d.signature()
+    assert c.signature() != a.signature()
+
+
+def test_ray_actor_crash_and_hang_cost_one_expansion_each(ray_session, gates8, gates8_spec,
+                                                          monkeypatch) -> None:
+    monkeypatch.setenv(FAULT_ENV, "crash@3,hang@8")
+    with RayBackend(workers=2, timeout_s=2.0) as backend:
+        backend.start(gates8_spec)
+        driver = parallel_planner(gates8, backend, seed=0)
+        result = driver.run(budget=400, until_solved=True)
+        restarts = backend.stats.restarts
+    assert result.solved and result.lost == 2 and restarts == 2
+    by_it = {n.iteration: n for n in driver.tree}
+    assert by_it[3].status is EdgeStatus.FAILED and "died during the expansion" in by_it[3].reason
+    assert by_it[8].status is EdgeStatus.FAILED
+    assert "expansion timed out after 2 s on ray worker" in by_it[8].reason
+    assert all("worker" not in n.reason for n in driver.tree if n.iteration not in (3, 8))
