@@ -41,6 +41,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     bench_sub = parser.add_subparsers(dest="benchmark", metavar="BENCHMARK")
     from hcsp.cli import (  # noqa: F401  (they register)
         bench_interleave,
+        bench_parallel,
         bench_pick_place,
         bench_record,
         bench_table_clearing,

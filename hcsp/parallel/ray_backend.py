@@ -71,6 +71,9 @@ def connect(address: str | None = None, *, num_cpus: int | None = None) -> bool:
                                   logging_level=logging.ERROR)
     if address is None:
         kwargs["num_cpus"] = num_cpus
+        # Ray runs its workers at nice 15 unless told otherwise; our actors are the
+        # search's work, so they run at the driver's priority like local workers
+        os.environ.setdefault("RAY_worker_niceness", "0")
     else:
         _check_reachable(address)
         kwargs["address"] = address

@@ -1,0 +1,157 @@
+"""``hcsp bench parallel``: speed-up of parallel search with workers (thesis §7.1.1).
+
+Registered with :func:`hcsp.cli.bench.benchmark`; the work is
+:mod:`hcsp.bench.parallel`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from hcsp.cli import UserError, one_line_errors
+from hcsp.cli.bench import (
+    _check_output,
+    _console,
+    _csv,
+    _fmt,
+    _int_list,
+    _progress,
+    _validated,
+    _write_json,
+    benchmark,
+)
+
+PARALLEL_EPILOG = """\
+what is measured:
+  For each backend (local: spawned processes; ray: Ray actors on a local Ray
+  instance) and each worker count N, trial i plans the scene from planner seed
+  SeedSequence([seed, i, 1]) with N expansions in flight until the first
+  solution, the budget or the time limit; the in-process planner (no worker
+  processes) runs the same seeds as the baseline. Trials are interleaved over
+  the configurations, workers are started before timing (setup reported apart).
+
+  median wall s     median over trials of the wall time to a solution (s)
+  expansions/s      expansions folded into trees / total wall time
+  speed-up          over the same backend with 1 worker (one worker process,
+                    the driver waiting on it), and over the in-process planner
+
+  Measure on an idle machine: other processes on the cores slow the workers.
+  The load averages before and after are printed and saved.
+
+example:
+  hcsp bench parallel --scene scenes/table_clearing.yaml --workers 1,2 --trials 10 \\
+      --seed 0 --json docs/figures/parallel.json --plot docs/figures/parallel.png
+"""
+
+
+@benchmark
+def _register_parallel(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "parallel",
+        help="parallel search (§7.1.1): wall time to a solution and expansions/s with "
+        "1, 2, ... workers, local processes and Ray",
+        description="Measure the speed-up of parallel search with workers (thesis §7.1.1).",
+        epilog=PARALLEL_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    one_line_errors(p)
+    p.add_argument("--scene", default=None, metavar="FILE",
+                   help="the scene (default: hcsp's scenes/table_clearing.yaml)")
+    p.add_argument("--workers", default="1,2", metavar="N,N,...",
+                   help="worker counts (default 1,2)")
+    p.add_argument("--backends", default="local,ray", metavar="A,B",
+                   help="local, ray or both (default local,ray)")
+    p.add_argument("--trials", type=int, default=10, metavar="N",
+                   help="trials per configuration (default 10)")
+    p.add_argument("--seed", type=int, default=0, metavar="N",
+                   help="seed the planner seeds derive from (default 0)")
+    p.add_argument("--strategy", default="mcts", metavar="NAME",
+                   help="search strategy (default mcts)")
+    p.add_argument("--budget", type=int, default=3000, metavar="N",
+                   help="maximum iterations per trial (default 3000)")
+    p.add_argument("--time-limit", type=float, default=120.0, metavar="S",
+                   help="maximum wall seconds per trial (default 120)")
+    p.add_argument("--as-completed", action="store_true",
+                   help="fold outcomes as they arrive instead of in dispatch order")
+    p.add_argument("--no-inprocess", action="store_true",
+                   help="skip the in-process baseline")
+    p.add_argument("--json", default=None, metavar="FILE", help="write the results as JSON")
+    p.add_argument("--plot", default=None, metavar="FILE.png",
+                   help="write a PNG: wall times per trial and the speed-ups")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_run_parallel)
+
+
+def _run_parallel(args: argparse.Namespace) -> int:
+    from hcsp.bench.parallel import DEFAULT_SCENE, ParallelConfig, run_parallel_bench
+    from hcsp.parallel import BackendError
+
+    config = _validated(ParallelConfig(
+        scene=args.scene or DEFAULT_SCENE, workers=tuple(_int_list(args.workers, what="--workers")),
+        backends=tuple(_csv(args.backends, what="--backends")), trials=args.trials,
+        seed=args.seed, strategy=args.strategy, budget=args.budget,
+        time_limit_s=args.time_limit, deterministic=not args.as_completed,
+        inprocess=not args.no_inprocess,
+    ))
+    json_path = _check_output(args.json)
+    plot_path = _check_output(args.plot, ".png")
+
+    t0 = time.perf_counter()
+    try:
+        with _progress(args.quiet) as bar:
+            keys = [f"{b}/{n}" for b in config.backends for n in config.workers]
+            if config.inprocess:
+                keys.append("inprocess")
+            tasks = {k: bar.add_task(f"{k:<12}", total=config.trials) for k in keys}
+            data = run_parallel_bench(config, progress=lambda k, n: bar.advance(tasks[k], n))
+    except BackendError as exc:
+        raise UserError(str(exc)) from None
+    elapsed = time.perf_counter() - t0
+
+    _print_parallel(data, elapsed=elapsed)
+    out = _console()
+    if json_path is not None:
+        _write_json(json_path, data)
+        out.print(f"wrote {json_path}")
+    if plot_path is not None:
+        from hcsp.bench.parallel_plot import plot_parallel
+
+        plot_parallel(data, plot_path)
+        out.print(f"wrote {plot_path}")
+    return 0
+
+
+def _print_parallel(data: dict, *, elapsed: float) -> None:
+    from rich.table import Table
+
+    order = "dispatch order" if data["deterministic"] else "as completed"
+    table = Table(
+        title=f"Parallel search (§7.1.1): {data['scene']}, {data['trials']} trials, "
+        f"{data['strategy']}, k = workers, folded in {order}, seed {data['seed']}",
+        caption="wall s med: median wall time to a solution (s; workers started beforehand); "
+        "× wall, × exp./s: speed-ups of it and of expansions/s over the same backend's 1 "
+        "worker; × in-proc.: of the wall time over the in-process planner",
+    )
+    cols = ("backend", "workers", "solved", "wall s med", "iter. med", "exp./s",
+            "× wall", "× exp./s", "× in-proc.", "setup s")
+    for col in cols:
+        table.add_column(col, justify="left" if col == "backend" else "right", no_wrap=True)
+    base = data.get("inprocess")
+    if base:
+        table.add_row("in-process", "–", f"{base['solved']}/{base['n']}",
+                      _fmt(base["median_wall_s"], 2), _fmt(base["median_iterations"], 0),
+                      _fmt(base["expansions_per_s"], 1), "–", "–", "1.00", "–")
+    for name, per in data["backends"].items():
+        for n, s in per.items():
+            table.add_row(name, n, f"{s['solved']}/{s['n']}", _fmt(s["median_wall_s"], 2),
+                          _fmt(s["median_iterations"], 0), _fmt(s["expansions_per_s"], 1),
+                          _fmt(s.get("speedup_wall"), 2),
+                          _fmt(s.get("speedup_expansions_per_s"), 2),
+                          _fmt(s.get("speedup_wall_vs_inprocess"), 2), _fmt(s["setup_s"], 1))
+    out = _console()
+    out.print(table)
+    lb, la = data["load_before"], data["load_after"]
+    out.print(f"{elapsed:.1f} s wall time on {data['cpu_count']} cores; load average "
+              f"{lb[0]:.2f} {lb[1]:.2f} {lb[2]:.2f} before, "
+              f"{la[0]:.2f} {la[1]:.2f} {la[2]:.2f} after")
