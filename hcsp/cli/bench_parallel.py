@@ -125,10 +125,10 @@ def _run_parallel(args: argparse.Namespace) -> int:
 def _print_parallel(data: dict, *, elapsed: float) -> None:
     from rich.table import Table
 
-    order = "dispatch order" if data["deterministic"] else "as completed"
+    order = "in dispatch order" if data["deterministic"] else "as completed"
     table = Table(
         title=f"Parallel search (§7.1.1): {data['scene']}, {data['trials']} trials, "
-        f"{data['strategy']}, k = workers, folded in {order}, seed {data['seed']}",
+        f"{data['strategy']}, k = workers, folded {order}, seed {data['seed']}",
         caption="wall s med: median wall time to a solution (s; workers started beforehand); "
         "× wall, × exp./s: speed-ups of it and of expansions/s over the same backend's 1 "
         "worker; × in-proc.: of the wall time over the in-process planner",

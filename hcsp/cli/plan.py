@@ -315,9 +315,9 @@ def _state_text(data: dict[str, Any]) -> str:
 def _parallel_line(info: dict[str, Any] | None) -> list[str]:
     if not info:
         return []
-    order = "dispatch order" if info["deterministic"] else "as completed"
+    order = "in dispatch order" if info["deterministic"] else "as completed"
     return [f"parallel    {info['backend']}, {info['workers']} workers, {info['in_flight']} in "
-            f"flight, folded in {order}: {info['expansions']} expansions "
+            f"flight, folded {order}: {info['expansions']} expansions "
             f"({info['abandoned']} abandoned, {info['lost']} lost to worker failures), "
             f"{info['wall_s']:.2f} s wall"]
 
