@@ -95,8 +95,22 @@ def tree_button(page: Page, name: str):
 
 
 def select(page: Page, name: str) -> None:
-    """Click action ``name`` in the Hierarchy tree; wait for its form."""
-    tree_button(page, name).click()
+    """Click action ``name`` in the Hierarchy tree; wait for its form.
+
+    A notification toast that arrives late (chromium's "Software WebGL
+    rendering detected", a planner message) can cover the tree's buttons: it
+    is closed and the click tried again.
+    """
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+
+    try:
+        tree_button(page, name).click(timeout=5_000)
+    except PlaywrightTimeout:
+        shot = Path(__file__).with_name("screenshots") / f"select_{name}_blocked.png"
+        shot.parent.mkdir(exist_ok=True)
+        page.screenshot(path=str(shot))  # what covered the button, for whoever debugs it
+        b.dismiss_notifications(page)
+        tree_button(page, name).click()
     page.wait_for_function(f"(name) => {{ const el = ({_ROW_INPUT_JS})('Name');"
                            " return el !== null && el.value === name; }",
                            arg=name, timeout=15_000, polling=50)
