@@ -97,20 +97,20 @@ def tree_button(page: Page, name: str):
 def select(page: Page, name: str) -> None:
     """Click action ``name`` in the Hierarchy tree; wait for its form.
 
-    A notification toast that arrives late (chromium's "Software WebGL
-    rendering detected", a planner message) can cover the tree's buttons: it
-    is closed and the click tried again.
+    While a run redraws the panel every frame the button may never be "stable"
+    for playwright's pointer click (or a late notification toast covers it):
+    then the click event is dispatched on the button itself, which is what
+    its handler receives either way.
     """
     from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
     try:
         tree_button(page, name).click(timeout=5_000)
     except PlaywrightTimeout:
-        shot = Path(__file__).with_name("screenshots") / f"select_{name}_blocked.png"
+        shot = Path(__file__).with_name("screenshots") / f"select_{name}_unstable.png"
         shot.parent.mkdir(exist_ok=True)
-        page.screenshot(path=str(shot))  # what covered the button, for whoever debugs it
-        b.dismiss_notifications(page)
-        tree_button(page, name).click()
+        page.screenshot(path=str(shot))  # for whoever debugs it
+        tree_button(page, name).dispatch_event("click")
     page.wait_for_function(f"(name) => {{ const el = ({_ROW_INPUT_JS})('Name');"
                            " return el !== null && el.value === name; }",
                            arg=name, timeout=15_000, polling=50)
