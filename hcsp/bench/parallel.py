@@ -59,6 +59,7 @@ class ParallelConfig:
         deterministic: fold outcomes in dispatch order (else as they arrive).
         inprocess: also run the plain in-process planner.
         expansion_timeout_s: the backends' per-expansion timeout.
+        pending: MCTS's pending scheme (``"visit"``, ``"loss"``; None: default).
     """
 
     scene: str = DEFAULT_SCENE
@@ -72,6 +73,7 @@ class ParallelConfig:
     deterministic: bool = True
     inprocess: bool = True
     expansion_timeout_s: float = 300.0
+    pending: str | None = None
 
     def validate(self) -> None:
         """Raise ValueError with a one-line message on a bad setting."""
@@ -91,7 +93,9 @@ class ParallelConfig:
             raise ValueError(f"--seed must be >= 0 (got {self.seed})")
         if not Path(self.scene).is_file():
             raise ValueError(f"--scene {self.scene}: no such file")
-        make_policy(self.strategy)
+        policy = make_policy(self.strategy)
+        if self.pending is not None and not hasattr(policy, "pending"):
+            raise ValueError(f"--pending: strategy {self.strategy!r} has none (only mcts)")
 
 
 @dataclass
@@ -159,7 +163,8 @@ def _parallel_trial(scene: Any, backend: Any, workers: int, index: int,
 
     seed = planner_seed(config.seed, index)
     driver = parallel_planner(scene, backend, strategy=config.strategy, seed=seed,
-                              in_flight=workers, deterministic=config.deterministic)
+                              in_flight=workers, deterministic=config.deterministic,
+                              pending=config.pending)
     result = driver.run(budget=config.budget, time_limit=config.time_limit_s)
     backend.drain()  # abandoned expansions finish before the next trial starts
     return Trial(index, seed, result.solved, result.wall_s, result.iterations,

@@ -74,6 +74,8 @@ def _register_parallel(sub: argparse._SubParsersAction) -> None:
                    help="maximum wall seconds per trial (default 120)")
     p.add_argument("--as-completed", action="store_true",
                    help="fold outcomes as they arrive instead of in dispatch order")
+    p.add_argument("--pending", choices=("visit", "loss"), default=None,
+                   help="MCTS's count of expansions in flight: virtual visit (default) or loss")
     p.add_argument("--no-inprocess", action="store_true",
                    help="skip the in-process baseline")
     p.add_argument("--json", default=None, metavar="FILE", help="write the results as JSON")
@@ -92,7 +94,7 @@ def _run_parallel(args: argparse.Namespace) -> int:
         backends=tuple(_csv(args.backends, what="--backends")), trials=args.trials,
         seed=args.seed, strategy=args.strategy, budget=args.budget,
         time_limit_s=args.time_limit, deterministic=not args.as_completed,
-        inprocess=not args.no_inprocess,
+        inprocess=not args.no_inprocess, pending=args.pending,
     ))
     json_path = _check_output(args.json)
     plot_path = _check_output(args.plot, ".png")
@@ -126,9 +128,10 @@ def _print_parallel(data: dict, *, elapsed: float) -> None:
     from rich.table import Table
 
     order = "in dispatch order" if data["deterministic"] else "as completed"
+    pending = f" (pending: {data['pending'] or 'visit'})" if data["strategy"] == "mcts" else ""
     table = Table(
         title=f"Parallel search (§7.1.1): {data['scene']}, {data['trials']} trials, "
-        f"{data['strategy']}, k = workers, folded {order}, seed {data['seed']}",
+        f"{data['strategy']}{pending}, k = workers, folded {order}, seed {data['seed']}",
         caption="wall s med: median wall time to a solution (s; workers started beforehand); "
         "× wall, × exp./s: speed-ups of it and of expansions/s over the same backend's 1 "
         "worker; × in-proc.: of the wall time over the in-process planner",

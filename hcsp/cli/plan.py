@@ -36,8 +36,9 @@ examples:
 parallel search (thesis §7.1.1): with --workers N or --ray, each expansion
 (sample a state, plan its edge) runs as a plain-data job on a worker that
 built the scene once; the tree and the policy stay here. K = --in-flight
-expansions (default N) are in flight; MCTS counts each pending one as a
-failed child of its source (virtual loss). Outcomes are folded in dispatch
+expansions (default N) are in flight; MCTS counts each pending one as one
+more child of its source (--pending visit: σ shrinks; loss: a failed
+child). Outcomes are folded in dispatch
 order, so the same seed and K give the same tree on either backend (K = 1:
 the in-process tree); --as-completed folds them as they arrive instead. A
 worker that crashes, or exceeds --expansion-timeout, costs one failed edge.
@@ -137,6 +138,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     par.add_argument("--as-completed", action="store_true",
                      help="fold outcomes as they arrive (no waiting for the oldest; the tree "
                      "then depends on timing)")
+    par.add_argument("--pending", choices=("visit", "loss"), default=None,
+                     help="how MCTS counts an expansion in flight in its source's score: a "
+                     "virtual visit (σ shrinks; default) or a virtual loss (a failed child)")
     par.add_argument("--expansion-timeout", type=_seconds, default=300.0, metavar="SECONDS",
                      help="a worker taking longer over one expansion is replaced and the "
                      "expansion counts as failed (default 300)")
@@ -171,9 +175,11 @@ def run(args: argparse.Namespace) -> int:
         result, planner, par_info = _run_parallel(args, scene, strategy, seed, budget,
                                                   time_limit)
     else:
-        if args.in_flight is not None or args.as_completed:
-            flag = "--in-flight" if args.in_flight is not None else "--as-completed"
-            raise UserError(f"{flag} needs --workers or --ray")
+        for flag, given in (("--in-flight", args.in_flight is not None),
+                            ("--as-completed", args.as_completed),
+                            ("--pending", args.pending is not None)):
+            if given:
+                raise UserError(f"{flag} needs --workers or --ray")
         result, planner, par_info = _run_serial(args, scene, strategy, seed, budget,
                                                 time_limit)
     report = plan_report(planner.tree, result)
@@ -223,16 +229,18 @@ def _run_parallel(args: argparse.Namespace, scene, strategy: str, seed: int, bud
             backend.start(spec)
             driver = parallel_planner(scene, backend, strategy=strategy, seed=seed,
                                       in_flight=args.in_flight,
-                                      deterministic=not args.as_completed)
+                                      deterministic=not args.as_completed,
+                                      pending=args.pending)
             result = driver.run(budget=budget, time_limit=time_limit,
                                 until_solved=not args.keep_going)
-    except BackendError as exc:
+    except (BackendError, ValueError) as exc:
         raise UserError(str(exc)) from None
     info = {
         "backend": backend.name,
         "workers": backend.workers,
         "in_flight": driver.k,
         "deterministic": driver.deterministic,
+        "pending": getattr(driver.planner.policy, "pending", None),
         "expansions": result.expansions,
         "abandoned": result.abandoned,
         "lost": result.lost,

@@ -11,10 +11,11 @@ iteration (sample an intermediate state, plan the edge) to a
    option, the iteration's generator) and the job goes out;
 2. **pending counts**: before each further choice, every expansion still in
    flight is reported to the policy once (:meth:`Policy.add_pending`), and
-   withdrawn just before its outcome is observed. MCTS applies a *virtual
-   loss* — a pending expansion counts as a failed child in its source's
-   score — so k choices spread over the tree instead of piling onto one
-   state; normalized already counts each choice when it is made; random and
+   withdrawn just before its outcome is observed. MCTS counts a pending
+   expansion as one more child in its source's score — a *virtual visit*
+   (σ shrinks, μ stays; default) or a *virtual loss* (a failed child) — so k
+   choices spread over the tree unless one state stays far ahead;
+   normalized already counts each choice when it is made; random and
    backtracking ignore the count (backtracking grows its current state k
    times);
 3. **fold**: outcomes are added to the tree (:meth:`Planner.commit`), the
@@ -263,8 +264,23 @@ class ParallelPlanner:
 
 def parallel_planner(scene: Any, backend: Backend, *, strategy: str | None = None,
                      seed: int | None = None, observers: Any = (), in_flight: int | None = None,
-                     deterministic: bool = True) -> ParallelPlanner:
-    """A :class:`ParallelPlanner` for a loaded scene (``scene.planner`` + its spec)."""
+                     deterministic: bool = True, pending: str | None = None
+                     ) -> ParallelPlanner:
+    """A :class:`ParallelPlanner` for a loaded scene (``scene.planner`` + its spec).
+
+    ``pending`` sets how MCTS counts expansions in flight (``"visit"`` or
+    ``"loss"``, :class:`~hcsp.policies.mcts.MCTSPolicy`); None keeps the default.
+
+    Raises:
+        ValueError: an unknown strategy, or ``pending`` for a policy without it.
+    """
     planner = scene.planner(strategy=strategy, seed=seed, observers=observers)
+    if pending is not None:
+        if not hasattr(planner.policy, "pending"):
+            raise ValueError(f"strategy {planner.policy.name!r} has no pending scheme "
+                             "(only mcts does)")
+        if pending not in ("visit", "loss"):
+            raise ValueError(f"pending must be 'visit' or 'loss', got {pending!r}")
+        planner.policy.pending = pending
     return ParallelPlanner(planner, backend, SceneSpec.from_scene(scene),
                            in_flight=in_flight, deterministic=deterministic)

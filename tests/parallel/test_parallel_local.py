@@ -62,11 +62,13 @@ def test_same_seed_and_k_give_the_same_tree(gates8, local2, strategy: str) -> No
     assert a.tree.signature() != c.tree.signature()
 
 
-def test_virtual_loss_spreads_choices_and_leaves_no_trace(gates8, local2) -> None:
+@pytest.mark.parametrize("pending", ["visit", "loss"])
+def test_pending_counts_spread_choices_and_leave_no_trace(gates8, local2, pending) -> None:
     """With k in flight MCTS picks a different source while one is pending (unless it
     still wins), and after the run no pending count is left in the scores."""
     events = []
-    driver = parallel_planner(gates8, local2, seed=11, in_flight=2, observers=[events.append])
+    driver = parallel_planner(gates8, local2, seed=11, in_flight=2, observers=[events.append],
+                              pending=pending)
     driver.run(budget=200, until_solved=False)
     sources = [e.node_id for e in events if isinstance(e, ExpansionDispatched)]
     assert len(sources) == 200
