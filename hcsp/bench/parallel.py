@@ -70,7 +70,7 @@ class ParallelConfig:
     strategy: str = "mcts"
     budget: int = 3000
     time_limit_s: float = 120.0
-    deterministic: bool = True
+    deterministic: bool = False
     inprocess: bool = True
     expansion_timeout_s: float = 300.0
     pending: str | None = None

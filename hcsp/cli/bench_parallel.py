@@ -72,8 +72,9 @@ def _register_parallel(sub: argparse._SubParsersAction) -> None:
                    help="maximum iterations per trial (default 3000)")
     p.add_argument("--time-limit", type=float, default=120.0, metavar="S",
                    help="maximum wall seconds per trial (default 120)")
-    p.add_argument("--as-completed", action="store_true",
-                   help="fold outcomes as they arrive instead of in dispatch order")
+    p.add_argument("--deterministic", action="store_true",
+                   help="fold outcomes in dispatch order (reproducible trees) instead of as "
+                   "they arrive")
     p.add_argument("--pending", choices=("visit", "loss"), default=None,
                    help="MCTS's count of expansions in flight: virtual visit (default) or loss")
     p.add_argument("--no-inprocess", action="store_true",
@@ -93,7 +94,7 @@ def _run_parallel(args: argparse.Namespace) -> int:
         scene=args.scene or DEFAULT_SCENE, workers=tuple(_int_list(args.workers, what="--workers")),
         backends=tuple(_csv(args.backends, what="--backends")), trials=args.trials,
         seed=args.seed, strategy=args.strategy, budget=args.budget,
-        time_limit_s=args.time_limit, deterministic=not args.as_completed,
+        time_limit_s=args.time_limit, deterministic=args.deterministic,
         inprocess=not args.no_inprocess, pending=args.pending,
     ))
     json_path = _check_output(args.json)

@@ -38,9 +38,11 @@ parallel search (thesis §7.1.1): with --workers N or --ray, each expansion
 built the scene once; the tree and the policy stay here. K = --in-flight
 expansions (default N) are in flight; MCTS counts each pending one as one
 more child of its source (--pending visit: σ shrinks; loss: a failed
-child). Outcomes are folded in dispatch
-order, so the same seed and K give the same tree on either backend (K = 1:
-the in-process tree); --as-completed folds them as they arrive instead. A
+child). Outcomes are folded as they arrive (no worker waits for a slower
+one; the tree then depends on timing); --deterministic folds them in
+dispatch order instead, so the same seed and K give the same tree on either
+backend (K = 1: the in-process tree), while workers may idle behind the
+oldest expansion. A
 worker that crashes, or exceeds --expansion-timeout, costs one failed edge.
 
 exit status: 0 solved, 1 not solved within the budget/time limit,
@@ -135,9 +137,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                      "ADDRESS (HOST:PORT, ray://HOST:PORT or auto)")
     par.add_argument("--in-flight", type=_positive_int, metavar="K",
                      help="expansions in flight at once (default: the workers)")
-    par.add_argument("--as-completed", action="store_true",
-                     help="fold outcomes as they arrive (no waiting for the oldest; the tree "
-                     "then depends on timing)")
+    par.add_argument("--deterministic", action="store_true",
+                     help="fold outcomes in dispatch order: the same seed and --in-flight give "
+                     "the same tree on any backend (workers may wait for the oldest)")
     par.add_argument("--pending", choices=("visit", "loss"), default=None,
                      help="how MCTS counts an expansion in flight in its source's score: a "
                      "virtual visit (σ shrinks; default) or a virtual loss (a failed child)")
@@ -176,7 +178,7 @@ def run(args: argparse.Namespace) -> int:
                                                   time_limit)
     else:
         for flag, given in (("--in-flight", args.in_flight is not None),
-                            ("--as-completed", args.as_completed),
+                            ("--deterministic", args.deterministic),
                             ("--pending", args.pending is not None)):
             if given:
                 raise UserError(f"{flag} needs --workers or --ray")
@@ -229,7 +231,7 @@ def _run_parallel(args: argparse.Namespace, scene, strategy: str, seed: int, bud
             backend.start(spec)
             driver = parallel_planner(scene, backend, strategy=strategy, seed=seed,
                                       in_flight=args.in_flight,
-                                      deterministic=not args.as_completed,
+                                      deterministic=args.deterministic,
                                       pending=args.pending)
             result = driver.run(budget=budget, time_limit=time_limit,
                                 until_solved=not args.keep_going)

@@ -22,14 +22,17 @@ iteration (sample an intermediate state, plan the edge) to a
    policy told and the usual events emitted (:class:`NodeSelected`,
    :class:`NodeAdded`, :class:`StepFinished` per iteration, in that order).
 
-``deterministic=True`` (the default) folds outcomes in dispatch order: the
+``deterministic=True`` folds outcomes in dispatch order: the
 oldest unfolded iteration is folded first, later ones wait. Each choice then
 sees exactly the same tree and pending set whatever the timing, so the same
 scene, seed and ``k`` give the same tree on any backend, node for node
 (lost expansions aside: a crash is not reproducible). With ``k = 1`` nothing
 is ever pending at a choice and the tree is the in-process planner's.
-``deterministic=False`` folds in arrival order (no worker waits for a slow
-sibling) at the price of reproducibility.
+``deterministic=False`` (the default) folds in arrival order: no worker
+waits for a slow sibling, at the price of reproducibility. With expansion
+times as skewed as manipulation's (table clearing: median 7 ms, p90 0.12 s,
+p99 0.7 s) the dispatch-order window leaves workers idle behind the oldest
+expansion and gains little; arrival order keeps them busy.
 
 Times are wall-clock seconds; :attr:`Planner.planning_time_s` grows by the
 wall time between folds, so it is the search's wall time.
@@ -109,7 +112,7 @@ class ParallelPlanner:
     """
 
     def __init__(self, planner: Planner, backend: Backend, spec: SceneSpec, *,
-                 in_flight: int | None = None, deterministic: bool = True) -> None:
+                 in_flight: int | None = None, deterministic: bool = False) -> None:
         k = backend.workers if in_flight is None else int(in_flight)
         if k < 1:
             raise ValueError(f"in_flight must be >= 1, got {k}")
@@ -264,7 +267,7 @@ class ParallelPlanner:
 
 def parallel_planner(scene: Any, backend: Backend, *, strategy: str | None = None,
                      seed: int | None = None, observers: Any = (), in_flight: int | None = None,
-                     deterministic: bool = True, pending: str | None = None
+                     deterministic: bool = False, pending: str | None = None
                      ) -> ParallelPlanner:
     """A :class:`ParallelPlanner` for a loaded scene (``scene.planner`` + its spec).
 

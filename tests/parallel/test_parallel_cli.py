@@ -28,7 +28,8 @@ def _one_line_error(proc: subprocess.CompletedProcess[str], words: str) -> None:
 def test_plan_with_workers_is_reproducible(tmp_path: Path) -> None:
     outs = []
     for name in ("a", "b"):
-        res = hcsp("plan", GATES_8, "--workers", "2", "--seed", "4", "--json", tmp_path / name)
+        res = hcsp("plan", GATES_8, "--workers", "2", "--deterministic", "--seed", "4",
+                   "--json", tmp_path / name)
         assert res.returncode == 0, res.stdout + res.stderr
         assert "parallel    local, 2 workers, 2 in flight, folded in dispatch order" in res.stdout
         outs.append(json.loads((tmp_path / name).read_text()))
@@ -43,7 +44,10 @@ def test_plan_with_workers_is_reproducible(tmp_path: Path) -> None:
     (["--ray", "127.0.0.1:1"], "--ray 127.0.0.1:1: no Ray cluster reachable there"),
     (["--ray", "nowhere"], "expected HOST:PORT, ray://HOST:PORT or auto"),
     (["--in-flight", "2"], "--in-flight needs --workers or --ray"),
-    (["--as-completed"], "--as-completed needs --workers or --ray"),
+    (["--deterministic"], "--deterministic needs --workers or --ray"),
+    (["--pending", "loss"], "--pending needs --workers or --ray"),
+    (["--workers", "1", "--strategy", "random", "--pending", "loss"],
+     "strategy 'random' has no pending scheme"),
     (["--workers", "0"], "must be >= 1, got 0"),
     (["--workers", "2", "--record", "x.rrd"], "--record cannot be combined with --workers"),
 ])

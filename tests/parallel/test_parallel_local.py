@@ -133,3 +133,15 @@ def test_a_worker_that_cannot_build_the_scene_is_one_line(gates8_spec) -> None:
     text = str(err.value)
     assert "\n" not in text
     assert text.startswith("local worker 0 could not start: SceneError") and "walls" in text
+
+
+def test_arrival_order_does_not_wait_for_a_hung_worker(gates8, gates8_spec, monkeypatch) -> None:
+    """Folding as outcomes arrive, the search solves on the other worker while one hangs;
+    the hung expansion is abandoned when the run stops, long before its timeout."""
+    monkeypatch.setenv(FAULT_ENV, "hang@2")
+    with LocalBackend(workers=2, timeout_s=60.0) as backend:
+        backend.start(gates8_spec)
+        driver = parallel_planner(gates8, backend, seed=0, deterministic=False)
+        result = driver.run(budget=400)  # no drain: closing the backend kills the hung worker
+        assert result.solved and result.wall_s < 30.0
+        assert result.abandoned >= 1 and 2 not in {n.iteration for n in driver.tree}

@@ -22,7 +22,7 @@ def ray_session():
 
 
 def _tree(scene, backend, *, seed: int, k: int, budget: int = 200):
-    driver = parallel_planner(scene, backend, seed=seed, in_flight=k)
+    driver = parallel_planner(scene, backend, seed=seed, in_flight=k, deterministic=True)
     result = driver.run(budget=budget, until_solved=False)
     backend.drain()
     return driver.tree, result
@@ -48,7 +48,7 @@ def test_ray_actor_crash_and_hang_cost_one_expansion_each(ray_session, gates8, g
     monkeypatch.setenv(FAULT_ENV, "crash@3,hang@8")
     with RayBackend(workers=2, timeout_s=2.0) as backend:
         backend.start(gates8_spec)
-        driver = parallel_planner(gates8, backend, seed=0)
+        driver = parallel_planner(gates8, backend, seed=0, deterministic=True)
         result = driver.run(budget=400, until_solved=True)
         restarts = backend.stats.restarts
     assert result.solved and result.lost == 2 and restarts == 2
