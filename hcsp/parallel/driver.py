@@ -11,24 +11,28 @@ iteration (sample an intermediate state, plan the edge) to a
    option, the iteration's generator) and the job goes out;
 2. **pending counts**: before each further choice, every expansion still in
    flight is reported to the policy once (:meth:`Policy.add_pending`), and
-   withdrawn just before its outcome is observed. MCTS applies a *virtual
-   loss* — a pending expansion counts as a failed child in its source's
-   score — so k choices spread over the tree instead of piling onto one
-   state; normalized already counts each choice when it is made; random and
+   withdrawn just before its outcome is observed. MCTS counts a pending
+   expansion as one more child in its source's score — a *virtual visit*
+   (σ shrinks, μ stays; default) or a *virtual loss* (a failed child) — so k
+   choices spread over the tree unless one state stays far ahead;
+   normalized already counts each choice when it is made; random and
    backtracking ignore the count (backtracking grows its current state k
    times);
 3. **fold**: outcomes are added to the tree (:meth:`Planner.commit`), the
    policy told and the usual events emitted (:class:`NodeSelected`,
    :class:`NodeAdded`, :class:`StepFinished` per iteration, in that order).
 
-``deterministic=True`` (the default) folds outcomes in dispatch order: the
+``deterministic=True`` folds outcomes in dispatch order: the
 oldest unfolded iteration is folded first, later ones wait. Each choice then
 sees exactly the same tree and pending set whatever the timing, so the same
 scene, seed and ``k`` give the same tree on any backend, node for node
 (lost expansions aside: a crash is not reproducible). With ``k = 1`` nothing
 is ever pending at a choice and the tree is the in-process planner's.
-``deterministic=False`` folds in arrival order (no worker waits for a slow
-sibling) at the price of reproducibility.
+``deterministic=False`` (the default) folds in arrival order: no worker
+waits for a slow sibling, at the price of reproducibility. With expansion
+times as skewed as manipulation's (table clearing: median 7 ms, p90 0.12 s,
+p99 0.7 s) the dispatch-order window leaves workers idle behind the oldest
+expansion and gains little; arrival order keeps them busy.
 
 Times are wall-clock seconds; :attr:`Planner.planning_time_s` grows by the
 wall time between folds, so it is the search's wall time.
@@ -108,7 +112,7 @@ class ParallelPlanner:
     """
 
     def __init__(self, planner: Planner, backend: Backend, spec: SceneSpec, *,
-                 in_flight: int | None = None, deterministic: bool = True) -> None:
+                 in_flight: int | None = None, deterministic: bool = False) -> None:
         k = backend.workers if in_flight is None else int(in_flight)
         if k < 1:
             raise ValueError(f"in_flight must be >= 1, got {k}")
@@ -263,8 +267,23 @@ class ParallelPlanner:
 
 def parallel_planner(scene: Any, backend: Backend, *, strategy: str | None = None,
                      seed: int | None = None, observers: Any = (), in_flight: int | None = None,
-                     deterministic: bool = True) -> ParallelPlanner:
-    """A :class:`ParallelPlanner` for a loaded scene (``scene.planner`` + its spec)."""
+                     deterministic: bool = False, pending: str | None = None
+                     ) -> ParallelPlanner:
+    """A :class:`ParallelPlanner` for a loaded scene (``scene.planner`` + its spec).
+
+    ``pending`` sets how MCTS counts expansions in flight (``"visit"`` or
+    ``"loss"``, :class:`~hcsp.policies.mcts.MCTSPolicy`); None keeps the default.
+
+    Raises:
+        ValueError: an unknown strategy, or ``pending`` for a policy without it.
+    """
     planner = scene.planner(strategy=strategy, seed=seed, observers=observers)
+    if pending is not None:
+        if not hasattr(planner.policy, "pending"):
+            raise ValueError(f"strategy {planner.policy.name!r} has no pending scheme "
+                             "(only mcts does)")
+        if pending not in ("visit", "loss"):
+            raise ValueError(f"pending must be 'visit' or 'loss', got {pending!r}")
+        planner.policy.pending = pending
     return ParallelPlanner(planner, backend, SceneSpec.from_scene(scene),
                            in_flight=in_flight, deterministic=deterministic)

@@ -62,11 +62,13 @@ def test_same_seed_and_k_give_the_same_tree(gates8, local2, strategy: str) -> No
     assert a.tree.signature() != c.tree.signature()
 
 
-def test_virtual_loss_spreads_choices_and_leaves_no_trace(gates8, local2) -> None:
+@pytest.mark.parametrize("pending", ["visit", "loss"])
+def test_pending_counts_spread_choices_and_leave_no_trace(gates8, local2, pending) -> None:
     """With k in flight MCTS picks a different source while one is pending (unless it
     still wins), and after the run no pending count is left in the scores."""
     events = []
-    driver = parallel_planner(gates8, local2, seed=11, in_flight=2, observers=[events.append])
+    driver = parallel_planner(gates8, local2, seed=11, in_flight=2, observers=[events.append],
+                              pending=pending)
     driver.run(budget=200, until_solved=False)
     sources = [e.node_id for e in events if isinstance(e, ExpansionDispatched)]
     assert len(sources) == 200
@@ -131,3 +133,15 @@ def test_a_worker_that_cannot_build_the_scene_is_one_line(gates8_spec) -> None:
     text = str(err.value)
     assert "\n" not in text
     assert text.startswith("local worker 0 could not start: SceneError") and "walls" in text
+
+
+def test_arrival_order_does_not_wait_for_a_hung_worker(gates8, gates8_spec, monkeypatch) -> None:
+    """Folding as outcomes arrive, the search solves on the other worker while one hangs;
+    the hung expansion is abandoned when the run stops, long before its timeout."""
+    monkeypatch.setenv(FAULT_ENV, "hang@2")
+    with LocalBackend(workers=2, timeout_s=60.0) as backend:
+        backend.start(gates8_spec)
+        driver = parallel_planner(gates8, backend, seed=0, deterministic=False)
+        result = driver.run(budget=400)  # no drain: closing the backend kills the hung worker
+        assert result.solved and result.wall_s < 30.0
+        assert result.abandoned >= 1 and 2 not in {n.iteration for n in driver.tree}
