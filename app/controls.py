@@ -5,7 +5,9 @@ them): buttons **Run**, **Pause**, **Step**, **Reset**; number inputs
 **Step iterations**, **Seed**, **Budget**; dropdowns **Scene**, **Strategy**;
 and a status text with ``State: running|paused``, ``Iteration: <n>``,
 ``Nodes: <n>``, ``Failed: <n>``, ``Solved: yes|no`` and ``Updates: <n>`` (how
-many GUI updates the render loop has pushed, to measure the update rate).
+many GUI updates the render loop has pushed, to measure the update rate);
+with worker processes (``hcsp app --workers N``) also ``In flight: <k> on <N>
+workers``.
 
 :class:`Controls` only builds the widgets; :class:`app.workbench.Workbench`
 wires their callbacks to the session.
@@ -33,6 +35,8 @@ class StatusLine:
     done: bool
     updates: int
     budget: int
+    in_flight: int = 0
+    workers: int = 0
 
     def markdown(self) -> str:
         """The status text; each ``Name: value`` pair is plain text (no markup inside)."""
@@ -46,6 +50,8 @@ class StatusLine:
                 f"Iteration: {self.iteration} of {self.budget} · Nodes: {self.nodes} · "
                 f"Failed: {self.failed}",
                 f"Solved: {'yes' if self.solved else 'no'} · Updates: {self.updates}",
+                *([f"In flight: {self.in_flight} on {self.workers} workers"]
+                  if self.workers else []),
             ]
         )
 

@@ -62,6 +62,12 @@ class Layer:
             h.point_size = point_size
         h.visible = True
 
+    @property
+    def count(self) -> int:
+        """Points or segments drawn now (0 when hidden or never drawn)."""
+        h = self.handle
+        return 0 if h is None or not h.visible else len(h.points)
+
     def remove(self) -> None:
         if self.handle is not None:
             self.handle.remove()

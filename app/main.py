@@ -44,6 +44,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="open a recorded run (hcsp plan SCENE --record RUN.rrd) and scrub its iterations",
     )
     parser.add_argument(
+        "--workers",
+        type=int,
+        default=0,
+        metavar="N",
+        help="plan expansions on N worker processes, N in flight at once (thesis §7.1.1; "
+        "the tree shows them as dashed orange edges); default 0: in the workbench itself",
+    )
+    parser.add_argument(
         "--allow-save-anywhere",
         action="store_true",
         help="let the builder save and load scene files outside the project folder",

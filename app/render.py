@@ -53,6 +53,7 @@ class _Snapshot:
 
     status: StatusLine
     tree: TreeSnapshot | None
+    in_flight: tuple[int, ...]
     solution: tuple[int, ...]
     shown: int
     shade: np.ndarray | None
@@ -262,8 +263,10 @@ class RenderLoop:
         solution = tuple(tree.solution())
         shown = selected if selected is not None else (solution[-1] if solution else n - 1)
         mode = str(b.shading.value)
+        in_flight = s.in_flight
         status = StatusLine(s.running, planner.iteration, n, tree.failed_count, s.solved,
-                            s.done, self.updates + 1, s.settings.budget)
+                            s.done, self.updates + 1, s.settings.budget,
+                            in_flight=len(in_flight), workers=s.workers)
         tree_key = (tree, version, shown, mode, b.tree_view.panel)
         tree_snap = None
         if self._changed("tree", tree_key, every=every_3d):
@@ -286,7 +289,7 @@ class RenderLoop:
         view_state = None
         if not self.scrubbing and self._changed("view", (tree, view_node), every=every_3d):
             view_state = tree[view_node].state
-        return _Snapshot(status, tree_snap, solution, shown, shade, version, inspector,
+        return _Snapshot(status, tree_snap, in_flight, solution, shown, shade, version, inspector,
                          candidates, view_state, s.history, len(s.history), s.settings.strategy,
                          self._scrub_target(tree, selected, solution, shown, s.running))
 
@@ -316,7 +319,8 @@ class RenderLoop:
         b.controls.status.content = snap.status.markdown()
         if snap.tree is not None:
             b.tree_view.update(snap.tree, solution=snap.solution, selected=snap.shown,
-                               shade=snap.shade, shade_key=snap.shade_key)
+                               shade=snap.shade, shade_key=snap.shade_key,
+                               in_flight=snap.in_flight)
         b.execution.draw()
         if snap.inspector is not None:
             b.inspector.content = snap.inspector

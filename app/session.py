@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from app.parallel_run import ParallelRun
 from hcsp.core.events import Event, NodeSelected
 from hcsp.core.policy import Selection
 from hcsp.core.search import Planner
@@ -72,6 +73,9 @@ class PlanningSession:
         on_change: called (with :attr:`lock` held, from whichever thread made
             the change) each time :attr:`version` grows; keep it short, e.g.
             set an event that wakes a render loop.
+        workers: 0 plans in the worker thread itself; N >= 1 keeps N expansions
+            in flight on N worker processes (:mod:`app.parallel_run`), folded
+            as they arrive; a step then folds that many expansions.
 
     :attr:`watchers` are called with every planner event (on the planner's
     thread, :attr:`lock` held), whichever planner a reset makes; e.g.
@@ -87,7 +91,11 @@ class PlanningSession:
         budget: int | None = None,
         on_error: Callable[[str], None] | None = None,
         on_change: Callable[[], None] | None = None,
+        workers: int = 0,
     ) -> None:
+        if isinstance(workers, bool) or int(workers) != workers or workers < 0:
+            raise ValueError(f"workers must be an integer >= 0, got {workers}")
+        self._parallel = ParallelRun(int(workers)) if workers else None
         self.lock = threading.RLock()
         self.version = 0
         self.on_error = on_error
@@ -103,7 +111,12 @@ class PlanningSession:
         self.scene: Scene
         self.planner: Planner
         self.settings: SessionSettings
-        self._load(Path(scene_path), strategy, seed, budget)
+        try:
+            self._load(Path(scene_path), strategy, seed, budget)
+        except BaseException:
+            if self._parallel is not None:
+                self._parallel.close()
+            raise
         self._worker = threading.Thread(target=self._loop, name="hcsp-planner", daemon=True)
         self._worker.start()
 
@@ -177,6 +190,8 @@ class PlanningSession:
         with self.lock:
             if not self.replaying:
                 self._shelved = self.scene  # its world is closed with the replay's
+            if self._parallel is not None:
+                self._parallel.release()
             self.scene, self.planner = scene, planner
             self.replaying = True
             self._status.running = False
@@ -197,6 +212,8 @@ class PlanningSession:
             self._status.running = False
             self._wake.notify_all()
         self._worker.join(timeout=30)
+        if self._parallel is not None:
+            self._parallel.close()
 
     # -- reading (take ``lock`` for a consistent view) ---------------------------
 
@@ -217,10 +234,27 @@ class PlanningSession:
         return self.planner.tree.solved
 
     @property
+    def workers(self) -> int:
+        """Worker processes planning expansions (0: the planner thread plans them)."""
+        return 0 if self._parallel is None else self._parallel.workers
+
+    @property
+    def in_flight(self) -> tuple[int, ...]:
+        """Source node of each expansion on a worker, in dispatch order (empty without
+        workers)."""
+        return () if self._parallel is None else self._parallel.in_flight_sources()
+
+    @property
     def done(self) -> bool:
-        """Nothing more to plan: solved, budget spent, or nothing expandable."""
-        p = self.planner
-        return p.tree.solved or p.iteration >= self.settings.budget or p.exhausted
+        """Nothing more to plan: solved, budget spent (and nothing in flight), or
+        nothing expandable."""
+        p, par = self.planner, self._parallel
+        if p.tree.solved or p.exhausted:
+            return True
+        if par is None:
+            return p.iteration >= self.settings.budget
+        return par.exhausted or (p.iteration >= self.settings.budget
+                                 and not par.in_flight_sources())
 
     # -- internals ------------------------------------------------------------------
 
@@ -240,6 +274,7 @@ class PlanningSession:
         if budget is not None and (isinstance(budget, bool) or int(budget) != budget or budget < 1):
             raise ValueError(f"budget must be an integer >= 1, got {budget}")
         scene = reuse if reuse is not None else load_scene(path)  # may raise SceneError
+        spec_backend = self._parallel.prepare(scene) if self._parallel is not None else None
         d = scene.defaults
         settings = SessionSettings(
             path,
@@ -253,6 +288,8 @@ class PlanningSession:
             planner = scene.planner(
                 strategy=settings.strategy, seed=settings.seed, observers=[self._observe]
             )
+            if self._parallel is not None and spec_backend is not None:
+                self._parallel.attach(planner, *spec_backend)
             self.scene, self.planner, self.settings = scene, planner, settings
             self.replaying = False
             self._status.running = False
@@ -281,7 +318,9 @@ class PlanningSession:
 
     def _loop(self) -> None:
         while True:
+            parallel = None
             with self.lock:
+                waited = False
                 while not self._closed and not (
                     (self._status.running or self._status.steps_wanted > 0) and not self.done
                 ):
@@ -290,33 +329,74 @@ class PlanningSession:
                         self._status.steps_wanted = 0
                         self._changed()
                     self._wake.wait(timeout=0.5)
+                    waited = True
                 if self._closed:
                     return
                 planner = self.planner
+                if self._parallel is None or self.replaying:
+                    self._guarded(self._step, planner)
+                else:
+                    parallel = self._parallel
+                    self._guarded(self._dispatch, parallel, restart=waited)
+            if parallel is not None:  # wait on the workers without the lock
                 try:
-                    planner.step()
-                except Exception as exc:  # a bug, not an edge failure: report and pause
-                    self._status.running = False
-                    self._status.steps_wanted = 0
-                    self._status.error = f"planning stopped: {type(exc).__name__}: {exc}"
-                    self._changed()
-                    if self.on_error is not None:
-                        self.on_error(self._status.error)
+                    parallel.collect(0.05)
+                except Exception as exc:  # e.g. every worker died
+                    with self.lock:
+                        self._stop_with(exc)
                     continue
-                if self._status.steps_wanted > 0:
-                    self._status.steps_wanted -= 1
-                self._record(planner)
-                self._changed()
+                with self.lock:
+                    if self.planner is planner and not self._closed:
+                        self._guarded(self._fold, parallel)
             time.sleep(0)  # let readers take the lock between iterations
 
-    def _record(self, planner: Planner) -> None:
-        tree = planner.tree
-        stats = planner.policy.node_stats(0)
-        self._status.history.append(
-            HistoryPoint(
-                planner.iteration,
-                len(tree),
-                tree.failed_count,
-                float(stats.get("mu", float("nan"))),
-            )
-        )
+    def _stop_with(self, exc: BaseException) -> None:
+        """A bug or a lost backend, not an edge failure: report and pause (lock held)."""
+        self._status.running = False
+        self._status.steps_wanted = 0
+        self._status.error = f"planning stopped: {type(exc).__name__}: {exc}"
+        self._changed()
+        if self.on_error is not None:
+            self.on_error(self._status.error)
+
+    def _guarded(self, fn: Callable[..., None], *args: Any, **kwargs: Any) -> None:
+        try:
+            fn(*args, **kwargs)
+        except Exception as exc:
+            self._stop_with(exc)
+
+    def _step(self, planner: Planner) -> None:
+        """One in-process iteration (lock held)."""
+        planner.step()
+        self._iterated(planner)
+
+    def _dispatch(self, parallel: ParallelRun, *, restart: bool) -> None:
+        """Keep the wanted expansions in flight (lock held)."""
+        if restart:
+            parallel.restart_clock()
+        wanted = parallel.workers if self._status.running else self._status.steps_wanted
+        if parallel.dispatch(wanted=wanted, budget=self.settings.budget):
+            self._changed()
+
+    def _fold(self, parallel: ParallelRun) -> None:
+        """Fold the outcomes that came back, while they are wanted (lock held)."""
+        driver = parallel.driver
+        if driver is None:
+            return
+        for it in driver.ready():
+            if not (self._status.running or self._status.steps_wanted > 0):
+                return
+            driver.fold(it)
+            self._iterated(self.planner)
+            if self.planner.tree.solved:
+                driver.abandon()
+                return
+
+    def _iterated(self, planner: Planner) -> None:
+        """Count a wanted step, add a history point, tell readers (lock held)."""
+        if self._status.steps_wanted > 0:
+            self._status.steps_wanted -= 1
+        tree, stats = planner.tree, planner.policy.node_stats(0)
+        self._status.history.append(HistoryPoint(
+            planner.iteration, len(tree), tree.failed_count, float(stats.get("mu", float("nan")))))
+        self._changed()

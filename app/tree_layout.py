@@ -30,6 +30,8 @@ import viser.transforms as vtf
 from hcsp.core.tree import EdgeStatus, TrajectoryTree
 
 SUCCEEDED, FAILED, PENDING = 0, 1, 2
+#: Status code of a placeholder child: an expansion on a worker (parallel search).
+IN_FLIGHT = 3
 _STATUS_CODE = {
     EdgeStatus.SUCCEEDED: SUCCEEDED,
     EdgeStatus.FAILED: FAILED,
@@ -101,6 +103,20 @@ class TreeSnapshot:
 
     def __len__(self) -> int:
         return len(self.parent)
+
+    def with_in_flight(self, sources: Sequence[int]) -> TreeSnapshot:
+        """This tree plus one placeholder child (status :data:`IN_FLIGHT`) of each
+        source node in ``sources`` (an expansion on a worker), ids following the
+        tree's own in the given order."""
+        src = np.asarray(sources, dtype=np.int64)
+        if not len(src):
+            return self
+        return TreeSnapshot(
+            np.concatenate([self.parent, src]),
+            np.concatenate([self.depth, self.depth[src] + 1]),
+            np.concatenate([self.status, np.full(len(src), IN_FLIGHT, dtype=self.status.dtype)]),
+            np.concatenate([self.goal, np.zeros(len(src), dtype=bool)]),
+        )
 
 
 @dataclass(frozen=True)

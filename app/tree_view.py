@@ -1,7 +1,9 @@
 """The trajectory tree drawn beside the world, one scene node per colour layer.
 
 Every node belongs to exactly one *layer* (:func:`assign_layers`): succeeded,
-failed (red, as in the thesis's Fig. 5.1), pending, the solution path (green),
+failed (red, as in the thesis's Fig. 5.1), pending, in flight (orange: an
+expansion on a worker in parallel search, drawn as a placeholder child of its
+source with a dashed orange edge), the solution path (green),
 or, with **Shading** on, one of :data:`SHADE_BINS` bins of the policy's μ or
 σ. Each layer is one point cloud of one colour, each edge status one line
 segments node of one colour, plus a thicker line for the solution path and a
@@ -29,6 +31,7 @@ import viser
 from app.layers import Layer
 from app.tree_layout import (
     FAILED,
+    IN_FLIGHT,
     PENDING,
     SUCCEEDED,
     VIEW_DIRECTION,
@@ -44,11 +47,15 @@ SHADINGS: tuple[str, ...] = ("none", "MCTS mean", "MCTS uncertainty")
 #: How many colours shading uses (each is one point cloud).
 SHADE_BINS = 8
 
-#: RGB colours (uint8) by status code: succeeded, failed (red, Fig. 5.1), pending.
-STATUS_COLORS = np.array([(45, 45, 45), (220, 40, 40), (165, 165, 165)], dtype=np.uint8)
+#: RGB colours (uint8) by status code: succeeded, failed (red, Fig. 5.1), pending,
+#: in flight (orange: on a worker, parallel search).
+STATUS_COLORS = np.array([(45, 45, 45), (220, 40, 40), (165, 165, 165), (250, 140, 0)],
+                         dtype=np.uint8)
 SOLUTION_COLOR = np.array((20, 170, 70), dtype=np.uint8)
 SELECTED_COLOR = np.array((30, 110, 255), dtype=np.uint8)
-SOLUTION_LAYER = 3
+SOLUTION_LAYER = 4
+#: Dashes per in-flight edge (each connector is cut into this many segments).
+DASHES = 5
 
 
 def colormap(values: np.ndarray) -> np.ndarray:
@@ -59,7 +66,7 @@ def colormap(values: np.ndarray) -> np.ndarray:
     return np.stack([np.interp(v, stops, rgb[:, c]) for c in range(3)], axis=-1).astype(np.uint8)
 
 
-#: Colour of each layer: the three statuses, the solution, then the shading bins.
+#: Colour of each layer: the four statuses, the solution, then the shading bins.
 LAYER_COLORS = np.vstack(
     [STATUS_COLORS, SOLUTION_COLOR, colormap((np.arange(SHADE_BINS) + 0.5) / SHADE_BINS)]
 )
@@ -94,12 +101,16 @@ def assign_layers(
 ) -> np.ndarray:
     """Layer index of every node (see :data:`LAYER_COLORS`).
 
-    By status; with ``shade``, non-failed nodes with a value go to a shading
-    bin instead; goal nodes and the solution path always to the solution layer.
+    By status; with ``shade`` (one value per node of the tree; placeholders
+    beyond it keep their status), non-failed nodes with a value go to a
+    shading bin instead; goal nodes and the solution path always to the
+    solution layer.
     """
     layers = snap.status.astype(np.int64)
     if shade is not None:
-        ok = (snap.status != FAILED) & np.isfinite(shade)
+        if len(shade) < len(snap):
+            shade = np.concatenate([shade, np.full(len(snap) - len(shade), np.nan)])
+        ok = (snap.status != FAILED) & (snap.status != IN_FLIGHT) & np.isfinite(shade)
         bins = np.clip((np.nan_to_num(shade) * SHADE_BINS).astype(np.int64), 0, SHADE_BINS - 1)
         layers[ok] = SOLUTION_LAYER + 1 + bins[ok]
     layers[snap.goal] = SOLUTION_LAYER
@@ -113,6 +124,18 @@ def node_colors(
 ) -> np.ndarray:
     """RGB (N, 3) uint8 of every node as drawn."""
     return LAYER_COLORS[assign_layers(snap, solution, shade)]
+
+
+def dashed(segments: np.ndarray, dashes: int) -> np.ndarray:
+    """Each segment of ``segments`` (M, 2, 3) cut into ``dashes`` dashes with gaps
+    between them: (M * dashes, 2, 3), every dash 60 % of its share of the length."""
+    segs = np.asarray(segments, dtype=float).reshape(-1, 2, 3)
+    if not len(segs) or dashes <= 1:
+        return segs
+    a, d = segs[:, None, 0, :], (segs[:, 1, :] - segs[:, 0, :])[:, None, :]
+    t0 = (np.arange(dashes) / dashes)[None, :, None]
+    t1 = t0 + 0.6 / dashes
+    return np.stack([a + t0 * d, a + t1 * d], axis=2).reshape(-1, 2, 3)
 
 
 class TreeView:
@@ -150,6 +173,7 @@ class TreeView:
         self._positions = np.zeros((0, 3))
         self._edges: Edges | None = None
         self._point_size = 0.02
+        self._real = 0  # drawn nodes that are the tree's (the rest are in flight)
         self._handles: dict[str, Layer] = {}
         self._key: tuple | None = None
 
@@ -185,14 +209,20 @@ class TreeView:
 
     @property
     def size(self) -> int:
-        """Number of nodes drawn."""
-        return len(self._positions)
+        """Number of the tree's nodes drawn (in-flight placeholders not counted)."""
+        return self._real
+
+    @property
+    def in_flight(self) -> int:
+        """Number of in-flight placeholders drawn (ids from :attr:`size` on)."""
+        return len(self._positions) - self._real
 
     def pick(self, origin: np.ndarray, direction: np.ndarray) -> int | None:
-        """The drawn node nearest the ray, within a few pixels' angle or a point's size."""
+        """The tree node nearest the ray, within a few pixels' angle or a point's size
+        (placeholders of expansions in flight are not nodes yet: never picked)."""
         with self._lock:
-            pos, radius = self._positions, self._point_size
-        return pick_nearest(pos, origin, direction, radius=radius)
+            pos, radius, real = self._positions, self._point_size, self._real
+        return pick_nearest(pos[:real], origin, direction, radius=radius)
 
     def update(
         self,
@@ -202,16 +232,21 @@ class TreeView:
         selected: int | None = None,
         shade: np.ndarray | None = None,
         shade_key: object = None,
+        in_flight: Sequence[int] = (),
     ) -> bool:
         """Redraw when anything differs from the last call; True when it sent something.
 
         ``shade_key`` identifies the shading values (e.g. the session version)
-        so equal keys skip the redraw.
+        so equal keys skip the redraw. ``in_flight`` holds the source node of each
+        expansion on a worker: each is drawn as an orange placeholder child with
+        a dashed orange edge (ids ``len(snap)``, ``len(snap) + 1``, ... in order).
         """
         key = (len(snap), tuple(solution), selected,
-               shade_key if shade is not None else None, self.panel)
+               shade_key if shade is not None else None, self.panel, tuple(in_flight))
         if key == self._key:
             return False
+        real = len(snap)
+        snap = snap.with_in_flight(in_flight)
         layout = tidy_layout(snap.parent, snap.depth)
         pos = self.panel.positions(layout)
         layers = assign_layers(snap, solution, shade)
@@ -226,6 +261,9 @@ class TreeView:
                 STATUS_COLORS[SUCCEEDED], self.edge_px)
             self._lines("edges_pending", edges.connectors(ids[snap.status == PENDING]),
                         STATUS_COLORS[PENDING], self.edge_px)
+            self._lines("edges_in_flight",
+                        dashed(edges.connectors(ids[snap.status == IN_FLIGHT]), DASHES),
+                        STATUS_COLORS[IN_FLIGHT], 1.5 * self.edge_px)
             n_failed = int(failed.sum())
             self._lines("edges_failed",
                         edges.connectors(ids[failed]) if n_failed <= self.failed_edges
@@ -238,6 +276,7 @@ class TreeView:
             self._points("selected", ring, SELECTED_COLOR, 2.5 * size)
         with self._lock:
             self._positions, self._point_size, self._edges = pos, size, edges
+            self._real = real
         self._key = key
         return True
 

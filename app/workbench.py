@@ -41,9 +41,9 @@ from hcsp.scene import SceneError
 log = logging.getLogger(__name__)
 
 LEGEND = (
-    "Colours: dark grey succeeded, red failed, light grey pending, green the solution "
-    "path, blue ring the node inspected. Click a node in the 3-D view (left of the world) "
-    "to inspect it."
+    "Colours: dark grey succeeded, red failed, light grey pending, orange (dashed) an "
+    "expansion on a worker (--workers), green the solution path, blue ring the node "
+    "inspected. Click a node in the 3-D view (left of the world) to inspect it."
 )
 
 
@@ -91,6 +91,8 @@ class Workbench:
         project_dir: the folder the builder saves and loads scene files in
             (default: the repository); ``allow_save_anywhere`` lifts that limit.
         replay: a recorded run (``.rrd``) to show at once (see :mod:`app.replay_view`).
+        workers: worker processes for parallel search (0: plan in the session's
+            thread; see :mod:`app.parallel_run`).
 
     Raises:
         hcsp.scene.SceneError: the scene file has errors.
@@ -111,6 +113,7 @@ class Workbench:
         project_dir: str | Path | None = None,
         allow_save_anywhere: bool = False,
         replay: str | Path | None = None,
+        workers: int = 0,
     ) -> None:
         scene_path = Path(scene_path)
         self.notices: list[str] = []
@@ -119,7 +122,8 @@ class Workbench:
         self._closed = False
         wake = threading.Event()
         self.session = PlanningSession(
-            scene_path, strategy=strategy, seed=seed, on_error=self.notify, on_change=wake.set
+            scene_path, strategy=strategy, seed=seed, on_error=self.notify, on_change=wake.set,
+            workers=workers,
         )
         try:
             _check_listen(host, port)
@@ -380,7 +384,8 @@ def serve(args: argparse.Namespace) -> int:
         bench = Workbench(scene, host=args.host, port=args.port, seed=args.seed,
                           strategy=args.strategy, scenes_dir=args.scenes,
                           allow_save_anywhere=getattr(args, "allow_save_anywhere", False),
-                          replay=getattr(args, "replay", None))
+                          replay=getattr(args, "replay", None),
+                          workers=getattr(args, "workers", 0))
     except (SceneError, ValueError, OSError) as exc:
         raise UserError(str(exc).splitlines()[0] if str(exc) else type(exc).__name__) from None
     print(f"hcsp workbench: {bench.url}", flush=True)

@@ -13,8 +13,8 @@ policy and the observers stay in one driver:
 * :mod:`hcsp.parallel.ray_backend`: Ray actors, locally or on a cluster
   (``--ray [ADDRESS]``);
 * :mod:`hcsp.parallel.driver`: :class:`ParallelPlanner`, k expansions in
-  flight with pending counts (MCTS's virtual loss), folded in dispatch order
-  (deterministic) or as they arrive.
+  flight with pending counts (MCTS's virtual visit or loss), folded as they
+  arrive or, deterministically, in dispatch order.
 
 Nothing here is imported by the core; ray is imported only by the Ray backend.
 """

@@ -140,6 +140,11 @@ class ParallelPlanner:
         """Iteration -> source node of every expansion dispatched and not yet folded."""
         return {it: f.source for it, f in self._flight.items()}
 
+    def restart_clock(self) -> None:
+        """The next fold's share of planning time counts from now (e.g. after a pause
+        in a driver that folds one outcome at a time)."""
+        self._last_fold = time.perf_counter()
+
     # -- one dispatch, one fold -----------------------------------------------------------
     def dispatch(self) -> bool:
         """Propose the next iteration and send its expansion; False if nothing is
@@ -160,7 +165,8 @@ class ParallelPlanner:
         self.planner.emit(ExpansionDispatched(exp.iteration, source, exp.option.path))
         return True
 
-    def _fold(self, it: int) -> Node:
+    def fold(self, it: int) -> Node:
+        """Add iteration ``it``'s outcome (it must be in :meth:`ready`) to the tree."""
         f = self._flight.pop(it)
         assert f.outcome is not None
         if f.marked:
@@ -176,7 +182,7 @@ class ParallelPlanner:
         self.planner.emit(StepFinished(it, elapsed))
         return node
 
-    def _ready(self) -> list[int]:
+    def ready(self) -> list[int]:
         """Iterations that may be folded now, in the order to fold them."""
         if not self.deterministic:
             return [it for it, f in self._flight.items() if f.outcome is not None]
@@ -186,6 +192,27 @@ class ParallelPlanner:
                 break
             out.append(it)
         return out
+
+    def collect(self, timeout: float | None = None,
+                arrivals: list[tuple[int, int]] | None = None) -> int:
+        """Wait at most ``timeout`` seconds for outcomes of expansions in flight and
+        keep them for :meth:`ready`; returns how many arrived.
+
+        It touches neither the tree nor the policy, so a caller that guards those
+        with a lock (the workbench) need not hold it here. ``arrivals``, if
+        given, collects ``(iteration, position)`` as outcomes arrive.
+        """
+        got = 0
+        if not self._flight:
+            return got
+        for ticket, out in self.backend.wait(timeout):
+            f = self._flight.get(out.iteration)
+            if f is not None and f.ticket == ticket and f.outcome is None:
+                f.outcome = out
+                got += 1
+                if arrivals is not None:
+                    arrivals.append((out.iteration, len(arrivals)))
+        return got
 
     def abandon(self) -> int:
         """Drop every expansion in flight (the backend ignores their outcomes)."""
@@ -199,13 +226,17 @@ class ParallelPlanner:
         self._flight.clear()
         return n
 
-    def _fill(self, budget: int | None, start_it: int) -> None:
-        """Dispatch until k iterations are unfolded, the budget is spent or nothing is
-        expandable."""
+    def fill(self, *, until_iteration: int | None = None) -> int:
+        """Dispatch until k iterations are unfolded, the planner's iteration count
+        reaches ``until_iteration`` or nothing is expandable; returns how many
+        went out."""
+        sent = 0
         while len(self._flight) < self.k and (
-                budget is None or self.planner.iteration - start_it < budget):
+                until_iteration is None or self.planner.iteration < until_iteration):
             if not self.dispatch():
-                return
+                break
+            sent += 1
+        return sent
 
     # -- the loop ---------------------------------------------------------------------------
     def run(self, *, budget: int | None = None, time_limit: float | None = None,
@@ -223,6 +254,7 @@ class ParallelPlanner:
         planner = self.planner
         planner.start()
         start_it, folded, lost0 = planner.iteration, 0, self.lost
+        stop_at = None if budget is None else start_it + budget
         t0 = self._last_fold = time.perf_counter()
         stopped_by = "budget"
         while True:
@@ -233,29 +265,24 @@ class ParallelPlanner:
             if over:
                 stopped_by = "time_limit"
                 break
-            self._fill(budget, start_it)
+            self.fill(until_iteration=stop_at)
             if not self._flight:
-                if budget is None or planner.iteration - start_it < budget:
+                if stop_at is None or planner.iteration < stop_at:
                     self.exhausted = True
                     planner.emit(SearchExhausted(planner.iteration))
                     stopped_by = "exhausted"
                 break
             left = None if time_limit is None else max(time_limit - (time.perf_counter() - t0),
                                                         0.0)
-            for ticket, out in self.backend.wait(left):
-                f = self._flight.get(out.iteration)
-                if f is not None and f.ticket == ticket and f.outcome is None:
-                    f.outcome = out
-                    if arrivals is not None:
-                        arrivals.append((out.iteration, len(arrivals)))
-            for it in self._ready():
-                self._fold(it)
+            self.collect(left, arrivals)
+            for it in self.ready():
+                self.fold(it)
                 folded += 1
                 if until_solved and planner.tree.solved:
                     break
                 # refill after every fold, so each choice sees the same tree and
                 # pending set however many outcomes arrived together
-                self._fill(budget, start_it)
+                self.fill(until_iteration=stop_at)
         abandoned = self.abandon()
         wall = time.perf_counter() - t0
         return ParallelRunResult(

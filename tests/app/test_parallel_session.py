@@ -1,0 +1,173 @@
+"""The workbench with worker processes (``hcsp app --workers N``): expansions in
+flight are counted, drawn as orange dashed placeholders, never picked, and the
+session steps, pauses, resets and closes as without workers.
+
+Real spawned workers (:class:`hcsp.parallel.LocalBackend`) on gates_3 (each
+expansion is microseconds: the workers' pipes are what is exercised).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from app.session import PlanningSession
+from app.tree_layout import IN_FLIGHT, TreeArrays
+from app.tree_view import LAYER_COLORS, STATUS_COLORS, TreeView, assign_layers, dashed
+from app.workbench import Workbench
+from hcsp.core.events import NodeAdded
+from hcsp.core.state import State
+from hcsp.core.tree import EdgeStatus, TrajectoryTree
+from hcsp.parallel import ExpansionDispatched
+
+SCENES = Path(__file__).resolve().parents[2] / "scenes"
+GATES = SCENES / "gates_3.yaml"
+
+
+def _wait(check, timeout: float = 30.0) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if check():
+            return
+        time.sleep(0.01)
+    raise AssertionError("timed out")
+
+
+def _tree() -> TrajectoryTree:
+    tree = TrajectoryTree(State({"x": [0.0]}), options=(), is_goal=False)
+    tree.add_child(0, state=State({"x": [1.0]}), status=EdgeStatus.SUCCEEDED)
+    tree.add_child(0, state=State({"x": [2.0]}), status=EdgeStatus.FAILED)
+    return tree
+
+
+def test_placeholders_follow_the_tree_as_children_of_their_sources() -> None:
+    arrays = TreeArrays()
+    arrays.sync(_tree())
+    snap = arrays.snapshot().with_in_flight([1, 0, 1])
+    assert len(snap) == 6
+    assert list(snap.parent[3:]) == [1, 0, 1] and list(snap.depth[3:]) == [2, 1, 2]
+    assert list(snap.status[3:]) == [IN_FLIGHT] * 3 and not snap.goal[3:].any()
+    assert arrays.snapshot().with_in_flight([]) is not None
+    layers = assign_layers(snap, solution=(), shade=np.full(3, 0.5))  # shade: tree only
+    assert list(layers[3:]) == [IN_FLIGHT] * 3
+    assert tuple(LAYER_COLORS[IN_FLIGHT]) == tuple(STATUS_COLORS[IN_FLIGHT]) == (250, 140, 0)
+
+
+def test_dashes_lie_on_their_segment_with_gaps_between() -> None:
+    seg = np.array([[[0.0, 0.0, 1.0], [0.0, 0.0, 0.0]]])
+    d = dashed(seg, 5)
+    assert d.shape == (5, 2, 3)
+    np.testing.assert_allclose(d[:, :, :2], 0.0)
+    np.testing.assert_allclose(d[0, 0], seg[0, 0])
+    z0, z1 = d[:, 0, 2], d[:, 1, 2]
+    np.testing.assert_allclose(z0 - z1, 0.12)  # 60 % of a fifth of the length
+    assert np.all(z1[:-1] > z0[1:] + 1e-9)  # a gap before the next dash
+    assert dashed(np.zeros((0, 2, 3)), 5).shape == (0, 2, 3)
+
+
+def test_the_view_draws_placeholders_and_never_picks_one() -> None:
+    import viser
+
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        view = TreeView(server)
+        arrays = TreeArrays()
+        arrays.sync(_tree())
+        assert view.update(arrays.snapshot(), in_flight=(1, 1))
+        assert view.size == 3 and view.in_flight == 2
+        assert view._handles["edges_in_flight"].count == 2 * 5  # two dashed connectors
+        assert view._handles[f"nodes_{IN_FLIGHT}"].count == 2
+        ghost = view._positions[3]
+        assert view.pick(ghost + np.array([0.0, -5.0, 0.0]), np.array([0.0, 1.0, 0.0])) != 3
+        assert not view.update(arrays.snapshot(), in_flight=(1, 1))  # nothing changed
+        assert view.update(arrays.snapshot(), in_flight=())
+        assert view.in_flight == 0 and view._handles["edges_in_flight"].count == 0
+    finally:
+        server.stop()
+
+
+def test_a_session_with_two_workers_keeps_two_in_flight_and_solves() -> None:
+    session = PlanningSession(GATES, seed=7, budget=400, strategy="mcts", workers=2)
+    seen: list[int] = []
+    added: list[int] = []
+
+    def watch(event) -> None:
+        if isinstance(event, ExpansionDispatched):
+            seen.append(len(session.in_flight))
+        elif isinstance(event, NodeAdded):
+            added.append(event.node.id)
+
+    session.watchers.append(watch)
+    try:
+        assert session.workers == 2
+        backend = session._parallel.backend
+        assert backend is not None and backend.live_workers == 2
+        session.run()
+        _wait(lambda: not session.running)
+        with session.lock:
+            assert session.solved and session.done
+            assert session.in_flight == ()  # the rest abandoned once solved
+            tree = session.planner.tree
+            assert added == list(range(1, len(tree)))  # every fold was one new node
+            assert len(session.history) == len(tree) - 1
+        assert max(seen) == 2  # a dispatch while the other expansion was out
+    finally:
+        session.close()
+    assert backend.live_workers == 0
+
+
+def test_steps_fold_exactly_that_many_and_pause_leaves_none_out() -> None:
+    session = PlanningSession(GATES, seed=7, budget=400, strategy="mcts", workers=2)
+    try:
+        session.step(3)
+        _wait(lambda: not session.running)
+        with session.lock:
+            assert len(session.planner.tree) == 4 and session.iteration == 3
+            assert session.in_flight == ()
+        backend = session._parallel.backend
+        session.reset(seed=8)  # the same scene: the same workers
+        assert session._parallel.backend is backend and session.iteration == 0
+        session.reset(scene_path=SCENES / "gates_8.yaml")  # another scene: new workers
+        assert session._parallel.backend is not backend and backend.live_workers == 0
+        session.step(1)
+        _wait(lambda: not session.running)
+        assert len(session.planner.tree) == 2
+    finally:
+        session.close()
+
+
+def test_paused_expansions_stay_drawn_in_flight_until_a_step_folds_one(tmp_path: Path) -> None:
+    data = yaml.safe_load((SCENES / "gates_8.yaml").read_text())
+    data["domain"]["params"]["gate_fraction"] = 1e-6  # never solved: pauses catch it growing
+    unsolvable = tmp_path / "gates_closed.yaml"
+    unsolvable.write_text(yaml.safe_dump(data))
+    with Workbench(unsolvable, port=0, seed=7, strategy="mcts", workers=2) as wb:
+        session, status = wb.session, wb.controls.status
+        _wait(lambda: "In flight: 0 on 2 workers" in status.content)
+        for _ in range(50):  # pause until a pause catches expansions out
+            session.run()
+            time.sleep(0.05)
+            session.pause()
+            _wait(lambda: not session.running)
+            with session.lock:
+                out = session.in_flight
+            if out:
+                break
+        assert out and not session.solved
+        k = len(out)
+        _wait(lambda: wb.tree_view.in_flight == k and f"In flight: {k} on" in status.content)
+        with session.lock:
+            n = len(session.planner.tree)
+        assert wb.tree_view.size == n
+        assert wb.tree_view._handles[f"nodes_{IN_FLIGHT}"].count == k
+        assert wb.tree_view._handles["edges_in_flight"].count == 5 * k
+        session.step(1)  # folds one of them and sends nothing new
+        _wait(lambda: len(session.planner.tree) == n + 1 and not session.running)
+        assert len(session.in_flight) == k - 1
+        _wait(lambda: wb.tree_view.in_flight == k - 1)
+    with pytest.raises(ValueError, match="workers"):
+        PlanningSession(GATES, workers=-1)
