@@ -159,3 +159,93 @@ def _print_parallel(data: dict, *, elapsed: float) -> None:
     out.print(f"{elapsed:.1f} s wall time on {data['cpu_count']} cores; load average "
               f"{lb[0]:.2f} {lb[1]:.2f} {lb[2]:.2f} before, "
               f"{la[0]:.2f} {la[1]:.2f} {la[2]:.2f} after")
+
+
+CHAIN_EPILOG = """\
+what is measured (the plain sequential planner, the in-process tree):
+  dive      of the iterations whose edge succeeded, the fraction after which the
+            policy chose the new child next (the next expansion could not have
+            been sent before this one returned)
+  retry     of the failed ones, the fraction after which it chose the same source
+  sample    share of expansion time spent sampling (IK, pose) rather than planning
+  pipe ×2   sequential expansion time over a simulated 2-worker schedule that
+            starts a diving iteration once its parent's sample is known (the
+            sequential tree exactly; no transfers, no wasted speculation)
+
+example:
+  hcsp bench parallel-chain --scene scenes/table_clearing.yaml --trials 10 --seed 0 \\
+      --json docs/figures/parallel_chain.json
+"""
+
+
+@benchmark
+def _register_parallel_chain(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "parallel-chain",
+        help="how sequential is the search? dives after successes, and what overlapping "
+        "them could gain (why parallel search speeds a scene up, or not)",
+        description="Measure the dependency chain of sequential search (thesis §7.1.1).",
+        epilog=CHAIN_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    one_line_errors(p)
+    p.add_argument("--scene", default=None, metavar="FILE",
+                   help="the scene (default: hcsp's scenes/table_clearing.yaml)")
+    p.add_argument("--trials", type=int, default=10, metavar="N", help="trials (default 10)")
+    p.add_argument("--seed", type=int, default=0, metavar="N",
+                   help="seed the planner seeds derive from (default 0; as bench parallel)")
+    p.add_argument("--strategy", default="mcts", metavar="NAME",
+                   help="search strategy (default mcts)")
+    p.add_argument("--budget", type=int, default=3000, metavar="N",
+                   help="maximum iterations per trial (default 3000)")
+    p.add_argument("--time-limit", type=float, default=120.0, metavar="S",
+                   help="maximum seconds per trial (default 120)")
+    p.add_argument("--json", default=None, metavar="FILE", help="write the results as JSON")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_run_parallel_chain)
+
+
+def _run_parallel_chain(args: argparse.Namespace) -> int:
+    from rich.table import Table
+
+    from hcsp.bench.parallel import DEFAULT_SCENE
+    from hcsp.bench.parallel_chain import run_chain_analysis
+    from hcsp.policies import make_policy
+    from hcsp.scene import SceneError
+
+    if args.trials < 1 or args.budget < 1 or not args.time_limit > 0:
+        raise UserError("--trials and --budget must be >= 1 and --time-limit > 0")
+    try:
+        make_policy(args.strategy)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    json_path = _check_output(args.json)
+    try:
+        with _progress(args.quiet) as bar:
+            task = bar.add_task("sequential runs", total=args.trials)
+            data = run_chain_analysis(args.scene or DEFAULT_SCENE, trials=args.trials,
+                                      seed=args.seed, strategy=args.strategy,
+                                      budget=args.budget, time_limit_s=args.time_limit,
+                                      progress=lambda n: bar.advance(task, n))
+    except SceneError as exc:
+        raise UserError(str(exc).splitlines()[0]) from None
+    table = Table(title=f"Dependency chain of {data['strategy']} on {data['scene']} "
+                  f"({data['trials']} trials, seed {data['seed']})")
+    for col in ("seed", "solved", "iter.", "dive", "retry", "sample", "expansion s",
+                "pipe ×2"):
+        table.add_column(col, justify="right", no_wrap=True)
+    for r in data["rows"]:
+        table.add_row(str(r["seed"]), "yes" if r["solved"] else "no", str(r["iterations"]),
+                      _fmt(r["dive_after_success"], 2), _fmt(r["retry_after_failure"], 2),
+                      _fmt(r["sample_share"], 2), _fmt(r["expansion_s"], 2),
+                      _fmt(r["pipelined_2_speedup"], 2))
+    m = data["median"]
+    table.add_row("median", "", _fmt(m.get("iterations"), 0), _fmt(m.get("dive_after_success"), 2),
+                  _fmt(m.get("retry_after_failure"), 2), _fmt(m.get("sample_share"), 2),
+                  _fmt(m.get("expansion_s"), 2), _fmt(m.get("pipelined_2_speedup"), 2))
+    out = _console()
+    out.print(table)
+    if json_path is not None:
+        _write_json(json_path, data)
+        out.print(f"wrote {json_path}")
+    return 0

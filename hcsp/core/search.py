@@ -109,19 +109,36 @@ def expand_option(
     """Generate an intermediate state through ``option`` and plan the edge to it.
 
     A primitive that raises counts as a failed edge with the exception as its
-    reason: one bad IK or planner call never stops the search.
+    reason: one bad IK or planner call never stops the search. The two halves
+    are :func:`sample_option` and :func:`plan_sample` (they share ``rng``).
     """
+    sample = sample_option(option, source, rng, ctx)
+    return sample, plan_sample(option, source, sample, rng, ctx)
+
+
+def sample_option(
+    option: Option, source: State, rng: np.random.Generator, ctx: ExpansionContext
+) -> Sample:
+    """Step 3a: the intermediate state ``option`` generates from ``source`` (a sample
+    without a target, with the reason, when sampling fails or raises)."""
     try:
-        sample = option.primitive.sample(source, rng, ctx)
+        return option.primitive.sample(source, rng, ctx)
     except Exception as exc:  # a backend failure marks the edge failed
-        return Sample(None, f"sampling raised {type(exc).__name__}: {exc}"), PlanResult(False)
+        return Sample(None, f"sampling raised {type(exc).__name__}: {exc}")
+
+
+def plan_sample(
+    option: Option, source: State, sample: Sample, rng: np.random.Generator,
+    ctx: ExpansionContext,
+) -> PlanResult:
+    """Step 3b: plan the edge from ``source`` to ``sample``'s target (failed, with the
+    reason, when there is no target or planning raises)."""
     if sample.target is None:
-        return sample, PlanResult(False, reason=sample.reason or "no sample generated")
+        return PlanResult(False, reason=sample.reason or "no sample generated")
     try:
-        result = option.primitive.plan(source, sample.target, rng, ctx)
+        return option.primitive.plan(source, sample.target, rng, ctx)
     except Exception as exc:
-        result = PlanResult(False, reason=f"planning raised {type(exc).__name__}: {exc}")
-    return sample, result
+        return PlanResult(False, reason=f"planning raised {type(exc).__name__}: {exc}")
 
 
 def choose_option(options: tuple[Option, ...], rng: np.random.Generator) -> Option:

@@ -1,0 +1,160 @@
+"""How sequential is a search? The dependency chain behind parallel speed-up (§7.1.1).
+
+Tree-parallel search (:mod:`hcsp.parallel`) keeps k expansions in flight, so
+each choice is made without the outcomes still out. That costs nothing when
+the sequential planner's next choice does not depend on the last outcome,
+and everything when it does. This analysis runs the plain sequential planner
+(the in-process tree, node for node) and measures, per trial:
+
+* ``dive_after_success``: of the iterations whose edge succeeded, the
+  fraction after which the policy chose the new child next — the search
+  dives, and the next expansion could not have been sent before this one
+  came back;
+* ``retry_after_failure``: of the failed ones, the fraction after which the
+  policy chose the same source again;
+* ``sample_share``: the share of expansion time spent generating the
+  intermediate state (sampling, IK) rather than planning the edge to it;
+* ``pipelined_2_speedup``: the sequential expansion time over a simulated
+  two-worker schedule that starts iteration i + 1 as soon as iteration i's
+  *sample* is known when i succeeds and i + 1 dives into its child (the
+  child's state is the sample), else when i is done (:func:`pipelined_wall`).
+  It reproduces the sequential tree exactly, so it bounds what overlapping
+  the dive could gain with 2 workers (no transfer costs, no wasted
+  speculation, ``overhead_s`` per dispatch).
+
+All times are wall seconds on this machine.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from itertools import pairwise
+from typing import Any
+
+import numpy as np
+
+from hcsp.bench.gates import planner_seed
+from hcsp.core.search import ExpansionContext, plan_sample, sample_option
+from hcsp.core.tree import EdgeStatus
+
+
+@dataclass(frozen=True)
+class StepTiming:
+    """One sequential iteration.
+
+    Attributes:
+        source: the node expanded.
+        node: the node it created.
+        sample_s, plan_s: time to generate the intermediate state and to plan
+            the edge (s).
+        ok: the edge succeeded.
+        reached_is_sample: the child's state is the sample's target (so a
+            child expansion could start from the sample alone).
+    """
+
+    source: int
+    node: int
+    sample_s: float
+    plan_s: float
+    ok: bool
+    reached_is_sample: bool
+
+
+def pipelined_wall(steps: Sequence[StepTiming], *, workers: int = 2,
+                   overhead_s: float = 0.002) -> float:
+    """Wall time (s) of the sequential iterations ``steps`` on ``workers`` workers when
+    iteration i + 1 starts once iteration i's sample is known if i succeeded, its
+    child is i + 1's source and its state is the sample — else once i is done —
+    and no earlier than a worker is free; every start waits ``overhead_s``."""
+    free = [0.0] * workers
+    end_all = 0.0
+    prev: StepTiming | None = None
+    prev_start = prev_end = 0.0
+    for step in steps:
+        if prev is None:
+            ready = 0.0
+        elif prev.ok and prev.reached_is_sample and step.source == prev.node:
+            ready = prev_start + prev.sample_s + overhead_s
+        else:
+            ready = prev_end + overhead_s
+        w = int(np.argmin(free))
+        start = max(ready, free[w])
+        end = start + step.sample_s + step.plan_s
+        free[w] = end
+        prev, prev_start, prev_end = step, start, end
+        end_all = max(end_all, end)
+    return end_all
+
+
+def trace_sequential(scene: Any, *, seed: int, strategy: str = "mcts", budget: int = 3000,
+                     time_limit_s: float = 120.0) -> tuple[list[StepTiming], Any]:
+    """Run the sequential planner (propose, sample, plan, commit: the in-process tree)
+    until solved, the budget or the time limit; returns the steps and the planner."""
+    planner = scene.planner(strategy=strategy, seed=seed)
+    planner.start()
+    steps: list[StepTiming] = []
+    t0 = time.perf_counter()
+    while (not planner.tree.solved and planner.iteration < budget
+           and time.perf_counter() - t0 < time_limit_s):
+        exp = planner.propose()
+        if exp is None:
+            break
+        parent = planner.tree[exp.selection.node_id]
+        ctx = ExpansionContext(node_id=len(planner.tree), iteration=exp.iteration)
+        ta = time.perf_counter()
+        sample = sample_option(exp.option, parent.state, exp.rng, ctx)
+        tb = time.perf_counter()
+        result = plan_sample(exp.option, parent.state, sample, exp.rng, ctx)
+        tc = time.perf_counter()
+        node = planner.commit(exp, sample, result, tc - ta)
+        same = result.reached is None or (sample.target is not None
+                                          and result.reached == sample.target)
+        steps.append(StepTiming(parent.id, node.id, tb - ta, tc - tb,
+                                node.status == EdgeStatus.SUCCEEDED, bool(same)))
+    return steps, planner
+
+
+def chain_stats(steps: Sequence[StepTiming], *, overhead_s: float = 0.002) -> dict[str, Any]:
+    """The per-trial figures of the module docstring for one sequential run."""
+    pairs = list(pairwise(steps))
+    after_ok = [b.source == a.node for a, b in pairs if a.ok]
+    after_fail = [b.source == a.source for a, b in pairs if not a.ok]
+    seq = float(sum(s.sample_s + s.plan_s for s in steps))
+    wall2 = pipelined_wall(steps, workers=2, overhead_s=overhead_s)
+    return {
+        "iterations": len(steps),
+        "successes": int(sum(s.ok for s in steps)),
+        "dive_after_success": float(np.mean(after_ok)) if after_ok else None,
+        "retry_after_failure": float(np.mean(after_fail)) if after_fail else None,
+        "sample_share": float(sum(s.sample_s for s in steps) / seq) if seq > 0 else None,
+        "expansion_s": seq,
+        "pipelined_2_s": wall2,
+        "pipelined_2_speedup": seq / wall2 if wall2 > 0 else None,
+    }
+
+
+def run_chain_analysis(scene_path: str, *, trials: int, seed: int, strategy: str = "mcts",
+                       budget: int = 3000, time_limit_s: float = 120.0,
+                       progress: Callable[[int], None] | None = None) -> dict[str, Any]:
+    """:func:`chain_stats` for ``trials`` sequential runs from the seeds
+    :func:`~hcsp.bench.gates.planner_seed` ``(seed, i)`` (those of ``hcsp bench
+    parallel``), with their medians."""
+    from hcsp.scene import load_scene
+
+    scene = load_scene(scene_path)
+    rows = []
+    for i in range(trials):
+        s = planner_seed(seed, i)
+        steps, planner = trace_sequential(scene, seed=s, strategy=strategy, budget=budget,
+                                          time_limit_s=time_limit_s)
+        rows.append({"seed": s, "solved": bool(planner.tree.solved), **chain_stats(steps)})
+        if progress is not None:
+            progress(1)
+    keys = ("iterations", "dive_after_success", "retry_after_failure", "sample_share",
+            "expansion_s", "pipelined_2_s", "pipelined_2_speedup")
+    median = {k: float(np.median([r[k] for r in rows if r[k] is not None]))
+              for k in keys if any(r[k] is not None for r in rows)}
+    return {"benchmark": "parallel-chain", "scene": scene_path, "trials": trials,
+            "seed": seed, "strategy": strategy, "median": median, "rows": rows}
