@@ -60,6 +60,10 @@ class ParallelConfig:
         inprocess: also run the plain in-process planner.
         expansion_timeout_s: the backends' per-expansion timeout.
         pending: MCTS's pending scheme (``"visit"``, ``"loss"``; None: default).
+        pipeline: with N >= 2 workers, the pipelined driver
+            (:class:`~hcsp.parallel.pipeline.PipelinedPlanner`: the sequential
+            tree, the dive overlapped) instead of N expansions in flight; with 1
+            worker the usual driver (also the sequential tree).
     """
 
     scene: str = DEFAULT_SCENE
@@ -74,6 +78,7 @@ class ParallelConfig:
     inprocess: bool = True
     expansion_timeout_s: float = 300.0
     pending: str | None = None
+    pipeline: bool = False
 
     def validate(self) -> None:
         """Raise ValueError with a one-line message on a bad setting."""
@@ -96,6 +101,9 @@ class ParallelConfig:
         policy = make_policy(self.strategy)
         if self.pending is not None and not hasattr(policy, "pending"):
             raise ValueError(f"--pending: strategy {self.strategy!r} has none (only mcts)")
+        if self.pipeline and (self.deterministic or self.pending is not None):
+            raise ValueError("--pipeline folds in order by itself and has nothing pending: "
+                             "drop --deterministic / --pending")
 
 
 @dataclass
@@ -162,9 +170,16 @@ def _parallel_trial(scene: Any, backend: Any, workers: int, index: int,
     from hcsp.parallel import parallel_planner
 
     seed = planner_seed(config.seed, index)
-    driver = parallel_planner(scene, backend, strategy=config.strategy, seed=seed,
-                              in_flight=workers, deterministic=config.deterministic,
-                              pending=config.pending)
+    if config.pipeline and workers > 1:
+        from hcsp.parallel import SceneSpec
+        from hcsp.parallel.pipeline import PipelinedPlanner
+
+        driver: Any = PipelinedPlanner(scene.planner(strategy=config.strategy, seed=seed),
+                                       backend, SceneSpec.from_scene(scene), depth=workers)
+    else:
+        driver = parallel_planner(scene, backend, strategy=config.strategy, seed=seed,
+                                  in_flight=workers, deterministic=config.deterministic,
+                                  pending=config.pending)
     result = driver.run(budget=config.budget, time_limit=config.time_limit_s)
     backend.drain()  # abandoned expansions finish before the next trial starts
     return Trial(index, seed, result.solved, result.wall_s, result.iterations,

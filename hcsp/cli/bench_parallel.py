@@ -77,6 +77,9 @@ def _register_parallel(sub: argparse._SubParsersAction) -> None:
                    "they arrive")
     p.add_argument("--pending", choices=("visit", "loss"), default=None,
                    help="MCTS's count of expansions in flight: virtual visit (default) or loss")
+    p.add_argument("--pipeline", action="store_true",
+                   help="with 2+ workers, overlap the dive and keep the sequential tree "
+                   "(speculative child expansions) instead of N expansions in flight")
     p.add_argument("--no-inprocess", action="store_true",
                    help="skip the in-process baseline")
     p.add_argument("--json", default=None, metavar="FILE", help="write the results as JSON")
@@ -95,7 +98,7 @@ def _run_parallel(args: argparse.Namespace) -> int:
         backends=tuple(_csv(args.backends, what="--backends")), trials=args.trials,
         seed=args.seed, strategy=args.strategy, budget=args.budget,
         time_limit_s=args.time_limit, deterministic=args.deterministic,
-        inprocess=not args.no_inprocess, pending=args.pending,
+        inprocess=not args.no_inprocess, pending=args.pending, pipeline=args.pipeline,
     ))
     json_path = _check_output(args.json)
     plot_path = _check_output(args.plot, ".png")
@@ -130,6 +133,8 @@ def _print_parallel(data: dict, *, elapsed: float) -> None:
 
     order = "in dispatch order" if data["deterministic"] else "as completed"
     pending = f" (pending: {data['pending'] or 'visit'})" if data["strategy"] == "mcts" else ""
+    if data.get("pipeline"):
+        order, pending = "pipelined (the sequential tree)", ""
     table = Table(
         title=f"Parallel search (§7.1.1): {data['scene']}, {data['trials']} trials, "
         f"{data['strategy']}{pending}, k = workers, folded {order}, seed {data['seed']}",

@@ -143,6 +143,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     par.add_argument("--pending", choices=("visit", "loss"), default=None,
                      help="how MCTS counts an expansion in flight in its source's score: a "
                      "virtual visit (σ shrinks; default) or a virtual loss (a failed child)")
+    par.add_argument("--pipeline", action="store_true",
+                     help="keep the sequential planner's tree and overlap its dive: as soon as "
+                     "an expansion's sample is back, its would-be child is expanded too "
+                     "(--in-flight iterations along the chain; kept only if the policy then "
+                     "chooses it)")
     par.add_argument("--expansion-timeout", type=_seconds, default=300.0, metavar="SECONDS",
                      help="a worker taking longer over one expansion is replaced and the "
                      "expansion counts as failed (default 300)")
@@ -179,7 +184,8 @@ def run(args: argparse.Namespace) -> int:
     else:
         for flag, given in (("--in-flight", args.in_flight is not None),
                             ("--deterministic", args.deterministic),
-                            ("--pending", args.pending is not None)):
+                            ("--pending", args.pending is not None),
+                            ("--pipeline", args.pipeline)):
             if given:
                 raise UserError(f"{flag} needs --workers or --ray")
         result, planner, par_info = _run_serial(args, scene, strategy, seed, budget,
@@ -227,27 +233,40 @@ def _run_parallel(args: argparse.Namespace, scene, strategy: str, seed: int, bud
                                  timeout_s=args.expansion_timeout)
         else:
             backend = LocalBackend(workers=args.workers, timeout_s=args.expansion_timeout)
+        if args.pipeline and (args.deterministic or args.pending is not None):
+            raise UserError("--pipeline keeps the sequential tree by itself: drop "
+                            "--deterministic / --pending")
         with backend:
             backend.start(spec)
-            driver = parallel_planner(scene, backend, strategy=strategy, seed=seed,
-                                      in_flight=args.in_flight,
-                                      deterministic=args.deterministic,
-                                      pending=args.pending)
+            if args.pipeline:
+                from hcsp.parallel.pipeline import PipelinedPlanner
+
+                driver = PipelinedPlanner(scene.planner(strategy=strategy, seed=seed),
+                                          backend, spec, depth=args.in_flight)
+            else:
+                driver = parallel_planner(scene, backend, strategy=strategy, seed=seed,
+                                          in_flight=args.in_flight,
+                                          deterministic=args.deterministic,
+                                          pending=args.pending)
             result = driver.run(budget=budget, time_limit=time_limit,
                                 until_solved=not args.keep_going)
     except (BackendError, ValueError) as exc:
         raise UserError(str(exc)) from None
+    pipelined = args.pipeline
     info = {
         "backend": backend.name,
         "workers": backend.workers,
-        "in_flight": driver.k,
-        "deterministic": driver.deterministic,
-        "pending": getattr(driver.planner.policy, "pending", None),
+        "in_flight": driver.depth if pipelined else driver.k,
+        "deterministic": True if pipelined else driver.deterministic,
+        "mode": "in order, pipelined" if pipelined else (
+            "in dispatch order" if driver.deterministic else "as completed"),
+        "pending": None if pipelined else getattr(driver.planner.policy, "pending", None),
         "expansions": result.expansions,
         "abandoned": result.abandoned,
         "lost": result.lost,
         "wall_s": result.wall_s,
         "restarts": backend.stats.restarts,
+        **({"speculated": result.speculated, "hits": result.hits} if pipelined else {}),
     }
     return result, driver.planner, info
 
@@ -325,10 +344,13 @@ def _state_text(data: dict[str, Any]) -> str:
 def _parallel_line(info: dict[str, Any] | None) -> list[str]:
     if not info:
         return []
-    order = "in dispatch order" if info["deterministic"] else "as completed"
+    order = info.get("mode") or ("in dispatch order" if info["deterministic"]
+                                 else "as completed")
+    spec = (f", {info['hits']} of {info['speculated']} speculations chosen"
+            if "speculated" in info else "")
     return [f"parallel    {info['backend']}, {info['workers']} workers, {info['in_flight']} in "
             f"flight, folded {order}: {info['expansions']} expansions "
-            f"({info['abandoned']} abandoned, {info['lost']} lost to worker failures), "
+            f"({info['abandoned']} abandoned, {info['lost']} lost to worker failures{spec}), "
             f"{info['wall_s']:.2f} s wall"]
 
 

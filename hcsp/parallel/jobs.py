@@ -43,7 +43,7 @@ from typing import Any
 import numpy as np
 
 from hcsp.core.action import ExpansionContext, Option, PlanResult, PrimitiveAction, Sample
-from hcsp.core.search import Expansion, expand_option
+from hcsp.core.search import Expansion, expand_option, plan_sample, sample_option
 from hcsp.core.state import Attachment, State
 from hcsp.core.trajectory import Trajectory
 
@@ -152,8 +152,14 @@ class ExpansionJob:
         action_index: the primitive's position in ``scene.root.walk()``.
         action_path: its names from the hierarchy's root (checked by workers).
         rng_state: ``bit_generator.state`` of the iteration's generator after
-            the option was drawn.
+            the option was drawn (for ``phase="plan"``: after the sample).
         scene_key: :attr:`SceneSpec.key` of the scene.
+        phase: ``"full"`` (sample and plan), ``"sample"`` (only generate the
+            intermediate state; the outcome carries the generator's state
+            after it) or ``"plan"`` (plan the edge to ``target``), so a driver
+            can act on a sample before its edge is planned
+            (:mod:`hcsp.parallel.pipeline`).
+        target, sample_reason: the sample a ``"plan"`` job plans to.
     """
 
     iteration: int
@@ -163,13 +169,16 @@ class ExpansionJob:
     action_path: tuple[str, ...]
     rng_state: dict[str, Any]
     scene_key: str
+    phase: str = "full"
+    target: PlainState | None = None
+    sample_reason: str = ""
 
     @classmethod
     def of(cls, expansion: Expansion, source: State, *, node_id: int, action_index: int,
-           scene_key: str) -> ExpansionJob:
-        """The job finishing ``expansion`` from ``source``."""
+           scene_key: str, phase: str = "full") -> ExpansionJob:
+        """The job finishing ``expansion`` from ``source`` (or its sample, ``phase``)."""
         return cls(expansion.iteration, node_id, encode_state(source), action_index,
-                   expansion.option.path, expansion.rng.bit_generator.state, scene_key)
+                   expansion.option.path, expansion.rng.bit_generator.state, scene_key, phase)
 
 
 @dataclass(frozen=True)
@@ -188,6 +197,8 @@ class ExpansionOutcome:
         worker: which worker ran it.
         lost: the worker crashed, hung or failed outside the primitive; the
             expansion is a failed edge with ``reason``.
+        rng_state: after a ``"sample"`` job, the generator's state after the
+            sample (the plan continues from it).
     """
 
     iteration: int
@@ -200,6 +211,7 @@ class ExpansionOutcome:
     plan_time_s: float
     worker: str
     lost: bool = False
+    rng_state: dict[str, Any] | None = None
 
     @classmethod
     def failure(cls, iteration: int, reason: str, *, worker: str,
@@ -249,8 +261,25 @@ def run_job(job: ExpansionJob, ws: WorkerScene, *, worker: str = "") -> Expansio
     rng.bit_generator.state = job.rng_state
     source = decode_state(job.source)
     ctx = ExpansionContext(node_id=job.node_id, iteration=job.iteration)
+    option = Option(action, (), job.action_path)
     t0 = time.perf_counter()
-    sample, result = expand_option(Option(action, (), job.action_path), source, rng, ctx)
+    if job.phase == "sample":
+        sample = sample_option(option, source, rng, ctx)
+        return ExpansionOutcome(
+            iteration=job.iteration,
+            target=None if sample.target is None else encode_state(sample.target),
+            sample_reason=sample.reason, ok=False, reached=None, trajectory=None, reason="",
+            plan_time_s=time.perf_counter() - t0, worker=worker,
+            rng_state=rng.bit_generator.state)
+    if job.phase == "plan":
+        target = None if job.target is None else decode_state(job.target)
+        sample = Sample(target, job.sample_reason)
+        result = plan_sample(option, source, sample, rng, ctx)
+    elif job.phase == "full":
+        sample, result = expand_option(option, source, rng, ctx)
+    else:
+        return ExpansionOutcome.failure(job.iteration, f"unknown job phase {job.phase!r}",
+                                        worker=worker)
     elapsed = time.perf_counter() - t0
     return ExpansionOutcome(
         iteration=job.iteration,
