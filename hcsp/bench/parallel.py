@@ -175,7 +175,7 @@ def _parallel_trial(scene: Any, backend: Any, workers: int, index: int,
         from hcsp.parallel.pipeline import PipelinedPlanner
 
         driver: Any = PipelinedPlanner(scene.planner(strategy=config.strategy, seed=seed),
-                                       backend, SceneSpec.from_scene(scene), depth=workers)
+                                       backend, SceneSpec.from_scene(scene))
     else:
         driver = parallel_planner(scene, backend, strategy=config.strategy, seed=seed,
                                   in_flight=workers, deterministic=config.deterministic,

@@ -134,10 +134,12 @@ def _print_parallel(data: dict, *, elapsed: float) -> None:
     order = "in dispatch order" if data["deterministic"] else "as completed"
     pending = f" (pending: {data['pending'] or 'visit'})" if data["strategy"] == "mcts" else ""
     if data.get("pipeline"):
-        order, pending = "pipelined (the sequential tree)", ""
+        pending = ""
     table = Table(
         title=f"Parallel search (§7.1.1): {data['scene']}, {data['trials']} trials, "
-        f"{data['strategy']}{pending}, k = workers, folded {order}, seed {data['seed']}",
+        f"{data['strategy']}{pending}, "
+        + ("pipelined with 2+ workers (the sequential tree)" if data.get("pipeline")
+           else f"k = workers, folded {order}") + f", seed {data['seed']}",
         caption="wall s med: median wall time to a solution (s; workers started beforehand); "
         "× wall, × exp./s: speed-ups of it and of expansions/s over the same backend's 1 "
         "worker; × in-proc.: of the wall time over the in-process planner",

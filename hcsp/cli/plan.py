@@ -42,8 +42,11 @@ child). Outcomes are folded as they arrive (no worker waits for a slower
 one; the tree then depends on timing); --deterministic folds them in
 dispatch order instead, so the same seed and K give the same tree on either
 backend (K = 1: the in-process tree), while workers may idle behind the
-oldest expansion. A
-worker that crashes, or exceeds --expansion-timeout, costs one failed edge.
+oldest expansion. --pipeline keeps the sequential planner's own tree: each
+expansion is a sample job then a plan job, and once the newest sample is
+back its would-be child is expanded too (K iterations along the chain,
+default 2N), kept only if the policy then chooses it. A worker that
+crashes, or exceeds --expansion-timeout, costs one failed edge.
 
 exit status: 0 solved, 1 not solved within the budget/time limit,
 2 bad input (the scene file or a flag; one line on stderr).
@@ -136,7 +139,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                      help="expand on Ray actors: a new local Ray instance, or the cluster at "
                      "ADDRESS (HOST:PORT, ray://HOST:PORT or auto)")
     par.add_argument("--in-flight", type=_positive_int, metavar="K",
-                     help="expansions in flight at once (default: the workers)")
+                     help="expansions in flight at once (default: the workers; with "
+                     "--pipeline: iterations along the chain, default twice the workers)")
     par.add_argument("--deterministic", action="store_true",
                      help="fold outcomes in dispatch order: the same seed and --in-flight give "
                      "the same tree on any backend (workers may wait for the oldest)")

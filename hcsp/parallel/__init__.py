@@ -14,7 +14,10 @@ policy and the observers stay in one driver:
   (``--ray [ADDRESS]``);
 * :mod:`hcsp.parallel.driver`: :class:`ParallelPlanner`, k expansions in
   flight with pending counts (MCTS's virtual visit or loss), folded as they
-  arrive or, deterministically, in dispatch order.
+  arrive or, deterministically, in dispatch order;
+* :mod:`hcsp.parallel.pipeline`: :class:`PipelinedPlanner`, the sequential
+  planner's own tree with its dive overlapped (speculative child expansions
+  started from samples, kept when the policy chooses them).
 
 Nothing here is imported by the core; ray is imported only by the Ray backend.
 """
@@ -38,6 +41,7 @@ from hcsp.parallel.jobs import (
     worker_scene,
 )
 from hcsp.parallel.local import LocalBackend
+from hcsp.parallel.pipeline import PipelinedPlanner, PipelinedRunResult
 
 __all__ = [
     "FAULT_ENV",
@@ -50,6 +54,8 @@ __all__ = [
     "LocalBackend",
     "ParallelPlanner",
     "ParallelRunResult",
+    "PipelinedPlanner",
+    "PipelinedRunResult",
     "SceneSpec",
     "decode_state",
     "encode_state",

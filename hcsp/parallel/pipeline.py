@@ -84,13 +84,15 @@ class PipelinedPlanner:
         spec: the scene the workers built.
 
     Keyword Args:
-        depth: most iterations in flight along the chain (default: the
-            backend's workers).
+        depth: most iterations in flight along the chain (default: twice the
+            backend's workers, so that a worker freed early — a sample that
+            found no target — can take the next stage while the oldest is
+            still being planned).
     """
 
     def __init__(self, planner: Planner, backend: Backend, spec: SceneSpec, *,
                  depth: int | None = None) -> None:
-        depth = backend.workers if depth is None else int(depth)
+        depth = 2 * backend.workers if depth is None else int(depth)
         if depth < 1:
             raise ValueError(f"depth must be >= 1, got {depth}")
         self.planner, self.backend, self.spec, self.depth = planner, backend, spec, depth

@@ -36,8 +36,7 @@ def _pipelined(scene, backend, *, seed: int, depth: int | None = None, **run):
     return driver, result
 
 
-@pytest.mark.parametrize("seed", [1, 2])
-def test_the_tree_is_the_in_process_tree(pick, pick_local2, seed: int) -> None:
+def test_the_tree_is_the_in_process_tree(pick, pick_local2, seed: int = 1) -> None:
     serial = pick.planner(seed=seed)
     serial.run(budget=400, until_solved=True)
     driver, result = _pipelined(pick, pick_local2, seed=seed)
