@@ -15,7 +15,9 @@ configuration:
   by the trials' total wall time;
 * speed-ups over the same backend's 1-worker configuration — compare like
   with like: one worker process with the driver waiting on it — and over the
-  in-process planner.
+  in-process planner; ``speedup_wall_ci95`` is a 95 % paired (by seed)
+  percentile-bootstrap interval of the wall-time speed-up
+  (:func:`~hcsp.bench.stats.median_ratio_ci`), wide when times are heavy-tailed.
 
 Trials are interleaved — trial i runs in every configuration before trial
 i + 1 — so a change in the machine's load during the benchmark falls on
@@ -36,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from hcsp.bench.gates import planner_seed
+from hcsp.bench.stats import median_ratio_ci
 from hcsp.policies import make_policy
 
 BACKENDS: tuple[str, ...] = ("local", "ray")
@@ -245,6 +248,8 @@ def run_parallel_bench(config: ParallelConfig, *, progress: ProgressFn | None = 
         for s in per.values():
             if one is not None:
                 s["speedup_wall"] = one["median_wall_s"] / s["median_wall_s"]
+                s["speedup_wall_ci95"] = list(median_ratio_ci(
+                    one["trials"]["wall_s"], s["trials"]["wall_s"]))
                 s["speedup_expansions_per_s"] = s["expansions_per_s"] / one["expansions_per_s"]
             if base is not None:
                 s["speedup_wall_vs_inprocess"] = base["median_wall_s"] / s["median_wall_s"]

@@ -89,3 +89,22 @@ def summarize(iterations: Sequence[int], *, budget: int) -> Summary:
 def compare(a: Summary, b: Summary) -> tuple[float, float]:
     """Two-sample z-test of ``a``'s mean against ``b``'s: ``(z, two-sided p)``."""
     return z_test(a.mean, a.std, a.n, b.mean, b.std, b.n)
+
+
+def median_ratio_ci(baseline: Sequence[float], treated: Sequence[float], *,
+                    level: float = 0.95, resamples: int = 20000, seed: int = 0
+                    ) -> tuple[float, float]:
+    """Paired percentile-bootstrap interval of ``median(baseline) / median(treated)``
+    (e.g. a speed-up of wall times): trial i of both samples shares its seed, so
+    trials are resampled with replacement as pairs; deterministic for ``seed``."""
+    a = np.asarray(baseline, dtype=np.float64)
+    b = np.asarray(treated, dtype=np.float64)
+    if len(a) == 0 or len(a) != len(b):
+        raise ValueError(f"need paired trials, got {len(a)} and {len(b)}")
+    if not 0.0 < level < 1.0:
+        raise ValueError(f"level must be in (0, 1), got {level}")
+    idx = np.random.default_rng(seed).integers(0, len(a), size=(resamples, len(a)))
+    ratios = np.median(a[idx], axis=1) / np.median(b[idx], axis=1)
+    tail = 100.0 * (1.0 - level) / 2.0
+    lo, hi = np.percentile(ratios, [tail, 100.0 - tail])
+    return float(lo), float(hi)

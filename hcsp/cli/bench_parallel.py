@@ -142,22 +142,25 @@ def _print_parallel(data: dict, *, elapsed: float) -> None:
            else f"k = workers, folded {order}") + f", seed {data['seed']}",
         caption="wall s med: median wall time to a solution (s; workers started beforehand); "
         "× wall, × exp./s: speed-ups of it and of expansions/s over the same backend's 1 "
-        "worker; × in-proc.: of the wall time over the in-process planner",
+        "worker (95 % CI: bootstrap over seeds); × in-proc.: of the wall time over the "
+        "in-process planner",
     )
     cols = ("backend", "workers", "solved", "wall s med", "iter. med", "exp./s",
-            "× wall", "× exp./s", "× in-proc.", "setup s")
+            "× wall", "95 % CI", "× exp./s", "× in-proc.", "setup s")
     for col in cols:
         table.add_column(col, justify="left" if col == "backend" else "right", no_wrap=True)
     base = data.get("inprocess")
     if base:
         table.add_row("in-process", "–", f"{base['solved']}/{base['n']}",
                       _fmt(base["median_wall_s"], 2), _fmt(base["median_iterations"], 0),
-                      _fmt(base["expansions_per_s"], 1), "–", "–", "1.00", "–")
+                      _fmt(base["expansions_per_s"], 1), "–", "–", "–", "1.00", "–")
     for name, per in data["backends"].items():
         for n, s in per.items():
             table.add_row(name, n, f"{s['solved']}/{s['n']}", _fmt(s["median_wall_s"], 2),
                           _fmt(s["median_iterations"], 0), _fmt(s["expansions_per_s"], 1),
                           _fmt(s.get("speedup_wall"), 2),
+                          "–" if "speedup_wall_ci95" not in s else
+                          "{:.2f}–{:.2f}".format(*s["speedup_wall_ci95"]),
                           _fmt(s.get("speedup_expansions_per_s"), 2),
                           _fmt(s.get("speedup_wall_vs_inprocess"), 2), _fmt(s["setup_s"], 1))
     out = _console()

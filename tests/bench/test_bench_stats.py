@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from hcsp.bench.gates import GatesConfig, planner_seed
@@ -81,3 +82,23 @@ def test_planner_seed_is_deterministic_and_distinct() -> None:
 def test_config_validation(kwargs: dict) -> None:
     with pytest.raises(ValueError):
         GatesConfig(**kwargs).validate()
+
+
+def test_median_ratio_interval_holds_the_ratio_and_narrows_with_data() -> None:
+    from hcsp.bench.stats import median_ratio_ci
+
+    lo, hi = median_ratio_ci([4.0] * 5, [2.0] * 5)  # no spread: exactly 2
+    assert lo == hi == 2.0
+    rng = np.random.default_rng(1)
+    a, b = rng.lognormal(1.0, 0.8, 400), rng.lognormal(0.5, 0.8, 400)
+    small = median_ratio_ci(a[:10], b[:10])
+    large = median_ratio_ci(a, b)
+    true = math.exp(0.5)  # ratio of the medians e^1 / e^0.5
+    assert large[0] < true < large[1]
+    assert large[1] - large[0] < small[1] - small[0]
+    assert median_ratio_ci(a[:10], b[:10]) == small  # deterministic
+    # paired: a constant per-trial ratio is recovered exactly however spread the trials
+    spread = rng.lognormal(2.0, 1.5, 30)
+    assert median_ratio_ci(1.3 * spread, spread) == pytest.approx((1.3, 1.3))
+    with pytest.raises(ValueError):
+        median_ratio_ci([1.0, 2.0], [1.0])
