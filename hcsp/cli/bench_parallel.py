@@ -45,6 +45,22 @@ example:
 """
 
 
+def _add_search_arguments(p: argparse.ArgumentParser) -> None:
+    """The flags ``bench parallel`` and ``bench parallel-chain`` share (same seeds)."""
+    p.add_argument("--scene", default=None, metavar="FILE",
+                   help="the scene (default: hcsp's scenes/table_clearing.yaml)")
+    p.add_argument("--trials", type=int, default=10, metavar="N",
+                   help="trials per configuration (default 10)")
+    p.add_argument("--seed", type=int, default=0, metavar="N",
+                   help="seed the planner seeds derive from (default 0)")
+    p.add_argument("--strategy", default="mcts", metavar="NAME",
+                   help="search strategy (default mcts)")
+    p.add_argument("--budget", type=int, default=3000, metavar="N",
+                   help="maximum iterations per trial (default 3000)")
+    p.add_argument("--time-limit", type=float, default=120.0, metavar="S",
+                   help="maximum wall seconds per trial (default 120)")
+
+
 @benchmark
 def _register_parallel(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
@@ -56,22 +72,11 @@ def _register_parallel(sub: argparse._SubParsersAction) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     one_line_errors(p)
-    p.add_argument("--scene", default=None, metavar="FILE",
-                   help="the scene (default: hcsp's scenes/table_clearing.yaml)")
+    _add_search_arguments(p)
     p.add_argument("--workers", default="1,2", metavar="N,N,...",
                    help="worker counts (default 1,2)")
     p.add_argument("--backends", default="local,ray", metavar="A,B",
                    help="local, ray or both (default local,ray)")
-    p.add_argument("--trials", type=int, default=10, metavar="N",
-                   help="trials per configuration (default 10)")
-    p.add_argument("--seed", type=int, default=0, metavar="N",
-                   help="seed the planner seeds derive from (default 0)")
-    p.add_argument("--strategy", default="mcts", metavar="NAME",
-                   help="search strategy (default mcts)")
-    p.add_argument("--budget", type=int, default=3000, metavar="N",
-                   help="maximum iterations per trial (default 3000)")
-    p.add_argument("--time-limit", type=float, default=120.0, metavar="S",
-                   help="maximum wall seconds per trial (default 120)")
     p.add_argument("--deterministic", action="store_true",
                    help="fold outcomes in dispatch order (reproducible trees) instead of as "
                    "they arrive")
@@ -199,17 +204,7 @@ def _register_parallel_chain(sub: argparse._SubParsersAction) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     one_line_errors(p)
-    p.add_argument("--scene", default=None, metavar="FILE",
-                   help="the scene (default: hcsp's scenes/table_clearing.yaml)")
-    p.add_argument("--trials", type=int, default=10, metavar="N", help="trials (default 10)")
-    p.add_argument("--seed", type=int, default=0, metavar="N",
-                   help="seed the planner seeds derive from (default 0; as bench parallel)")
-    p.add_argument("--strategy", default="mcts", metavar="NAME",
-                   help="search strategy (default mcts)")
-    p.add_argument("--budget", type=int, default=3000, metavar="N",
-                   help="maximum iterations per trial (default 3000)")
-    p.add_argument("--time-limit", type=float, default=120.0, metavar="S",
-                   help="maximum seconds per trial (default 120)")
+    _add_search_arguments(p)
     p.add_argument("--json", default=None, metavar="FILE", help="write the results as JSON")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_run_parallel_chain)

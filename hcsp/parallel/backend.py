@@ -153,6 +153,14 @@ class Backend(ABC):
                                        f"{event.reason}")
                 self._handle(event, [])
 
+    def ensure_started(self, spec: SceneSpec) -> None:
+        """:meth:`start` on ``spec`` unless started already (a driver sharing the
+        workers); ValueError if they were started on another scene."""
+        if self.spec is None:
+            self.start(spec)
+        elif self.spec.key != spec.key:
+            raise ValueError("the backend's workers were started on another scene")
+
     def close(self) -> None:
         """Stop every worker (idempotent)."""
         for slot, s in enumerate(self._slots):

@@ -126,10 +126,7 @@ class ParallelPlanner:
         self._last_fold = time.perf_counter()
         self.exhausted = False
         self.lost = 0
-        if backend.spec is None:
-            backend.start(spec)
-        elif backend.spec.key != spec.key:
-            raise ValueError("the backend's workers were started on another scene")
+        backend.ensure_started(spec)
 
     @property
     def tree(self):

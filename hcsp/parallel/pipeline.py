@@ -103,10 +103,7 @@ class PipelinedPlanner:
         self.lost = 0
         self.speculated = self.hits = self.discarded = 0
         self.exhausted = False
-        if backend.spec is None:
-            backend.start(spec)
-        elif backend.spec.key != spec.key:
-            raise ValueError("the backend's workers were started on another scene")
+        backend.ensure_started(spec)
 
     @property
     def tree(self):
