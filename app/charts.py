@@ -21,7 +21,7 @@ from collections.abc import Sequence
 import numpy as np
 import viser
 
-from app.session import HistoryPoint
+from app.session_settings import HistoryPoint
 
 
 def downsample(n: int, max_points: int) -> np.ndarray:

@@ -7,7 +7,7 @@ and a status text with ``State: running|paused``, ``Iteration: <n>``,
 ``Nodes: <n>``, ``Failed: <n>``, ``Solved: yes|no`` and ``Updates: <n>`` (how
 many GUI updates the render loop has pushed, to measure the update rate);
 with worker processes (``hcsp app --workers N``) also ``In flight: <k> on <N>
-workers``.
+workers`` (``on <N> Ray actors`` with ``--ray``).
 
 :class:`Controls` only builds the widgets; :class:`app.workbench.Workbench`
 wires their callbacks to the session.
@@ -20,7 +20,7 @@ from pathlib import Path
 
 import viser
 
-from app.session import STRATEGIES, SessionSettings
+from app.session_settings import STRATEGIES, SessionSettings
 
 
 @dataclass(frozen=True)
@@ -37,6 +37,7 @@ class StatusLine:
     budget: int
     in_flight: int = 0
     workers: int = 0
+    backend: str = "local"
 
     def markdown(self) -> str:
         """The status text; each ``Name: value`` pair is plain text (no markup inside)."""
@@ -50,7 +51,8 @@ class StatusLine:
                 f"Iteration: {self.iteration} of {self.budget} · Nodes: {self.nodes} · "
                 f"Failed: {self.failed}",
                 f"Solved: {'yes' if self.solved else 'no'} · Updates: {self.updates}",
-                *([f"In flight: {self.in_flight} on {self.workers} workers"]
+                *([f"In flight: {self.in_flight} on {self.workers} "
+                   f"{'Ray actors' if self.backend == 'ray' else 'workers'}"]
                   if self.workers else []),
             ]
         )

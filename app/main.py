@@ -52,6 +52,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "the tree shows them as dashed orange edges); default 0: in the workbench itself",
     )
     parser.add_argument(
+        "--ray",
+        nargs="?",
+        const="",
+        default=None,
+        metavar="ADDRESS",
+        help="run the workers as Ray actors: on a new local Ray instance, or on the cluster "
+        "at ADDRESS (HOST:PORT, ray://HOST:PORT or auto); without --workers one per CPU",
+    )
+    parser.add_argument(
         "--allow-save-anywhere",
         action="store_true",
         help="let the builder save and load scene files outside the project folder",

@@ -2,7 +2,9 @@
 
 With ``hcsp app --workers N`` the session's planner keeps ``N`` expansions in
 flight on a :class:`hcsp.parallel.LocalBackend` (spawned processes that
-built the scene once) through a :class:`hcsp.parallel.ParallelPlanner`. The
+built the scene once), with ``--ray [ADDRESS]`` on Ray actors
+(:class:`hcsp.parallel.ray_backend.RayBackend`, a local Ray instance or a
+cluster), through a :class:`hcsp.parallel.ParallelPlanner`. The
 tree, the policy and the observers stay in the workbench, as with the
 in-process planner; outcomes are folded as they arrive. The tree view draws
 every expansion in flight as an orange edge to a placeholder child of its
@@ -11,41 +13,95 @@ source (:meth:`ParallelRun.in_flight_sources`).
 :class:`ParallelRun` is owned by :class:`app.session.PlanningSession` and
 called from its planner thread; it keeps the workers of the scene it last
 planned (a reset of the same scene reuses them, another scene starts new
-ones before the old are stopped). Its :attr:`io_lock` is held while it
+ones before the old are stopped; on a Ray cluster without the CPUs for both
+sets of actors the old are stopped first). Its :attr:`io_lock` is held while it
 waits on the workers (without the session lock) and whenever the backend is
 replaced or closed, so a reset never closes a backend being waited on.
 """
 
 from __future__ import annotations
 
+import os
 import threading
+import time
 from typing import Any
 
 from hcsp.core.search import Planner
-from hcsp.parallel import BackendError, LocalBackend, ParallelPlanner, SceneSpec
+from hcsp.parallel import Backend, BackendError, LocalBackend, ParallelPlanner, SceneSpec
 
 
 class ParallelRun:
     """Worker processes for the session's scene and the driver growing its tree.
 
     Args:
-        workers: worker processes (>= 1).
+        workers: worker processes or Ray actors (>= 1; 0 only with ``ray``: one
+            per CPU of the machine, or of the cluster at the address).
 
     Keyword Args:
+        ray: None runs the workers as local processes; ``""`` as Ray actors on
+            a new local Ray instance (given twice the workers' CPUs, so a scene
+            switch can start the new actors before the old stop); an address
+            (``HOST:PORT``, ``ray://HOST:PORT``, ``auto``) on that cluster.
         expansion_timeout_s: a worker taking longer over one expansion is
             replaced and the expansion counts as failed.
+
+    Raises:
+        ValueError: bad ``workers``, or Ray is missing or unreachable (one line).
     """
 
-    def __init__(self, workers: int, *, expansion_timeout_s: float = 300.0) -> None:
-        if workers < 1:
+    def __init__(self, workers: int, *, ray: str | None = None,
+                 expansion_timeout_s: float = 300.0) -> None:
+        if workers < (0 if ray is not None else 1):
             raise ValueError(f"workers must be >= 1, got {workers}")
-        self.workers = int(workers)
+        self.ray_address = ray
         self.expansion_timeout_s = float(expansion_timeout_s)
         self.io_lock = threading.Lock()
-        self.backend: LocalBackend | None = None
+        self.backend: Backend | None = None
         self.driver: ParallelPlanner | None = None
+        self._ray: Any = None
+        self._owns_ray = False
+        if ray is not None:
+            workers = self._connect_ray(ray, int(workers))
+        self.workers = int(workers)
 
-    def prepare(self, scene: Any) -> tuple[SceneSpec, LocalBackend | None]:
+    @property
+    def backend_name(self) -> str:
+        """``local`` or ``ray``."""
+        return "local" if self.ray_address is None else "ray"
+
+    def _connect_ray(self, address: str, workers: int) -> int:
+        """Join or start Ray once for every backend this run makes; the workers."""
+        from hcsp.parallel.ray_backend import connect, import_ray
+
+        try:
+            ray = import_ray()
+            if not address:
+                workers = workers or (os.cpu_count() or 1)
+                self._owns_ray = connect(None, num_cpus=2 * workers)
+            else:
+                self._owns_ray = connect(address)
+                if not workers:
+                    workers = max(1, int(ray.cluster_resources().get("CPU", 0.0)))
+        except BackendError as exc:
+            raise ValueError(str(exc).splitlines()[0]) from None
+        self._ray = ray
+        return workers
+
+    def _new_backend(self) -> Backend:
+        if self.ray_address is None:
+            return LocalBackend(workers=self.workers, timeout_s=self.expansion_timeout_s)
+        from hcsp.parallel.ray_backend import RayBackend
+
+        return RayBackend(workers=self.workers, address=self.ray_address or None,
+                          timeout_s=self.expansion_timeout_s)
+
+    def _room_for_both(self) -> bool:
+        """Whether new workers can start while the current ones still run."""
+        if self._ray is None or self.backend is None:
+            return True
+        return float(self._ray.available_resources().get("CPU", 0.0)) >= self.workers
+
+    def prepare(self, scene: Any) -> tuple[SceneSpec, Backend | None]:
         """Start workers for ``scene`` unless the current ones built it (call without
         the session lock: it waits until every worker has built the scene).
 
@@ -58,14 +114,20 @@ class ParallelRun:
         current = self.backend
         if current is not None and current.spec is not None and current.spec.key == spec.key:
             return spec, None
-        backend = LocalBackend(workers=self.workers, timeout_s=self.expansion_timeout_s)
+        stopped_first = not self._room_for_both()
+        if stopped_first:  # a full cluster: the current scene's workers make room
+            self.close_backend()
         try:
+            backend = self._new_backend()
             backend.start(spec)
-        except BackendError as exc:
-            raise ValueError(str(exc).splitlines()[0]) from None
+        except (BackendError, ValueError) as exc:
+            first = str(exc).splitlines()[0]
+            if stopped_first:
+                first += " (the current scene's workers were stopped: Reset starts them again)"
+            raise ValueError(first) from None
         return spec, backend
 
-    def attach(self, planner: Planner, spec: SceneSpec, backend: LocalBackend | None) -> None:
+    def attach(self, planner: Planner, spec: SceneSpec, backend: Backend | None) -> None:
         """Grow ``planner``'s tree from now on (call with the session lock held).
 
         ``backend`` is :meth:`prepare`'s (None keeps the current one); the old
@@ -91,13 +153,20 @@ class ParallelRun:
             self.driver.abandon()
             self.driver = None
 
-    def close(self) -> None:
-        """Stop the workers."""
+    def close_backend(self) -> None:
+        """Abandon the driver's expansions and stop the workers."""
         with self.io_lock:
             self._detach()
             if self.backend is not None:
                 self.backend.close()
                 self.backend = None
+
+    def close(self) -> None:
+        """Stop the workers (and the Ray instance this run started)."""
+        self.close_backend()
+        if self._owns_ray and self._ray is not None:
+            self._owns_ray = False
+            self._ray.shutdown()
 
     # -- the planner thread -------------------------------------------------------------
 
@@ -123,9 +192,10 @@ class ParallelRun:
         """Wait up to ``timeout_s`` for outcomes (without the session lock)."""
         with self.io_lock:
             driver = self.driver
-            if driver is None:
-                return 0
-            return driver.collect(timeout_s)
+            if driver is not None:
+                return driver.collect(timeout_s)
+        time.sleep(min(timeout_s, 0.05))  # no workers to wait on (stopped, or a replay)
+        return 0
 
     def in_flight_sources(self) -> tuple[int, ...]:
         """Source node of each expansion in flight, in dispatch order (session lock held)."""
@@ -135,6 +205,6 @@ class ParallelRun:
 
     @property
     def exhausted(self) -> bool:
-        """Nothing expandable and nothing in flight."""
+        """Nothing expandable and nothing in flight (or no workers: nothing can be)."""
         driver = self.driver
-        return driver is not None and not driver.in_flight and driver.exhausted
+        return driver is None or (not driver.in_flight and driver.exhausted)

@@ -266,7 +266,8 @@ class RenderLoop:
         in_flight = s.in_flight
         status = StatusLine(s.running, planner.iteration, n, tree.failed_count, s.solved,
                             s.done, self.updates + 1, s.settings.budget,
-                            in_flight=len(in_flight), workers=s.workers)
+                            in_flight=len(in_flight), workers=s.workers,
+                            backend=s.backend_name)
         tree_key = (tree, version, shown, mode, b.tree_view.panel)
         tree_snap = None
         if self._changed("tree", tree_key, every=every_3d):

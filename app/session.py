@@ -18,40 +18,11 @@ from pathlib import Path
 from typing import Any
 
 from app.parallel_run import ParallelRun
+from app.session_settings import HistoryPoint, SessionSettings, check_settings
 from hcsp.core.events import Event, NodeSelected
 from hcsp.core.policy import Selection
 from hcsp.core.search import Planner
 from hcsp.scene import Scene, load_scene
-
-STRATEGIES: tuple[str, ...] = ("mcts", "normalized", "random", "backtracking")
-
-
-@dataclass(frozen=True)
-class HistoryPoint:
-    """The tree after one iteration, for the charts.
-
-    Attributes:
-        iteration: planner iteration (1-based).
-        nodes: nodes in the tree.
-        failed: failed edges.
-        root_success: the policy's estimate that the root leads to a solution
-            (MCTS's posterior mean; NaN for policies without one).
-    """
-
-    iteration: int
-    nodes: int
-    failed: int
-    root_success: float
-
-
-@dataclass
-class SessionSettings:
-    """What a session plans: a scene file, a strategy, a seed, an iteration budget."""
-
-    scene_path: Path
-    strategy: str
-    seed: int
-    budget: int
 
 
 @dataclass
@@ -76,6 +47,8 @@ class PlanningSession:
         workers: 0 plans in the worker thread itself; N >= 1 keeps N expansions
             in flight on N worker processes (:mod:`app.parallel_run`), folded
             as they arrive; a step then folds that many expansions.
+        ray: run the workers as Ray actors: ``""`` on a new local Ray instance,
+            else the cluster at that address (``workers`` 0: one per CPU).
 
     :attr:`watchers` are called with every planner event (on the planner's
     thread, :attr:`lock` held), whichever planner a reset makes; e.g.
@@ -92,10 +65,12 @@ class PlanningSession:
         on_error: Callable[[str], None] | None = None,
         on_change: Callable[[], None] | None = None,
         workers: int = 0,
+        ray: str | None = None,
     ) -> None:
         if isinstance(workers, bool) or int(workers) != workers or workers < 0:
             raise ValueError(f"workers must be an integer >= 0, got {workers}")
-        self._parallel = ParallelRun(int(workers)) if workers else None
+        self._parallel = (ParallelRun(int(workers), ray=ray)
+                          if workers or ray is not None else None)
         self.lock = threading.RLock()
         self.version = 0
         self.on_error = on_error
@@ -239,6 +214,11 @@ class PlanningSession:
         return 0 if self._parallel is None else self._parallel.workers
 
     @property
+    def backend_name(self) -> str:
+        """Where the workers run: ``local`` processes or ``ray`` actors ("" without)."""
+        return "" if self._parallel is None else self._parallel.backend_name
+
+    @property
     def in_flight(self) -> tuple[int, ...]:
         """Source node of each expansion on a worker, in dispatch order (empty without
         workers)."""
@@ -267,12 +247,7 @@ class PlanningSession:
         *,
         reuse: Scene | None = None,
     ) -> None:
-        if strategy is not None and strategy not in STRATEGIES:
-            raise ValueError(f"unknown strategy {strategy!r} (known: {', '.join(STRATEGIES)})")
-        if seed is not None and (isinstance(seed, bool) or int(seed) != seed or seed < 0):
-            raise ValueError(f"seed must be an integer >= 0, got {seed}")
-        if budget is not None and (isinstance(budget, bool) or int(budget) != budget or budget < 1):
-            raise ValueError(f"budget must be an integer >= 1, got {budget}")
+        check_settings(strategy, seed, budget)
         scene = reuse if reuse is not None else load_scene(path)  # may raise SceneError
         spec_backend = self._parallel.prepare(scene) if self._parallel is not None else None
         d = scene.defaults

@@ -93,6 +93,8 @@ class Workbench:
         replay: a recorded run (``.rrd``) to show at once (see :mod:`app.replay_view`).
         workers: worker processes for parallel search (0: plan in the session's
             thread; see :mod:`app.parallel_run`).
+        ray: run those workers as Ray actors (``""``: a local Ray instance, else
+            a cluster address; ``workers`` 0 then means one per CPU).
 
     Raises:
         hcsp.scene.SceneError: the scene file has errors.
@@ -114,6 +116,7 @@ class Workbench:
         allow_save_anywhere: bool = False,
         replay: str | Path | None = None,
         workers: int = 0,
+        ray: str | None = None,
     ) -> None:
         scene_path = Path(scene_path)
         self.notices: list[str] = []
@@ -123,7 +126,7 @@ class Workbench:
         wake = threading.Event()
         self.session = PlanningSession(
             scene_path, strategy=strategy, seed=seed, on_error=self.notify, on_change=wake.set,
-            workers=workers,
+            workers=workers, ray=ray,
         )
         try:
             _check_listen(host, port)
@@ -385,7 +388,8 @@ def serve(args: argparse.Namespace) -> int:
                           strategy=args.strategy, scenes_dir=args.scenes,
                           allow_save_anywhere=getattr(args, "allow_save_anywhere", False),
                           replay=getattr(args, "replay", None),
-                          workers=getattr(args, "workers", 0))
+                          workers=getattr(args, "workers", 0),
+                          ray=getattr(args, "ray", None))
     except (SceneError, ValueError, OSError) as exc:
         raise UserError(str(exc).splitlines()[0] if str(exc) else type(exc).__name__) from None
     print(f"hcsp workbench: {bench.url}", flush=True)

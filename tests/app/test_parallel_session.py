@@ -171,3 +171,52 @@ def test_paused_expansions_stay_drawn_in_flight_until_a_step_folds_one(tmp_path:
         _wait(lambda: wb.tree_view.in_flight == k - 1)
     with pytest.raises(ValueError, match="workers"):
         PlanningSession(GATES, workers=-1)
+
+
+def test_the_workbench_on_ray_actors_solves_switches_scene_and_stops_its_ray() -> None:
+    import ray
+
+    assert not ray.is_initialized()
+    with Workbench(GATES, port=0, seed=7, strategy="mcts", workers=2, ray="") as wb:
+        session, status = wb.session, wb.controls.status
+        assert ray.is_initialized() and ray.cluster_resources()["CPU"] == 4  # room for two sets
+        assert session.workers == 2 and session.backend_name == "ray"
+        backend = session._parallel.backend
+        assert backend is not None and backend.name == "ray" and backend.live_workers == 2
+        _wait(lambda: "In flight: 0 on 2 Ray actors" in status.content)
+        seen: list[int] = []
+        session.watchers.append(
+            lambda e: seen.append(len(session.in_flight)) if isinstance(e, ExpansionDispatched)
+            else None)
+        session.run()
+        _wait(lambda: not session.running, timeout=60)
+        with session.lock:
+            assert session.solved and session.in_flight == ()
+        assert max(seen) == 2
+        session.reset(scene_path=SCENES / "gates_8.yaml")  # new actors, the old ones stopped
+        assert session._parallel.backend is not backend and backend.live_workers == 0
+        session.step(2)
+        _wait(lambda: not session.running, timeout=60)
+        assert len(session.planner.tree) == 3
+    assert not ray.is_initialized()  # the Ray the workbench started is shut down
+
+
+def test_the_status_names_ray_actors() -> None:
+    from app.controls import StatusLine
+
+    line = StatusLine(True, 3, 4, 0, False, False, 1, 10, in_flight=2, workers=2, backend="ray")
+    assert "In flight: 2 on 2 Ray actors" in line.markdown()
+    assert "In flight: 1 on 2 workers" in StatusLine(
+        True, 3, 4, 0, False, False, 1, 10, in_flight=1, workers=2).markdown()
+
+
+def test_an_unreachable_ray_cluster_is_one_line_and_exit_2() -> None:
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-m", "hcsp", "app", "--port", "0", "--ray",
+                           "127.0.0.1:1", str(GATES)], capture_output=True, text=True,
+                          cwd=SCENES.parent, timeout=120)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--ray 127.0.0.1:1: no Ray cluster reachable" in lines[0], lines
