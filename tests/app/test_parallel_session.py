@@ -159,10 +159,12 @@ def test_paused_expansions_stay_drawn_in_flight_until_a_step_folds_one(tmp_path:
                 break
         assert out and not session.solved
         k = len(out)
-        _wait(lambda: wb.tree_view.in_flight == k and f"In flight: {k} on" in status.content)
         with session.lock:
             n = len(session.planner.tree)
-        assert wb.tree_view.size == n
+        # the view catches up with the paused tree (an earlier pause may have left the same
+        # count in flight on a smaller tree drawn)
+        _wait(lambda: wb.tree_view.in_flight == k and wb.tree_view.size == n
+              and f"In flight: {k} on" in status.content)
         assert wb.tree_view._handles[f"nodes_{IN_FLIGHT}"].count == k
         assert wb.tree_view._handles["edges_in_flight"].count == 5 * k
         session.step(1)  # folds one of them and sends nothing new
