@@ -17,10 +17,16 @@ and everything when it does. This analysis runs the plain sequential planner
 * ``pipelined_2_speedup``: the sequential expansion time over a simulated
   two-worker schedule that starts iteration i + 1 as soon as iteration i's
   *sample* is known when i succeeds and i + 1 dives into its child (the
-  child's state is the sample), else when i is done (:func:`pipelined_wall`).
-  It reproduces the sequential tree exactly, so it bounds what overlapping
-  the dive could gain with 2 workers (no transfer costs, no wasted
-  speculation, ``overhead_s`` per dispatch).
+  child's state is the sample), else when i is done (:func:`pipelined_wall`,
+  rule ``"dive"``). It reproduces the sequential tree, so it bounds what
+  overlapping the dive could gain with 2 workers if every choice after a
+  failure were also guessed right (no transfer costs, no wasted
+  speculation, ``overhead_s`` per dispatch);
+* ``exact_2_speedup``: the same with a choice after a failure waiting for
+  every earlier iteration (rule ``"exact"``): the bound of
+  :class:`~hcsp.parallel.PipelinedPlanner`, which does not guess;
+* ``oracle_2_speedup``: each iteration started as soon as the state it grows
+  exists (rule ``"oracle"``): the bound of any schedule of these expansions.
 
 All times are wall seconds on this machine.
 """
@@ -62,27 +68,51 @@ class StepTiming:
     reached_is_sample: bool
 
 
+SCHEDULE_RULES: tuple[str, ...] = ("dive", "exact", "oracle")
+"""When a traced iteration may start in :func:`pipelined_wall` (see there)."""
+
+
 def pipelined_wall(steps: Sequence[StepTiming], *, workers: int = 2,
-                   overhead_s: float = 0.002) -> float:
-    """Wall time (s) of the sequential iterations ``steps`` on ``workers`` workers when
-    iteration i + 1 starts once iteration i's sample is known if i succeeded, its
-    child is i + 1's source and its state is the sample — else once i is done —
-    and no earlier than a worker is free; every start waits ``overhead_s``."""
+                   overhead_s: float = 0.002, rule: str = "dive") -> float:
+    """Wall time (s) of the sequential iterations ``steps`` on ``workers`` workers, each
+    started no earlier than a worker is free and ``overhead_s`` after it may start:
+
+    * ``"dive"``: iteration i + 1 may start once iteration i's sample is known if i
+      succeeded, its child is i + 1's source and its state is the sample; else once
+      i is done (a choice after a failure guessed right without waiting for older
+      iterations still being planned);
+    * ``"exact"``: as ``"dive"``, but a choice that is not a dive waits for *every*
+      earlier iteration (the policy needs the whole tree: what
+      :class:`~hcsp.parallel.PipelinedPlanner` does);
+    * ``"oracle"``: each iteration may start once the state it grows exists (the
+      sample of the iteration that made its source, when that is the child's
+      state, else that iteration's end): the same expansions in the best order
+      any schedule could give them.
+    """
+    if rule not in SCHEDULE_RULES:
+        raise ValueError(f"rule must be one of {', '.join(SCHEDULE_RULES)}, got {rule!r}")
     free = [0.0] * workers
     end_all = 0.0
     prev: StepTiming | None = None
     prev_start = prev_end = 0.0
+    made: dict[int, float] = {}  # node -> when its state is known
     for step in steps:
-        if prev is None:
+        dive = (prev is not None and prev.ok and prev.reached_is_sample
+                and step.source == prev.node)
+        if rule == "oracle":
+            ready = made.get(step.source, 0.0) + (overhead_s if prev is not None else 0.0)
+        elif prev is None:
             ready = 0.0
-        elif prev.ok and prev.reached_is_sample and step.source == prev.node:
+        elif dive:
             ready = prev_start + prev.sample_s + overhead_s
         else:
-            ready = prev_end + overhead_s
+            ready = (end_all if rule == "exact" else prev_end) + overhead_s
         w = int(np.argmin(free))
         start = max(ready, free[w])
         end = start + step.sample_s + step.plan_s
         free[w] = end
+        if step.ok:
+            made[step.node] = start + step.sample_s if step.reached_is_sample else end
         prev, prev_start, prev_end = step, start, end
         end_all = max(end_all, end)
     return end_all
@@ -123,6 +153,8 @@ def chain_stats(steps: Sequence[StepTiming], *, overhead_s: float = 0.002) -> di
     after_fail = [b.source == a.source for a, b in pairs if not a.ok]
     seq = float(sum(s.sample_s + s.plan_s for s in steps))
     wall2 = pipelined_wall(steps, workers=2, overhead_s=overhead_s)
+    exact2 = pipelined_wall(steps, workers=2, overhead_s=overhead_s, rule="exact")
+    oracle2 = pipelined_wall(steps, workers=2, overhead_s=overhead_s, rule="oracle")
     return {
         "iterations": len(steps),
         "successes": int(sum(s.ok for s in steps)),
@@ -132,6 +164,8 @@ def chain_stats(steps: Sequence[StepTiming], *, overhead_s: float = 0.002) -> di
         "expansion_s": seq,
         "pipelined_2_s": wall2,
         "pipelined_2_speedup": seq / wall2 if wall2 > 0 else None,
+        "exact_2_speedup": seq / exact2 if exact2 > 0 else None,
+        "oracle_2_speedup": seq / oracle2 if oracle2 > 0 else None,
     }
 
 
@@ -153,7 +187,8 @@ def run_chain_analysis(scene_path: str, *, trials: int, seed: int, strategy: str
         if progress is not None:
             progress(1)
     keys = ("iterations", "dive_after_success", "retry_after_failure", "sample_share",
-            "expansion_s", "pipelined_2_s", "pipelined_2_speedup")
+            "expansion_s", "pipelined_2_s", "pipelined_2_speedup", "exact_2_speedup",
+            "oracle_2_speedup")
     median = {k: float(np.median([r[k] for r in rows if r[k] is not None]))
               for k in keys if any(r[k] is not None for r in rows)}
     return {"benchmark": "parallel-chain", "scene": scene_path, "trials": trials,

@@ -235,19 +235,26 @@ def _run_parallel_chain(args: argparse.Namespace) -> int:
     except SceneError as exc:
         raise UserError(str(exc).splitlines()[0]) from None
     table = Table(title=f"Dependency chain of {data['strategy']} on {data['scene']} "
-                  f"({data['trials']} trials, seed {data['seed']})")
+                  f"({data['trials']} trials, seed {data['seed']})",
+                  caption="dive: successes followed by their child; retry: failures followed "
+                  "by the same source; sample: share of expansion time sampling; × 2: simulated "
+                  "2-worker speed-ups of the sequential tree — exact (a choice after a failure "
+                  "waits for all: --pipeline's bound), guess (it is guessed right), oracle "
+                  "(any order the states allow)")
     for col in ("seed", "solved", "iter.", "dive", "retry", "sample", "expansion s",
-                "pipe ×2"):
+                "exact ×2", "guess ×2", "oracle ×2"):
         table.add_column(col, justify="right", no_wrap=True)
     for r in data["rows"]:
         table.add_row(str(r["seed"]), "yes" if r["solved"] else "no", str(r["iterations"]),
                       _fmt(r["dive_after_success"], 2), _fmt(r["retry_after_failure"], 2),
                       _fmt(r["sample_share"], 2), _fmt(r["expansion_s"], 2),
-                      _fmt(r["pipelined_2_speedup"], 2))
+                      _fmt(r["exact_2_speedup"], 2), _fmt(r["pipelined_2_speedup"], 2),
+                      _fmt(r["oracle_2_speedup"], 2))
     m = data["median"]
     table.add_row("median", "", _fmt(m.get("iterations"), 0), _fmt(m.get("dive_after_success"), 2),
                   _fmt(m.get("retry_after_failure"), 2), _fmt(m.get("sample_share"), 2),
-                  _fmt(m.get("expansion_s"), 2), _fmt(m.get("pipelined_2_speedup"), 2))
+                  _fmt(m.get("expansion_s"), 2), _fmt(m.get("exact_2_speedup"), 2),
+                  _fmt(m.get("pipelined_2_speedup"), 2), _fmt(m.get("oracle_2_speedup"), 2))
     out = _console()
     out.print(table)
     if json_path is not None:

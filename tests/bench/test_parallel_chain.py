@@ -36,6 +36,33 @@ def test_the_pipelined_schedule_by_hand() -> None:
     assert stats["pipelined_2_speedup"] == pytest.approx(1.0)
 
 
+def test_exact_waits_for_every_earlier_iteration_and_the_oracle_for_the_source_only() -> None:
+    # 1: root -> 1 ok (sample 1, plan 3); 2 dives into 1 (sample 0.5 fails: no plan);
+    # 3 is a choice after that failure: node 0 again (sample 1, plan 1, ok);
+    # 4 dives into 3's child (sample 1, plan 1).
+    steps = [StepTiming(0, 1, 1.0, 3.0, True, True),
+             StepTiming(1, 2, 0.5, 0.0, False, True),
+             StepTiming(0, 3, 1.0, 1.0, True, True),
+             StepTiming(3, 4, 1.0, 1.0, True, True)]
+    # dive: 1 [0, 4] w0; 2 [1, 1.5] w1; 3 after 2's end [1.5, 3.5] w1; 4 at 3's sample:
+    # 2.5, first free worker at 3.5 -> [3.5, 5.5]
+    assert pipelined_wall(steps, overhead_s=0.0) == pytest.approx(5.5)
+    # exact: 3 waits for 1's end too: [4, 6] w0 (or w1); 4 at 5 -> [5, 7]
+    assert pipelined_wall(steps, overhead_s=0.0, rule="exact") == pytest.approx(7.0)
+    # oracle: 3 grows the root, ready at 0: 1 [0, 4] w0, 2 [1, 1.5] w1, 3 [1.5, 3.5] w1,
+    # 4 at 3's sample 2.5 -> w1 free at 3.5 -> [3.5, 5.5]; and with 3 workers 3 starts at 0
+    assert pipelined_wall(steps, overhead_s=0.0, rule="oracle") == pytest.approx(5.5)
+    assert pipelined_wall(steps, workers=3, overhead_s=0.0, rule="oracle") == pytest.approx(4.0)
+    assert pipelined_wall(steps, workers=3, overhead_s=0.0, rule="dive") == pytest.approx(4.5)
+    for rule in ("dive", "exact", "oracle"):  # one worker: the serial sum whatever the rule
+        assert pipelined_wall(steps, workers=1, overhead_s=0.0, rule=rule) == pytest.approx(8.5)
+    stats = chain_stats(steps, overhead_s=0.0)
+    assert stats["exact_2_speedup"] == pytest.approx(8.5 / 7.0)
+    assert stats["oracle_2_speedup"] == pytest.approx(8.5 / 5.5)
+    with pytest.raises(ValueError, match="rule"):
+        pipelined_wall(steps, rule="fifo")
+
+
 @pytest.mark.parametrize("scene_path", [GATES, PICK], ids=["gates_3", "pick_and_place"])
 def test_the_traced_run_is_the_in_process_tree(scene_path: Path) -> None:
     scene = load_scene(scene_path)
@@ -48,6 +75,9 @@ def test_the_traced_run_is_the_in_process_tree(scene_path: Path) -> None:
     assert 0.0 <= stats["dive_after_success"] <= 1.0
     seq = stats["expansion_s"]
     assert seq / 2 - 1e-9 <= stats["pipelined_2_s"] <= seq + 0.002 * len(steps) + 1e-9
+    for key in ("exact_2_speedup", "oracle_2_speedup"):  # 2 workers: at most twice, and
+        # at worst the serial time plus the dispatch overheads
+        assert seq / (seq + 0.002 * len(steps)) - 1e-9 <= stats[key] <= 2.0 + 1e-9
 
 
 def test_the_cli_writes_its_figures(tmp_path: Path) -> None:
