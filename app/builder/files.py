@@ -6,7 +6,10 @@ resolving ``..`` and symbolic links — unless the workbench was started
 with ``hcsp app --allow-save-anywhere``. A saved file is
 :func:`hcsp.scene.dump_scene` of the draft's plain data (``yaml.safe_dump``:
 no code, no pickles, no Python tags) and is checked to load back equal
-before it replaces anything.
+before it replaces anything. Parameters naming files relative to the scene
+file (``ParamSpec.ref == "file"``, e.g. a PDDL domain) are rebased when the
+scene is saved into another folder (:func:`rebase_file_refs`), so the saved
+file names the same files.
 """
 
 from __future__ import annotations
@@ -15,12 +18,15 @@ import os
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import yaml
 
-from hcsp.scene import dump_scene
-from hcsp.scene.files import parse_scene_text
+from hcsp.scene import ACTIONS, dump_scene
+from hcsp.scene.files import names_file, parse_scene_text
+
+if TYPE_CHECKING:
+    from app.builder.model import Hierarchy
 
 
 class PathError(ValueError):
@@ -96,3 +102,23 @@ def save_scene_data(data: dict[str, Any], path: Path) -> str:
         if tmp is not None:
             Path(tmp).unlink(missing_ok=True)
     return text
+
+
+def rebase_file_refs(hierarchy: Hierarchy, from_dir: Path, to_dir: Path) -> list[str]:
+    """Rewrite, in place, every relative file a ``ref="file"`` parameter names in
+    ``hierarchy`` from ``from_dir`` (the folder it was relative to) to ``to_dir``
+    (relative again, ``/``-separated); absolute paths and inline text stay.
+    Returns the new values, in hierarchy order."""
+    changed: list[str] = []
+    if from_dir.resolve() == to_dir.resolve():
+        return changed
+    for node in hierarchy:
+        for spec in ACTIONS.get(node.type).params:
+            value = node.params.get(spec.name)
+            if (spec.ref != "file" or not isinstance(value, str) or not names_file(value)
+                    or os.path.isabs(value)):
+                continue
+            target = (from_dir / value).resolve()
+            node.params[spec.name] = Path(os.path.relpath(target, to_dir.resolve())).as_posix()
+            changed.append(node.params[spec.name])
+    return changed

@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING, Any
 import viser
 
 from app.builder.fields import Field, FieldContext, apply_field, starter_params
-from app.builder.files import FilePolicy, PathError, save_scene_data
+from app.builder.files import FilePolicy, PathError, rebase_file_refs, save_scene_data
 from app.builder.model import EditError, SceneDraft
 from app.builder.tree_gui import FormWidget, TreeWidget
 from app.builder.validate import Validator, Verdict
@@ -281,13 +281,19 @@ class BuilderPanel:
                 if not self.verdict.ok:
                     raise PathError(f"not saved: the hierarchy has errors ({self.verdict.message})")
                 path = self.files.resolve(text)
-                save_scene_data(self.draft.to_data(), path)
+                draft = self.draft.snapshot()  # files it names, relative to the new folder
+                rebase_file_refs(draft.hierarchy, Path(self.validator.source).parent,
+                                 path.parent)
+                save_scene_data(draft.to_data(), path)
             except (PathError, ValueError) as exc:
                 self.bench.notify(str(exc))
                 return None
+            self.draft = draft
             self.path = path
             self.validator.source = str(path)
             self.path_input.value = self.files.shown(path)
+            self.form.invalidate()  # a rebased file name shows as saved
+            self._redraw()
             label = self.bench.controls.add_scene(path)
             with self.bench.session.lock:
                 self.bench.session.settings.scene_path = path

@@ -11,6 +11,13 @@ import yaml
 from hcsp.scene.errors import SceneError
 
 
+def names_file(value: str) -> bool:
+    """Whether a ``ref="file"`` parameter's string names a file rather than holding
+    inline text (PDDL: a string starting with ``(`` or ``;``)."""
+    text = value.lstrip()
+    return bool(text) and not text.startswith(("(", ";"))
+
+
 class _SceneYAMLLoader(yaml.SafeLoader):
     """:class:`yaml.SafeLoader` that also rejects a key given twice in one mapping."""
 

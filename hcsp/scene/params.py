@@ -57,9 +57,12 @@ class ParamSpec:
             builder checks them): ``movable`` (a movable object), ``static``
             (a static body), ``body`` (any body), ``frame`` (``world`` or a
             body), ``sampler`` (a registered pose sampler), ``planner`` (a
-            motion planner); for a ``mapping``, ``args:<param>``: its keys are
-            the parameters of the sampler named by the sibling ``<param>``.
-            Empty: a free value.
+            motion planner), ``file`` (a file relative to the scene file's
+            folder unless the string is inline text, see
+            :func:`hcsp.scene.files.names_file`; the builder rebases it when it
+            saves the scene elsewhere); for a ``mapping``, ``args:<param>``:
+            its keys are the parameters of the sampler named by the sibling
+            ``<param>``. Empty: a free value.
     """
 
     name: str

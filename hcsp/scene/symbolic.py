@@ -39,6 +39,7 @@ from typing import Any
 from hcsp.core.action import Action
 from hcsp.scene.checker import Templates
 from hcsp.scene.errors import ParamError, SceneError
+from hcsp.scene.files import names_file
 from hcsp.scene.registry import BuildContext, ParamSpec, register_action
 
 #: the module defining each scene domain's geometric predicates (imported on use)
@@ -48,9 +49,9 @@ PREDICATE_MODULES: dict[str, str] = {"manipulation": "hcsp.manipulation.predicat
 @register_action(
     "pddl",
     params=(
-        ParamSpec("domain", "str", required=True,
+        ParamSpec("domain", "str", required=True, ref="file",
                   doc="PDDL domain: inline text, or a .pddl file next to the scene file"),
-        ParamSpec("problem", "str", required=True,
+        ParamSpec("problem", "str", required=True, ref="file",
                   doc="PDDL problem: inline text, or a .pddl file (its :init is replaced by "
                       "the atoms evaluated in each start state)"),
         ParamSpec("operators", "templates", required=True,
@@ -105,7 +106,7 @@ def _text(ctx: BuildContext, value: str, key: str) -> tuple[str, str, bool]:
     """``(text, label, is_file)`` of a ``domain``/``problem`` parameter."""
     if not value.strip():
         raise ParamError(key, "empty: give PDDL text or the name of a .pddl file")
-    if value.lstrip().startswith(("(", ";")):
+    if not names_file(value):
         return value, key, False
     path = value if os.path.isabs(value) else os.path.join(os.path.dirname(ctx.source), value)
     try:

@@ -15,7 +15,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from app.builder.fields import UNSET, FieldContext, apply_field, fields_for, starter_params
-from app.builder.files import FilePolicy, PathError, save_scene_data
+from app.builder.files import FilePolicy, PathError, rebase_file_refs, save_scene_data
 from app.builder.model import ActionNode, EditError, Hierarchy, SceneDraft
 from app.builder.validate import Validator
 from hcsp.scene import load_scene, read_scene_data
@@ -243,3 +243,22 @@ def test_file_policy_keeps_files_in_the_project(tmp_path: Path) -> None:
     assert FilePolicy(tmp_path, anywhere=True).resolve("/tmp/x.yaml") == Path("/tmp/x.yaml")
     with pytest.raises(PathError, match="no such folder"):
         save_scene_data({"name": "x"}, tmp_path / "nope" / "x.yaml")
+
+
+def test_rebasing_file_refs_touches_only_relative_file_names(tmp_path: Path) -> None:
+    def pddl(domain: str, problem: str) -> ActionNode:
+        return ActionNode.from_data({"type": "pddl", "name": "r", "params": {
+            "domain": domain, "problem": problem, "operators": {}}})
+
+    inline = "(define (domain d))"
+    absolute = str(tmp_path / "p.pddl")
+    h = Hierarchy(ActionNode.from_data({"type": "sequence", "children": []}))
+    h.root.sub["children"] = [pddl(inline, absolute), pddl("x/d.pddl", "; comment\n(define)")]
+    a, b = tmp_path / "a", tmp_path / "b" / "c"
+    assert rebase_file_refs(h, a, b) == ["../../a/x/d.pddl"]
+    first, second = h.root.sub["children"]
+    assert first.params["domain"] == inline and first.params["problem"] == absolute
+    assert second.params["domain"] == "../../a/x/d.pddl"
+    assert second.params["problem"].startswith("; comment")
+    assert rebase_file_refs(h, b, b) == []  # the same folder: nothing to do
+    assert rebase_file_refs(h, b, a) == ["x/d.pddl"]  # and back

@@ -46,6 +46,32 @@ def test_saving_stays_in_the_project_unless_allowed(workbench: WorkbenchFactory,
     assert anywhere.builder.save_to(str(tmp_path / "out.yaml")) == tmp_path / "out.yaml"
 
 
+def test_saving_elsewhere_rebases_the_pddl_files_it_names(workbench: WorkbenchFactory,
+                                                           tmp_path: Path) -> None:
+    import shutil
+
+    here, there = tmp_path / "a", tmp_path / "b" / "deeper"
+    here.mkdir()
+    there.mkdir(parents=True)
+    for f in SCENES.glob("table_rearrangement*"):
+        shutil.copy(f, here / f.name)
+    bench = workbench(here / "table_rearrangement.yaml", project_dir=tmp_path)
+    saved = bench.builder.save_to("b/deeper/moved.yaml")
+    assert saved == (there / "moved.yaml").resolve()
+    params = read_scene_data(saved)["hierarchy"]["params"]
+    assert params["domain"] == "../../a/table_rearrangement_domain.pddl"
+    assert params["problem"] == "../../a/table_rearrangement_problem.pddl"
+    moved = load_scene(saved)  # it loads from its new folder: the PDDL is found
+    assert moved.data["hierarchy"]["params"]["domain"] == params["domain"]
+    # the builder now edits relative to the new file: saving beside it changes nothing,
+    # and saving back next to the PDDL files gives the plain names again
+    assert bench.builder.draft.hierarchy.root.params["domain"] == params["domain"]
+    again = bench.builder.save_to("b/deeper/moved_again.yaml")
+    assert read_scene_data(again)["hierarchy"]["params"] == params
+    back = bench.builder.save_to("a/back.yaml")
+    assert read_scene_data(back) == read_scene_data(here / "table_rearrangement.yaml")
+
+
 def test_loading_a_broken_file_changes_nothing(workbench: WorkbenchFactory,
                                                tmp_path: Path) -> None:
     bench = workbench(GATES, project_dir=tmp_path)
