@@ -212,8 +212,17 @@ class Workbench:
 
     def _setting_changed(self, key: str) -> Any:
         def callback(event: viser.GuiEvent) -> None:
-            if event.client is not None:  # assigned from Python: nothing to do
-                self.apply_settings(**{key: event.target.value})
+            if event.client is None:  # assigned from Python: nothing to do
+                return
+            value = event.target.value
+            if key != "scene":
+                self.apply_settings(**{key: value})
+                return
+            with self.session.lock:
+                current = self.session.settings
+            self.builder.confirm_discard(  # another scene file replaces the builder's draft
+                f"Switching to {value}", lambda: self.apply_settings(scene=value),
+                lambda: self.controls.show_settings(current))
 
         return callback
 

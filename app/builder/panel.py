@@ -61,6 +61,8 @@ class BuilderPanel:
         self._lock = threading.RLock()
         self._undo: SceneDraft | None = None
         self._modal: Any = None
+        self._discard: tuple[Any, Callable[[], None], Callable[[], None]] | None = None
+        self._saved: dict[str, Any] = {}
         with gui.add_folder("Builder", expand_by_default=True) as folder:
             self.status = gui.add_markdown("", order=1)
         self.tree = TreeWidget(gui, folder, 2, self.select)
@@ -92,7 +94,7 @@ class BuilderPanel:
         self.delete.on_click(lambda _: self._edit(self._delete))
         self.new.on_click(lambda _: self._edit(self._new))
         self.save.on_click(lambda _: self.save_to(self.path_input.value))
-        self.load.on_click(lambda _: self.load_from(self.path_input.value))
+        self.load.on_click(lambda _: self._load_clicked())
         with bench.session.lock:
             scene, path = bench.session.scene, bench.session.settings.scene_path
         self._adopt(scene, path)
@@ -103,6 +105,7 @@ class BuilderPanel:
         """Edit ``scene`` (as the session plans it), saved to ``path`` by default."""
         with self._lock:
             self.draft = SceneDraft.from_data(scene.data)
+            self._saved = self.draft.to_data()
             self.path = Path(path)
             self.validator = Validator(str(path), scene)
             self.ctx = FieldContext.of(scene)
@@ -260,6 +263,49 @@ class BuilderPanel:
                 self._redraw()
             self._undo = None
 
+    # -- unsaved edits ------------------------------------------------------------------
+
+    @property
+    def unsaved(self) -> bool:
+        """The hierarchy differs from the file it was loaded from or last saved to."""
+        with self._lock:
+            return self.draft.to_data() != self._saved
+
+    def confirm_discard(self, what: str, proceed: Callable[[], None],
+                        keep: Callable[[], None]) -> None:
+        """Run ``proceed`` now if nothing is unsaved, else ask first in a modal
+        (**Discard edits** runs it, **Keep editing** runs ``keep``); ``what`` says
+        what would replace the edits, e.g. "Switching to gates_8.yaml"."""
+        with self._lock:
+            if not self.unsaved:
+                ask = False
+            elif self._discard is not None:  # one question at a time: the newest wins
+                self._discard = (self._discard[0], proceed, keep)
+                return
+            else:
+                ask = True
+                with self.gui.add_modal("Unsaved builder edits") as modal:
+                    self.gui.add_markdown(f"{what} drops the edits made in the Builder "
+                                          "since the scene was loaded or saved.")
+                    discard = self.gui.add_button("Discard edits", color="red")
+                    stay = self.gui.add_button("Keep editing")
+                discard.on_click(lambda _: self.answer_discard(True))
+                stay.on_click(lambda _: self.answer_discard(False))
+                self._discard = (modal, proceed, keep)
+        if not ask:
+            proceed()
+
+    def answer_discard(self, discard: bool) -> None:
+        """The answer to :meth:`confirm_discard`'s question."""
+        with self._lock:
+            if self._discard is None:
+                return
+            modal, proceed, keep = self._discard
+            self._discard = None
+            with contextlib.suppress(Exception):
+                modal.close()
+        (proceed if discard else keep)()
+
     def replan(self) -> None:
         """Plan the last valid hierarchy again (a fresh tree), e.g. after a replay."""
         with self._lock:
@@ -289,6 +335,7 @@ class BuilderPanel:
                 self.bench.notify(str(exc))
                 return None
             self.draft = draft
+            self._saved = draft.to_data()
             self.path = path
             self.validator.source = str(path)
             self.path_input.value = self.files.shown(path)
@@ -300,6 +347,10 @@ class BuilderPanel:
             self.bench.controls.scene.value = label
             self._tell(f"Saved {self.files.shown(path)}")
             return path
+
+    def _load_clicked(self) -> None:
+        text = str(self.path_input.value)
+        self.confirm_discard(f"Loading {text}", lambda: self.load_from(text), lambda: None)
 
     def load_from(self, text: str) -> bool:
         """Open the scene file ``text`` names in the builder and the planner.

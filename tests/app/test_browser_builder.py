@@ -238,7 +238,10 @@ def test_build_pick_and_place_from_an_empty_hierarchy_save_reload_and_solve(
         # reload it: back from the file, into the builder and the planner
         b.click_button(page, "New hierarchy")
         b.wait_for_text(page, r"empty: add a root action")
-        b.click_button(page, "Load")
+        assert bench.builder.unsaved
+        b.click_button(page, "Load")  # the emptied hierarchy is not saved: asked first
+        b.wait_for_text(page, r"drops the edits made in the Builder")
+        b.click_button(page, "Discard edits")
         b.wait_for_notification(page, r"Loaded built\.yaml")
         b.wait_for_text(page, r"Hierarchy: valid")
         tree_button(page, "release_glass").wait_for()
@@ -287,7 +290,10 @@ def test_an_invalid_edit_marks_the_action_and_is_not_planned(
     before = bench.builder.draft.to_data()
     type_text(page, "Scene file", "bad.yaml")
     wait_until(lambda: bench.builder.path_input.value == "bad.yaml", what="the path")
+    assert bench.builder.unsaved  # the opening was edited: Load asks before dropping it
     b.click_button(page, "Load")
+    b.wait_for_text(page, r"drops the edits made in the Builder")
+    b.click_button(page, "Discard edits")
     note = b.wait_for_notification(page, r"bad\.yaml: hierarchy\.children\[0\]\.colour: "
                                          r"unknown key 'colour'")
     assert "\n" not in note.message

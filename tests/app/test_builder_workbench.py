@@ -96,6 +96,47 @@ def test_the_scene_dropdown_reloads_the_builder(workbench: WorkbenchFactory) -> 
     assert bench.builder.draft.to_data() == read_scene_data(SCENES / "gates_8.yaml")
 
 
+def test_switching_scene_with_unsaved_edits_asks_first(workbench: WorkbenchFactory,
+                                                        tmp_path: Path) -> None:
+    from types import SimpleNamespace
+
+    bench = workbench(GATES, project_dir=tmp_path)
+    builder, dropdown = bench.builder, bench.controls.scene
+    switch = bench._setting_changed("scene")  # what the Scene dropdown calls
+
+    def choose(label: str) -> None:
+        dropdown.value = label
+        switch(SimpleNamespace(client=object(), target=SimpleNamespace(value=label)))
+
+    assert not builder.unsaved
+    builder._edit(lambda: builder.draft.hierarchy.rename(builder.draft.hierarchy.root.uid,
+                                                         "cross"))
+    assert builder.unsaved
+    choose("gates_8.yaml")  # asked, nothing switched yet
+    assert builder._discard is not None and bench.session.settings.scene_path == GATES
+    builder.answer_discard(False)  # keep editing: the dropdown goes back, the edit stays
+    assert builder._discard is None and dropdown.value == "gates_3.yaml"
+    assert builder.draft.hierarchy.root.name == "cross" and bench.session.settings.scene_path \
+        == GATES
+    choose("gates_8.yaml")
+    builder.answer_discard(True)  # discard: the other scene, in the planner and the builder
+    assert bench.session.settings.scene_path == SCENES / "gates_8.yaml"
+    assert builder.draft.to_data() == read_scene_data(SCENES / "gates_8.yaml")
+    assert not builder.unsaved
+    choose("gates_3.yaml")  # nothing unsaved: switched at once
+    assert builder._discard is None and bench.session.settings.scene_path == GATES
+    builder._edit(lambda: builder.draft.hierarchy.rename(builder.draft.hierarchy.root.uid,
+                                                         "saved"))
+    assert builder.save_to("mine.yaml") is not None and not builder.unsaved  # saved: clean
+    builder._edit(lambda: builder.draft.hierarchy.rename(builder.draft.hierarchy.root.uid,
+                                                         "unsaved"))
+    builder.path_input.value = "mine.yaml"
+    builder._load_clicked()  # Load asks too
+    assert builder._discard is not None and builder.draft.hierarchy.root.name == "unsaved"
+    builder.answer_discard(True)
+    assert builder.draft.hierarchy.root.name == "saved" and not builder.unsaved
+
+
 @pytest.fixture(scope="module")
 def gates_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     scene = load_scene(GATES)
