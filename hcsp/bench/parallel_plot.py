@@ -59,8 +59,9 @@ def plot_parallel(data: dict[str, Any], path: str | Path, *, dpi: int = 120) -> 
             ys = [per[str(n)][key] for n in ns]
             ax.plot(ns, ys, "o-", color=_COLORS[b % len(_COLORS)], label=name)
             for n, y in zip(ns, ys, strict=True):
-                ax.annotate(f"{y:.2f}×", (n, y), xytext=(4, -10), textcoords="offset points",
-                            fontsize=8)
+                ax.annotate(f"{y:.2f}×", (n, y), xytext=(4, -10 - 10 * b),  # one line each
+                            textcoords="offset points", fontsize=8,
+                            color=_COLORS[b % len(_COLORS)])
             top = max(top, *ns)
         ax.plot([1, top], [1, top], "--", color="0.6", label="linear")
         ax.set_xlabel("workers")
