@@ -176,6 +176,7 @@ def scene_from_dict(
 
     spec = ck.action(top["hierarchy"], "hierarchy", {})
 
+    own_world = built is None
     try:
         if built is None:
             built = dtype.build(dparams)
@@ -185,12 +186,19 @@ def scene_from_dict(
         ck.fail("domain", f"cannot build domain {dname!r}: {exc}")
     if not isinstance(built, BuiltDomain):
         ck.fail("domain", f"builder of domain {dname!r} returned {type(built).__name__}")
-    ctx = BuildContext(source, dname, built.world, built.start_state)
-    root = ck.build(spec, ctx)
-    try:  # what the planner does first: catches hierarchies that never reach a primitive
-        resolve_root(root, built.start_state, ExpansionContext(node_id=0, iteration=0))
-    except ActionError as exc:
-        ck.fail("hierarchy", str(exc))
+    try:
+        ctx = BuildContext(source, dname, built.world, built.start_state)
+        root = ck.build(spec, ctx)
+        try:  # what the planner does first: catches hierarchies that never reach a primitive
+            resolve_root(root, built.start_state, ExpansionContext(node_id=0, iteration=0))
+        except ActionError as exc:
+            ck.fail("hierarchy", str(exc))
+    except BaseException:
+        if own_world:  # a world built here for a scene that failed: nobody else will close it
+            close = getattr(built.world, "close", None)
+            if close is not None:
+                close()
+        raise
 
     normalized: dict[str, Any] = {"name": name, "description": description}
     normalized["domain"] = {"type": dname, "params": dparams}

@@ -280,3 +280,28 @@ def test_yaml_tags_are_not_executed(tmp_path: Path) -> None:
     with pytest.raises(SceneError) as info:
         load_scene(evil)
     assert info.value.key_path == "line 1"
+
+
+def test_a_world_built_for_a_scene_that_fails_is_closed(monkeypatch) -> None:
+    import dataclasses
+
+    from hcsp.scene import DOMAINS
+
+    kind = DOMAINS.get("manipulation")
+    built: list = []
+
+    def build(params):
+        out = kind.build(params)
+        built.append(out)
+        return out
+
+    monkeypatch.setitem(DOMAINS._entries, "manipulation", dataclasses.replace(kind, build=build))
+    data = yaml.safe_load((SCENES / "pick_and_place.yaml").read_text())
+    bad = copy.deepcopy(data)
+    bad["hierarchy"]["children"][1]["children"][2]["params"]["object"] = "no_such_body"
+    with pytest.raises(SceneError, match="no_such_body"):
+        scene_from_dict(bad, source="bad.yaml")  # fails after its world was built
+    assert len(built) == 1 and not built[0].world.collision._finalizer.alive
+    scene = scene_from_dict(data, source="ok.yaml")  # a good one keeps its world open
+    assert built[1].world.collision._finalizer.alive
+    scene.world.close()
