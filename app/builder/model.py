@@ -316,6 +316,17 @@ class SceneDraft:
                 out[key] = copy.deepcopy(self.top[key])
         return out
 
+    def set_section(self, key: str, value: Any) -> None:
+        """Replace a top-level section other than ``hierarchy`` (None removes it)."""
+        if key == "hierarchy":
+            raise EditError("the hierarchy is edited action by action, not as a section")
+        if value is None:
+            self.top.pop(key, None)
+            return
+        self.top[key] = copy.deepcopy(value)
+        if key not in self._order:
+            self._order.insert(self._order.index("hierarchy"), key)
+
     def snapshot(self) -> SceneDraft:
         """A deep copy (node uids kept), to restore after a cancelled edit."""
         return copy.deepcopy(self)

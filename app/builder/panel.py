@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import contextlib
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -32,6 +32,8 @@ import viser
 from app.builder.fields import Field, FieldContext, apply_field, starter_params
 from app.builder.files import FilePolicy, PathError, rebase_file_refs, save_scene_data
 from app.builder.model import EditError, SceneDraft
+from app.builder.prompts import DiscardPrompt
+from app.builder.sections import SectionsWidget, parse_section
 from app.builder.tree_gui import FormWidget, TreeWidget
 from app.builder.validate import Validator, Verdict
 from hcsp.scene import ACTIONS, Scene, SceneError, load_scene
@@ -61,7 +63,7 @@ class BuilderPanel:
         self._lock = threading.RLock()
         self._undo: SceneDraft | None = None
         self._modal: Any = None
-        self._discard: tuple[Any, Callable[[], None], Callable[[], None]] | None = None
+        self.discard = DiscardPrompt(gui)
         self._saved: dict[str, Any] = {}
         with gui.add_folder("Builder", expand_by_default=True) as folder:
             self.status = gui.add_markdown("", order=1)
@@ -86,6 +88,7 @@ class BuilderPanel:
                 "and defaults, Load opens a scene"))
             self.save = gui.add_button("Save", icon=viser.Icon.DEVICE_FLOPPY)
             self.load = gui.add_button("Load", icon=viser.Icon.FOLDER_OPEN)
+        self.sections = SectionsWidget(gui, folder, 6, self.apply_sections)
         self.type_menu.on_update(lambda _: self._show_type_doc())
         self.add_child.on_click(lambda _: self._edit(self._add))
         self.wrap_in.on_click(lambda _: self._edit(self._wrap))
@@ -118,6 +121,7 @@ class BuilderPanel:
             if self.type_menu.value not in options:
                 self.type_menu.value = options[0]
             self.path_input.value = self.files.shown(self.path)
+            self.sections.show(self.draft.top)
             self.form.invalidate()
             self._show_type_doc()
             self._redraw()
@@ -263,6 +267,44 @@ class BuilderPanel:
                 self._redraw()
             self._undo = None
 
+    def apply_sections(self, texts: Mapping[str, str]) -> bool:
+        """Replace the draft's ``domain`` / ``defaults`` with the YAML ``texts``; a valid
+        scene is planned afresh with its defaults (a new domain: a new world, which
+        later edits build in). A bad text or value is one notification; nothing
+        changes. Refused while a run is in progress."""
+        with self._lock:
+            source = self.validator.source
+            try:
+                values = {k: parse_section(t, k, source) for k, t in texts.items()}
+            except ValueError as exc:
+                self.bench.notify(str(exc))
+                return False
+            with self.bench.session.lock:
+                running = self.bench.session.running
+            if running:
+                self.bench.notify("pause the run first: a new domain or defaults starts a "
+                                  "new tree")
+                return False
+            before = self.draft.snapshot()
+            for key, value in values.items():
+                self.draft.set_section(key, value)
+            verdict = self._check()
+            if not verdict.ok or verdict.scene is None:
+                self.draft = before
+                self.bench.notify(f"{source}: {verdict.message}")
+                return False
+            scene = verdict.scene
+            if scene.data.get("domain") != before.top.get("domain"):
+                self.validator = Validator(source, scene)  # edits now build in its world
+                self.ctx = FieldContext.of(scene)
+            self.verdict = verdict
+            self.form.invalidate()
+            self._redraw()
+            self._plan(scene)
+        d = scene.defaults
+        self.bench.apply_settings(strategy=d.strategy, seed=d.seed, budget=d.budget)
+        return True
+
     # -- unsaved edits ------------------------------------------------------------------
 
     @property
@@ -273,38 +315,12 @@ class BuilderPanel:
 
     def confirm_discard(self, what: str, proceed: Callable[[], None],
                         keep: Callable[[], None]) -> None:
-        """Run ``proceed`` now if nothing is unsaved, else ask first in a modal
-        (**Discard edits** runs it, **Keep editing** runs ``keep``); ``what`` says
-        what would replace the edits, e.g. "Switching to gates_8.yaml"."""
-        with self._lock:
-            if not self.unsaved:
-                ask = False
-            elif self._discard is not None:  # one question at a time: the newest wins
-                self._discard = (self._discard[0], proceed, keep)
-                return
-            else:
-                ask = True
-                with self.gui.add_modal("Unsaved builder edits") as modal:
-                    self.gui.add_markdown(f"{what} drops the edits made in the Builder "
-                                          "since the scene was loaded or saved.")
-                    discard = self.gui.add_button("Discard edits", color="red")
-                    stay = self.gui.add_button("Keep editing")
-                discard.on_click(lambda _: self.answer_discard(True))
-                stay.on_click(lambda _: self.answer_discard(False))
-                self._discard = (modal, proceed, keep)
-        if not ask:
+        """Run ``proceed`` now if nothing is unsaved, else ask first
+        (:class:`app.builder.prompts.DiscardPrompt`; **Keep editing** runs ``keep``)."""
+        if self.unsaved:
+            self.discard.ask(what, proceed, keep)
+        else:
             proceed()
-
-    def answer_discard(self, discard: bool) -> None:
-        """The answer to :meth:`confirm_discard`'s question."""
-        with self._lock:
-            if self._discard is None:
-                return
-            modal, proceed, keep = self._discard
-            self._discard = None
-            with contextlib.suppress(Exception):
-                modal.close()
-        (proceed if discard else keep)()
 
     def replan(self) -> None:
         """Plan the last valid hierarchy again (a fresh tree), e.g. after a replay."""

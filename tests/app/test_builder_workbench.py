@@ -113,18 +113,18 @@ def test_switching_scene_with_unsaved_edits_asks_first(workbench: WorkbenchFacto
                                                          "cross"))
     assert builder.unsaved
     choose("gates_8.yaml")  # asked, nothing switched yet
-    assert builder._discard is not None and bench.session.settings.scene_path == GATES
-    builder.answer_discard(False)  # keep editing: the dropdown goes back, the edit stays
-    assert builder._discard is None and dropdown.value == "gates_3.yaml"
+    assert builder.discard.pending and bench.session.settings.scene_path == GATES
+    builder.discard.answer(False)  # keep editing: the dropdown goes back, the edit stays
+    assert not builder.discard.pending and dropdown.value == "gates_3.yaml"
     assert builder.draft.hierarchy.root.name == "cross" and bench.session.settings.scene_path \
         == GATES
     choose("gates_8.yaml")
-    builder.answer_discard(True)  # discard: the other scene, in the planner and the builder
+    builder.discard.answer(True)  # discard: the other scene, in the planner and the builder
     assert bench.session.settings.scene_path == SCENES / "gates_8.yaml"
     assert builder.draft.to_data() == read_scene_data(SCENES / "gates_8.yaml")
     assert not builder.unsaved
     choose("gates_3.yaml")  # nothing unsaved: switched at once
-    assert builder._discard is None and bench.session.settings.scene_path == GATES
+    assert not builder.discard.pending and bench.session.settings.scene_path == GATES
     builder._edit(lambda: builder.draft.hierarchy.rename(builder.draft.hierarchy.root.uid,
                                                          "saved"))
     assert builder.save_to("mine.yaml") is not None and not builder.unsaved  # saved: clean
@@ -132,8 +132,8 @@ def test_switching_scene_with_unsaved_edits_asks_first(workbench: WorkbenchFacto
                                                          "unsaved"))
     builder.path_input.value = "mine.yaml"
     builder._load_clicked()  # Load asks too
-    assert builder._discard is not None and builder.draft.hierarchy.root.name == "unsaved"
-    builder.answer_discard(True)
+    assert builder.discard.pending and builder.draft.hierarchy.root.name == "unsaved"
+    builder.discard.answer(True)
     assert builder.draft.hierarchy.root.name == "saved" and not builder.unsaved
 
 
@@ -186,3 +186,43 @@ def test_a_bad_recording_is_one_line(workbench: WorkbenchFactory, tmp_path: Path
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and str(junk) in lines[0], proc.stderr
+
+
+def test_the_domain_and_defaults_are_edited_as_yaml(workbench: WorkbenchFactory,
+                                                     tmp_path: Path) -> None:
+    bench = workbench(GATES, project_dir=tmp_path)
+    builder, session = bench.builder, bench.session
+    texts = builder.sections.texts()
+    assert "type: gates" in texts["domain"] and "walls: 3" in texts["domain"]
+    old_world = session.scene.world
+    # not YAML, and a bad value: one line each, nothing changes
+    assert not builder.apply_sections({**texts, "domain": "type: [gates"})
+    assert bench.notices[-1].startswith(f"{GATES}: domain: not YAML at line")
+    assert not builder.apply_sections({**texts, "domain": texts["domain"].replace(
+        "walls: 3", "walls: 0")})
+    assert "domain.params.walls" in bench.notices[-1] and "\n" not in bench.notices[-1]
+    assert session.scene.world is old_world and not builder.unsaved
+    # four walls and other defaults: a new world, planned with the new defaults
+    four = texts["domain"].replace("walls: 3", "walls: 4")
+    defaults = texts["defaults"].replace("seed: 0", "seed: 5").replace("strategy: mcts",
+                                                                         "strategy: random")
+    assert builder.apply_sections({"domain": four, "defaults": defaults})
+    assert session.scene.world is not old_world and session.scene.world.n_walls == 4
+    assert session.settings.seed == 5 and session.settings.strategy == "random"
+    assert bench.controls.seed.value == 5 and builder.unsaved
+    # later hierarchy edits validate in the new world; saving writes the new sections
+    builder._edit(lambda: builder.draft.hierarchy.set_param(
+        builder.draft.hierarchy.root.uid, "max_repeats", 4))
+    assert builder.verdict.ok and session.scene.normalized["hierarchy"]["params"][
+        "max_repeats"] == 4
+    saved = read_scene_data(builder.save_to("four.yaml"))
+    assert saved["domain"]["params"]["walls"] == 4 and saved["defaults"]["seed"] == 5
+    session.run()
+    wait_until(lambda: not session.running, timeout=60, what="the 4-wall run")
+    assert session.solved
+    with session.lock:  # refused while a run is in progress (as if one were)
+        session._status.running = True
+    assert not builder.apply_sections(builder.sections.texts())
+    assert "pause the run first" in bench.notices[-1]
+    session.pause()
+    assert builder.apply_sections(builder.sections.texts())  # paused: allowed
