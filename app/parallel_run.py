@@ -117,10 +117,13 @@ class ParallelRun:
         stopped_first = not self._room_for_both()
         if stopped_first:  # a full cluster: the current scene's workers make room
             self.close_backend()
+        backend = None
         try:
             backend = self._new_backend()
             backend.start(spec)
         except (BackendError, ValueError) as exc:
+            if backend is not None:
+                backend.close()  # workers that did start
             first = str(exc).splitlines()[0]
             if stopped_first:
                 first += " (the current scene's workers were stopped: Reset starts them again)"
