@@ -67,6 +67,11 @@ class ParallelConfig:
             (:class:`~hcsp.parallel.pipeline.PipelinedPlanner`: the sequential
             tree, the dive overlapped) instead of N expansions in flight; with 1
             worker the usual driver (also the sequential tree).
+        trees: with N >= 2 workers, N independent trees, one expansion in flight
+            each, the first to solve ending the trial
+            (:class:`~hcsp.parallel.roots.IndependentTrees`, root parallelization;
+            tree 0 has the trial's seed); a trial's ``iterations`` are then the
+            winner's (tree 0's when none solved) and its ``expansions`` all trees'.
     """
 
     scene: str = DEFAULT_SCENE
@@ -82,6 +87,7 @@ class ParallelConfig:
     expansion_timeout_s: float = 300.0
     pending: str | None = None
     pipeline: bool = False
+    trees: bool = False
 
     def validate(self) -> None:
         """Raise ValueError with a one-line message on a bad setting."""
@@ -107,6 +113,9 @@ class ParallelConfig:
         if self.pipeline and (self.deterministic or self.pending is not None):
             raise ValueError("--pipeline folds in order by itself and has nothing pending: "
                              "drop --deterministic / --pending")
+        if self.trees and (self.pipeline or self.pending is not None):
+            raise ValueError("--trees runs one expansion per tree, nothing pending, no "
+                             "pipeline: drop --pipeline / --pending")
 
 
 @dataclass
@@ -173,11 +182,16 @@ def _parallel_trial(scene: Any, backend: Any, workers: int, index: int,
     from hcsp.parallel import parallel_planner
 
     seed = planner_seed(config.seed, index)
-    if config.pipeline and workers > 1:
+    if config.trees and workers > 1:
+        from hcsp.parallel.roots import independent_trees
+
+        driver: Any = independent_trees(scene, backend, trees=workers, strategy=config.strategy,
+                                        seed=seed, deterministic=config.deterministic)
+    elif config.pipeline and workers > 1:
         from hcsp.parallel import SceneSpec
         from hcsp.parallel.pipeline import PipelinedPlanner
 
-        driver: Any = PipelinedPlanner(scene.planner(strategy=config.strategy, seed=seed),
+        driver = PipelinedPlanner(scene.planner(strategy=config.strategy, seed=seed),
                                        backend, SceneSpec.from_scene(scene))
     else:
         driver = parallel_planner(scene, backend, strategy=config.strategy, seed=seed,

@@ -85,6 +85,10 @@ def _register_parallel(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--pipeline", action="store_true",
                    help="with 2+ workers, overlap the dive and keep the sequential tree "
                    "(speculative child expansions) instead of N expansions in flight")
+    p.add_argument("--trees", action="store_true",
+                   help="with 2+ workers, one independent tree per worker (root "
+                   "parallelization; the first to solve ends the trial) instead of one "
+                   "shared tree with N expansions in flight")
     p.add_argument("--no-inprocess", action="store_true",
                    help="skip the in-process baseline")
     p.add_argument("--json", default=None, metavar="FILE", help="write the results as JSON")
@@ -104,6 +108,7 @@ def _run_parallel(args: argparse.Namespace) -> int:
         seed=args.seed, strategy=args.strategy, budget=args.budget,
         time_limit_s=args.time_limit, deterministic=args.deterministic,
         inprocess=not args.no_inprocess, pending=args.pending, pipeline=args.pipeline,
+        trees=args.trees,
     ))
     json_path = _check_output(args.json)
     plot_path = _check_output(args.plot, ".png")
@@ -138,13 +143,17 @@ def _print_parallel(data: dict, *, elapsed: float) -> None:
 
     order = "in dispatch order" if data["deterministic"] else "as completed"
     pending = f" (pending: {data['pending'] or 'visit'})" if data["strategy"] == "mcts" else ""
-    if data.get("pipeline"):
+    if data.get("pipeline") or data.get("trees"):
         pending = ""
+    if data.get("pipeline"):
+        mode = "pipelined with 2+ workers (the sequential tree)"
+    elif data.get("trees"):
+        mode = f"one independent tree per worker, folded {order}"
+    else:
+        mode = f"k = workers, folded {order}"
     table = Table(
         title=f"Parallel search (§7.1.1): {data['scene']}, {data['trials']} trials, "
-        f"{data['strategy']}{pending}, "
-        + ("pipelined with 2+ workers (the sequential tree)" if data.get("pipeline")
-           else f"k = workers, folded {order}") + f", seed {data['seed']}",
+        f"{data['strategy']}{pending}, {mode}, seed {data['seed']}",
         caption="wall s med: median wall time to a solution (s; workers started beforehand); "
         "× wall, × exp./s: speed-ups of it and of expansions/s over the same backend's 1 "
         "worker (95 % CI: bootstrap over seeds); × in-proc.: of the wall time over the "

@@ -152,6 +152,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                      "an expansion's sample is back, its would-be child is expanded too "
                      "(--in-flight iterations along the chain; kept only if the policy then "
                      "chooses it)")
+    par.add_argument("--trees", type=_positive_int, metavar="T", default=None,
+                     help="grow T independent trees (own seeds, own policies) on the shared "
+                     "workers and report the first to solve: root parallelization, fastest "
+                     "where time to a solution is heavy-tailed (T <= --in-flight; the budget "
+                     "is per tree; --deterministic: the lowest-iteration solve wins)")
     par.add_argument("--expansion-timeout", type=_seconds, default=300.0, metavar="SECONDS",
                      help="a worker taking longer over one expansion is replaced and the "
                      "expansion counts as failed (default 300)")
@@ -189,7 +194,8 @@ def run(args: argparse.Namespace) -> int:
         for flag, given in (("--in-flight", args.in_flight is not None),
                             ("--deterministic", args.deterministic),
                             ("--pending", args.pending is not None),
-                            ("--pipeline", args.pipeline)):
+                            ("--pipeline", args.pipeline),
+                            ("--trees", args.trees is not None)):
             if given:
                 raise UserError(f"{flag} needs --workers or --ray")
         result, planner, par_info = _run_serial(args, scene, strategy, seed, budget,
@@ -240,9 +246,22 @@ def _run_parallel(args: argparse.Namespace, scene, strategy: str, seed: int, bud
         if args.pipeline and (args.deterministic or args.pending is not None):
             raise UserError("--pipeline keeps the sequential tree by itself: drop "
                             "--deterministic / --pending")
+        if args.trees is not None and args.pipeline:
+            raise UserError("--trees grows independent trees, --pipeline one: pick one")
+        if args.trees is not None and args.keep_going:
+            raise UserError("--trees stops at the first tree to solve: drop --keep-going")
         with backend:
             backend.start(spec)
-            if args.pipeline:
+            if args.trees is not None:
+                from hcsp.parallel.roots import independent_trees
+
+                driver = independent_trees(scene, backend, trees=args.trees,
+                                           strategy=strategy, seed=seed,
+                                           in_flight=args.in_flight,
+                                           deterministic=args.deterministic,
+                                           pending=args.pending)
+                result = driver.run(budget=budget, time_limit=time_limit)
+            elif args.pipeline:
                 from hcsp.parallel.pipeline import PipelinedPlanner
 
                 driver = PipelinedPlanner(scene.planner(strategy=strategy, seed=seed),
@@ -252,8 +271,9 @@ def _run_parallel(args: argparse.Namespace, scene, strategy: str, seed: int, bud
                                           in_flight=args.in_flight,
                                           deterministic=args.deterministic,
                                           pending=args.pending)
-            result = driver.run(budget=budget, time_limit=time_limit,
-                                until_solved=not args.keep_going)
+            if args.trees is None:
+                result = driver.run(budget=budget, time_limit=time_limit,
+                                    until_solved=not args.keep_going)
     except (BackendError, ValueError) as exc:
         raise UserError(str(exc)) from None
     pipelined = args.pipeline
@@ -271,6 +291,10 @@ def _run_parallel(args: argparse.Namespace, scene, strategy: str, seed: int, bud
         "wall_s": result.wall_s,
         "restarts": backend.stats.restarts,
         **({"speculated": result.speculated, "hits": result.hits} if pipelined else {}),
+        **({"trees": len(result.tree_seeds), "winner": result.winner,
+            "tree_seeds": list(result.tree_seeds),
+            "tree_iterations": list(result.tree_iterations),
+            "tree_solved": list(result.tree_solved)} if args.trees is not None else {}),
     }
     return result, driver.planner, info
 
@@ -352,10 +376,17 @@ def _parallel_line(info: dict[str, Any] | None) -> list[str]:
                                  else "as completed")
     spec = (f", {info['hits']} of {info['speculated']} speculations chosen"
             if "speculated" in info else "")
-    return [f"parallel    {info['backend']}, {info['workers']} workers, {info['in_flight']} in "
-            f"flight, folded {order}: {info['expansions']} expansions "
-            f"({info['abandoned']} abandoned, {info['lost']} lost to worker failures{spec}), "
-            f"{info['wall_s']:.2f} s wall"]
+    lines = [f"parallel    {info['backend']}, {info['workers']} workers, {info['in_flight']} in "
+             f"flight, folded {order}: {info['expansions']} expansions "
+             f"({info['abandoned']} abandoned, {info['lost']} lost to worker failures{spec}), "
+             f"{info['wall_s']:.2f} s wall"]
+    if "trees" in info:
+        won = (f"tree {info['winner']} (seed {info['tree_seeds'][info['winner']]}) solved first"
+               if info["winner"] >= 0 else "none solved")
+        sizes = ", ".join(str(n) for n in info["tree_iterations"])
+        lines.append(f"trees       {info['trees']} independent, {won}; iterations per tree: "
+                     f"{sizes}")
+    return lines
 
 
 def format_summary(report: dict[str, Any]) -> str:

@@ -203,13 +203,21 @@ class ParallelPlanner:
         if not self._flight:
             return got
         for ticket, out in self.backend.wait(timeout):
-            f = self._flight.get(out.iteration)
-            if f is not None and f.ticket == ticket and f.outcome is None:
-                f.outcome = out
+            if self.accept(ticket, out):
                 got += 1
                 if arrivals is not None:
                     arrivals.append((out.iteration, len(arrivals)))
         return got
+
+    def accept(self, ticket: int, outcome: ExpansionOutcome) -> bool:
+        """Keep ``outcome`` for :meth:`ready` if it answers this driver's job ``ticket``
+        (a driver sharing the backend with others routes each outcome this way);
+        False when the ticket is not one of this driver's expansions in flight."""
+        f = self._flight.get(outcome.iteration)
+        if f is None or f.ticket != ticket or f.outcome is not None:
+            return False
+        f.outcome = outcome
+        return True
 
     def abandon(self) -> int:
         """Drop every expansion in flight (the backend ignores their outcomes)."""
@@ -302,12 +310,23 @@ def parallel_planner(scene: Any, backend: Backend, *, strategy: str | None = Non
         ValueError: an unknown strategy, or ``pending`` for a policy without it.
     """
     planner = scene.planner(strategy=strategy, seed=seed, observers=observers)
-    if pending is not None:
-        if not hasattr(planner.policy, "pending"):
-            raise ValueError(f"strategy {planner.policy.name!r} has no pending scheme "
-                             "(only mcts does)")
-        if pending not in ("visit", "loss"):
-            raise ValueError(f"pending must be 'visit' or 'loss', got {pending!r}")
-        planner.policy.pending = pending
+    set_pending(planner, pending)
     return ParallelPlanner(planner, backend, SceneSpec.from_scene(scene),
                            in_flight=in_flight, deterministic=deterministic)
+
+
+def set_pending(planner: Planner, pending: str | None) -> None:
+    """Make ``planner``'s MCTS count expansions in flight as ``pending`` (``"visit"`` or
+    ``"loss"``); None leaves the policy's default.
+
+    Raises:
+        ValueError: ``pending`` for a policy without a pending scheme, or an unknown one.
+    """
+    if pending is None:
+        return
+    if not hasattr(planner.policy, "pending"):
+        raise ValueError(f"strategy {planner.policy.name!r} has no pending scheme "
+                         "(only mcts does)")
+    if pending not in ("visit", "loss"):
+        raise ValueError(f"pending must be 'visit' or 'loss', got {pending!r}")
+    planner.policy.pending = pending

@@ -50,6 +50,10 @@ def test_plan_with_workers_is_reproducible(tmp_path: Path) -> None:
      "strategy 'random' has no pending scheme"),
     (["--workers", "0"], "must be >= 1, got 0"),
     (["--workers", "2", "--record", "x.rrd"], "--record cannot be combined with --workers"),
+    (["--trees", "2"], "--trees needs --workers or --ray"),
+    (["--workers", "2", "--trees", "3"], "3 trees need at least 3 expansions in flight, got 2"),
+    (["--workers", "2", "--trees", "2", "--pipeline"], "--trees grows independent trees"),
+    (["--workers", "2", "--trees", "2", "--keep-going"], "drop --keep-going"),
 ])
 def test_bad_parallel_flags_are_one_line(args, words, tmp_path: Path) -> None:
     _one_line_error(hcsp("plan", GATES_8, *args, cwd=tmp_path), words)
@@ -87,6 +91,37 @@ def test_bench_parallel_json_png_and_table(tmp_path: Path) -> None:
     assert len(data["load_before"]) == 3
     assert (tmp_path / "p.png").read_bytes()[:8] == PNG_MAGIC
     assert "Parallel search (§7.1.1)" in res.stdout and "load average" in res.stdout
+
+
+def test_plan_with_independent_trees_reports_the_winner(tmp_path: Path) -> None:
+    outs = []
+    for name in ("a", "b"):
+        res = hcsp("plan", GATES_8, "--workers", "2", "--trees", "2", "--deterministic",
+                   "--seed", "4", "--json", tmp_path / name)
+        assert res.returncode == 0, res.stdout + res.stderr
+        assert "trees       2 independent, tree " in res.stdout
+        outs.append(json.loads((tmp_path / name).read_text()))
+    a, b = outs
+    par = a["parallel"]
+    assert par["trees"] == 2 and par["winner"] in (0, 1) and par["tree_seeds"][0] == 4
+    assert par["tree_solved"][par["winner"]] and a["solved"]
+    assert a["iterations"] == par["tree_iterations"][par["winner"]]
+    assert [s["node"] for s in a["solution"]] == [s["node"] for s in b["solution"]]
+    assert (par["winner"], a["nodes"]) == (b["parallel"]["winner"], b["nodes"])
+
+
+def test_bench_parallel_with_independent_trees(tmp_path: Path) -> None:
+    res = hcsp("bench", "parallel", "--scene", GATES_8, "--workers", "1,2", "--backends",
+               "local", "--trials", "2", "--seed", "1", "--trees", "--no-inprocess", "-q",
+               "--json", tmp_path / "t.json", cwd=tmp_path)
+    assert res.returncode == 0, res.stdout + res.stderr
+    data = json.loads((tmp_path / "t.json").read_text())
+    assert data["trees"] is True
+    per = data["backends"]["local"]
+    assert per["2"]["solved"] == 2 and per["2"]["speedup_wall"] > 0
+    assert "one independent tree per worker" in res.stdout
+    _one_line_error(hcsp("bench", "parallel", "--trees", "--pipeline", cwd=tmp_path),
+                    "--trees runs one expansion per tree")
 
 
 def test_bench_parallel_bad_flags(tmp_path: Path) -> None:

@@ -57,3 +57,22 @@ def test_ray_actor_crash_and_hang_cost_one_expansion_each(ray_session, gates8, g
     assert by_it[8].status is EdgeStatus.FAILED
     assert "expansion timed out after 2 s on ray worker" in by_it[8].reason
     assert all("worker" not in n.reason for n in driver.tree if n.iteration not in (3, 8))
+
+
+def test_independent_trees_on_ray_pick_the_local_winner(ray_session, gates8,
+                                                        gates8_spec) -> None:
+    """Deterministic independent trees report the same winner and tree on Ray actors
+    as on local processes."""
+    from hcsp.parallel.roots import independent_trees
+
+    runs = []
+    with RayBackend(workers=2, timeout_s=60.0) as ray_backend, \
+            LocalBackend(workers=2) as local:
+        for backend in (ray_backend, local):
+            backend.start(gates8_spec)
+            driver = independent_trees(gates8, backend, trees=2, seed=4, deterministic=True)
+            runs.append((driver, driver.run(budget=400)))
+            backend.drain()
+    (a, ra), (b, rb) = runs
+    assert ra.solved and rb.solved and ra.winner == rb.winner
+    assert a.tree.signature() == b.tree.signature()
