@@ -30,6 +30,7 @@ examples:
   hcsp plan scenes/pick_and_place.yaml --seed 3 --json pick.json
   hcsp plan scenes/gates_8.yaml --record run.rrd     # then: hcsp replay run.rrd --check
   hcsp plan scenes/table_clearing.yaml --workers 2   # expansions on 2 local processes
+  hcsp plan scenes/table_clearing.yaml --workers 2 --trees 2   # 2 independent trees
   hcsp plan scenes/table_clearing.yaml --ray         # on Ray actors (a local Ray instance)
   hcsp plan scenes/table_clearing.yaml --ray HOST:6379 --workers 16   # on a Ray cluster
 
@@ -45,7 +46,11 @@ backend (K = 1: the in-process tree), while workers may idle behind the
 oldest expansion. --pipeline keeps the sequential planner's own tree: each
 expansion is a sample job then a plan job, and once the newest sample is
 back its would-be child is expanded too (K iterations along the chain,
-default 2N), kept only if the policy then chooses it. A worker that
+default 2N), kept only if the policy then chooses it. --trees T grows T
+independent trees instead (each its own policy; tree 0 has --seed, the
+others derived seeds) on the same workers, K/T in flight each, and reports
+the first to solve (root parallelization: it pays where the time to a
+solution is heavy-tailed, and Ray's latency costs it throughput only). A worker that
 crashes, or exceeds --expansion-timeout, costs one failed edge.
 
 exit status: 0 solved, 1 not solved within the budget/time limit,

@@ -17,7 +17,10 @@ policy and the observers stay in one driver:
   arrive or, deterministically, in dispatch order;
 * :mod:`hcsp.parallel.pipeline`: :class:`PipelinedPlanner`, the sequential
   planner's own tree with its dive overlapped (speculative child expansions
-  started from samples, kept when the policy chooses them).
+  started from samples, kept when the policy chooses them);
+* :mod:`hcsp.parallel.roots`: :class:`IndependentTrees`, T independent
+  trees on the shared workers, the first to solve reported (root
+  parallelization, ``--trees T``).
 
 Nothing here is imported by the core; ray is imported only by the Ray backend.
 """
@@ -42,6 +45,7 @@ from hcsp.parallel.jobs import (
 )
 from hcsp.parallel.local import LocalBackend
 from hcsp.parallel.pipeline import PipelinedPlanner, PipelinedRunResult
+from hcsp.parallel.roots import IndependentTrees, IndependentTreesResult, independent_trees
 
 __all__ = [
     "FAULT_ENV",
@@ -51,6 +55,8 @@ __all__ = [
     "ExpansionDispatched",
     "ExpansionJob",
     "ExpansionOutcome",
+    "IndependentTrees",
+    "IndependentTreesResult",
     "LocalBackend",
     "ParallelPlanner",
     "ParallelRunResult",
@@ -59,6 +65,7 @@ __all__ = [
     "SceneSpec",
     "decode_state",
     "encode_state",
+    "independent_trees",
     "parallel_planner",
     "run_job",
     "worker_scene",

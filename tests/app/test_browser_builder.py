@@ -316,10 +316,18 @@ def test_an_edit_during_a_run_asks_first(page: Page, workbench: WorkbenchFactory
     rename(page, "tuck", "plan_configuration")
     b.wait_for_text(page, r"A run is in progress")
     assert bench.session.running
+    old_form = control_id(page, "Name")
     b.click_button(page, "Undo edit")
     tree_button(page, "tuck_arm").wait_for()
     assert bench.session.running and "tuck_arm" in bench.session.scene.data["hierarchy"][
         "children"][2].values()
+    # the undo rebuilds the form: type into the new Name box, once the question is gone
+    # (an edit typed into the old box, while a run redraws the panel, can be lost)
+    wait_new_form(page, old_form)
+    page.wait_for_function(f"() => {{ const el = ({_ROW_INPUT_JS})('Name');"
+                           " return el !== null && el.value === 'tuck_arm' &&"
+                           " !document.body.innerText.includes('A run is in progress'); }",
+                           timeout=30_000, polling=50)
     type_text(page, "Name", "tuck")
     b.wait_for_text(page, r"A run is in progress")
     b.click_button(page, "Apply and reset")
