@@ -71,7 +71,8 @@ class ParallelConfig:
             each, the first to solve ending the trial
             (:class:`~hcsp.parallel.roots.IndependentTrees`, root parallelization;
             tree 0 has the trial's seed); a trial's ``iterations`` are then the
-            winner's (tree 0's when none solved) and its ``expansions`` all trees'.
+            winner's (tree 0's when none solved), its ``expansions`` all trees' and
+            its ``winner`` the winning tree's index (-1: none solved).
     """
 
     scene: str = DEFAULT_SCENE
@@ -129,6 +130,7 @@ class Trial:
     iterations: int
     expansions: int
     lost: int = 0
+    winner: int | None = None  # independent trees: the tree that solved first (-1: none)
 
 
 @dataclass
@@ -154,7 +156,9 @@ class ConfigResult:
             "lost": sum(t.lost for t in self.trials),
             "setup_s": self.setup_s,
             "trials": {k: [getattr(t, k) for t in self.trials]
-                       for k in ("seed", "solved", "wall_s", "iterations", "expansions")},
+                       for k in ("seed", "solved", "wall_s", "iterations", "expansions",
+                                 *(("winner",) if any(t.winner is not None
+                                                      for t in self.trials) else ()))},
         }
 
 
@@ -200,7 +204,7 @@ def _parallel_trial(scene: Any, backend: Any, workers: int, index: int,
     result = driver.run(budget=config.budget, time_limit=config.time_limit_s)
     backend.drain()  # abandoned expansions finish before the next trial starts
     return Trial(index, seed, result.solved, result.wall_s, result.iterations,
-                 result.expansions, result.lost)
+                 result.expansions, result.lost, getattr(result, "winner", None))
 
 
 def run_parallel_bench(config: ParallelConfig, *, progress: ProgressFn | None = None

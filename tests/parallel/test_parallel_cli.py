@@ -119,6 +119,8 @@ def test_bench_parallel_with_independent_trees(tmp_path: Path) -> None:
     assert data["trees"] is True
     per = data["backends"]["local"]
     assert per["2"]["solved"] == 2 and per["2"]["speedup_wall"] > 0
+    assert all(w in (0, 1) for w in per["2"]["trials"]["winner"])
+    assert "winner" not in per["1"]["trials"]  # one worker: one ordinary tree
     assert "one independent tree per worker" in res.stdout
     _one_line_error(hcsp("bench", "parallel", "--trees", "--pipeline", cwd=tmp_path),
                     "--trees runs one expansion per tree")
