@@ -144,6 +144,9 @@ class ConfigResult:
 
     def summary(self) -> dict[str, Any]:
         walls = [t.wall_s for t in self.trials]
+        keys = ["seed", "solved", "wall_s", "iterations", "expansions"]
+        if any(t.winner is not None for t in self.trials):  # independent trees
+            keys.append("winner")
         total = sum(walls)
         return {
             "workers": self.workers,
@@ -155,10 +158,7 @@ class ConfigResult:
             "median_iterations": float(np.median([t.iterations for t in self.trials])),
             "lost": sum(t.lost for t in self.trials),
             "setup_s": self.setup_s,
-            "trials": {k: [getattr(t, k) for t in self.trials]
-                       for k in ("seed", "solved", "wall_s", "iterations", "expansions",
-                                 *(("winner",) if any(t.winner is not None
-                                                      for t in self.trials) else ()))},
+            "trials": {k: [getattr(t, k) for t in self.trials] for k in keys},
         }
 
 

@@ -265,7 +265,6 @@ def _run_parallel(args: argparse.Namespace, scene, strategy: str, seed: int, bud
                                            in_flight=args.in_flight,
                                            deterministic=args.deterministic,
                                            pending=args.pending)
-                result = driver.run(budget=budget, time_limit=time_limit)
             elif args.pipeline:
                 from hcsp.parallel.pipeline import PipelinedPlanner
 
@@ -276,9 +275,9 @@ def _run_parallel(args: argparse.Namespace, scene, strategy: str, seed: int, bud
                                           in_flight=args.in_flight,
                                           deterministic=args.deterministic,
                                           pending=args.pending)
-            if args.trees is None:
-                result = driver.run(budget=budget, time_limit=time_limit,
-                                    until_solved=not args.keep_going)
+            # independent trees always stop at the first solve (--keep-going refused above)
+            until = {} if args.trees is not None else {"until_solved": not args.keep_going}
+            result = driver.run(budget=budget, time_limit=time_limit, **until)
     except (BackendError, ValueError) as exc:
         raise UserError(str(exc)) from None
     pipelined = args.pipeline
