@@ -94,6 +94,7 @@ class ConfigurationPlanner:
         )
         self.world.stats.motion_calls += 1
         self.world.stats.motion_seconds += time.perf_counter() - t0
+        self.world.stats.simplify_seconds += result.shorten_time_s
         if not result.ok or result.path is None:
             return PlanResult(False, reason=result.reason)
         traj = Trajectory(self.group, result.path, duration_s=_duration(result.path))

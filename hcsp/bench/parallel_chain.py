@@ -26,7 +26,18 @@ and everything when it does. This analysis runs the plain sequential planner
   every earlier iteration (rule ``"exact"``): the bound of
   :class:`~hcsp.parallel.PipelinedPlanner`, which does not guess;
 * ``oracle_2_speedup``: each iteration started as soon as the state it grows
-  exists (rule ``"oracle"``): the bound of any schedule of these expansions.
+  exists (rule ``"oracle"``): the bound of any schedule of these expansions;
+* ``refine_share``: the share of expansion time spent by OMPL shortening found
+  paths (manipulation scenes; :attr:`BackendStats.simplify_seconds
+  <hcsp.manipulation.domain.BackendStats>`), work that decides neither an
+  edge's success nor its end state;
+* ``background_2_speedup``: the sequential expansion time over a simulated
+  two-worker schedule that runs the sequential iterations one after another
+  without their shortening and the shortenings as jobs of their own on
+  whichever worker is idle (:func:`deferred_refine_wall`): the sequential tree
+  and trajectories, so the bound of deferring path shortening;
+  ``background_exact_2_speedup``: the same with the iterations started as
+  ``"exact"`` allows (deferred shortening together with ``--pipeline``).
 
 All times are wall seconds on this machine.
 """
@@ -58,6 +69,7 @@ class StepTiming:
         ok: the edge succeeded.
         reached_is_sample: the child's state is the sample's target (so a
             child expansion could start from the sample alone).
+        refine_s: the part of ``plan_s`` spent shortening the found path (s).
     """
 
     source: int
@@ -66,6 +78,7 @@ class StepTiming:
     plan_s: float
     ok: bool
     reached_is_sample: bool
+    refine_s: float = 0.0
 
 
 SCHEDULE_RULES: tuple[str, ...] = ("dive", "exact", "oracle")
@@ -118,6 +131,65 @@ def pipelined_wall(steps: Sequence[StepTiming], *, workers: int = 2,
     return end_all
 
 
+def deferred_refine_wall(steps: Sequence[StepTiming], *, rule: str = "serial",
+                         workers: int = 2, overhead_s: float = 0.002) -> float:
+    """Wall time (s) of the sequential iterations ``steps`` on ``workers`` workers when
+    path shortening is deferred: each iteration runs without its shortening
+    (``sample_s + plan_s - refine_s``) — the next choice needs only the edge's
+    success and end state, which shortening does not change — and its shortening
+    becomes a job of its own, ready ``overhead_s`` after the iteration ends. A free
+    worker starts the next iteration once it may start, else the oldest
+    shortening ready (never delaying an iteration that may already start). The
+    wall time is when everything is done: every edge shortened as the sequential
+    planner leaves it, so the same tree and trajectories.
+
+    ``rule``: when an iteration may start — ``"serial"``: ``overhead_s`` after the
+    previous one ends; ``"exact"``, ``"dive"``: as in :func:`pipelined_wall`
+    (a diving iteration from its parent's sample on).
+
+    (Assumes the unshortened path passes the re-check whenever the shortened one
+    does, and counts the re-check of the shortened path in the iteration:
+    checking the longer unshortened path instead would cost somewhat more.)
+    """
+    if rule not in ("serial", "exact", "dive"):
+        raise ValueError(f"rule must be serial, exact or dive, got {rule!r}")
+    free = [0.0] * workers
+    refines: list[tuple[float, float]] = []  # (ready, duration), oldest first
+    prev: StepTiming | None = None
+    prev_start = prev_end = end_all = 0.0
+    for step in steps:
+        dive = (prev is not None and prev.ok and prev.reached_is_sample
+                and step.source == prev.node)
+        if prev is None:
+            ready = 0.0
+        elif dive and rule != "serial":
+            ready = prev_start + prev.sample_s + overhead_s
+        else:
+            ready = (end_all if rule == "exact" else prev_end) + overhead_s
+        while refines:  # idle workers shorten until this iteration may start
+            w = int(np.argmin(free))
+            start = max(free[w], refines[0][0])
+            if start >= ready:
+                break
+            free[w] = start + refines.pop(0)[1]
+        w = int(np.argmin(free))
+        start = max(ready, free[w])
+        end = free[w] = start + step.sample_s + step.plan_s - step.refine_s
+        if step.refine_s > 0.0:
+            refines.append((end + overhead_s, step.refine_s))
+        prev, prev_start, prev_end = step, start, end
+        end_all = max(end_all, end)
+    for ready, duration in refines:
+        w = int(np.argmin(free))
+        free[w] = max(free[w], ready) + duration
+    return max(free)
+
+
+def _simplify_seconds(scene: Any) -> float:
+    """The scene world's running total of path-shortening time (s); 0 without one."""
+    return float(getattr(getattr(scene.world, "stats", None), "simplify_seconds", 0.0))
+
+
 def trace_sequential(scene: Any, *, seed: int, strategy: str = "mcts", budget: int = 3000,
                      time_limit_s: float = 120.0) -> tuple[list[StepTiming], Any]:
     """Run the sequential planner (propose, sample, plan, commit: the in-process tree)
@@ -136,13 +208,16 @@ def trace_sequential(scene: Any, *, seed: int, strategy: str = "mcts", budget: i
         ta = time.perf_counter()
         sample = sample_option(exp.option, parent.state, exp.rng, ctx)
         tb = time.perf_counter()
+        shortened = _simplify_seconds(scene)
         result = plan_sample(exp.option, parent.state, sample, exp.rng, ctx)
         tc = time.perf_counter()
+        refine = _simplify_seconds(scene) - shortened
         node = planner.commit(exp, sample, result, tc - ta)
         same = result.reached is None or (sample.target is not None
                                           and result.reached == sample.target)
         steps.append(StepTiming(parent.id, node.id, tb - ta, tc - tb,
-                                node.status == EdgeStatus.SUCCEEDED, bool(same)))
+                                node.status == EdgeStatus.SUCCEEDED, bool(same),
+                                min(max(refine, 0.0), tc - tb)))
     return steps, planner
 
 
@@ -155,6 +230,8 @@ def chain_stats(steps: Sequence[StepTiming], *, overhead_s: float = 0.002) -> di
     wall2 = pipelined_wall(steps, workers=2, overhead_s=overhead_s)
     exact2 = pipelined_wall(steps, workers=2, overhead_s=overhead_s, rule="exact")
     oracle2 = pipelined_wall(steps, workers=2, overhead_s=overhead_s, rule="oracle")
+    background2 = deferred_refine_wall(steps, overhead_s=overhead_s)
+    background_exact2 = deferred_refine_wall(steps, rule="exact", overhead_s=overhead_s)
     return {
         "iterations": len(steps),
         "successes": int(sum(s.ok for s in steps)),
@@ -166,6 +243,10 @@ def chain_stats(steps: Sequence[StepTiming], *, overhead_s: float = 0.002) -> di
         "pipelined_2_speedup": seq / wall2 if wall2 > 0 else None,
         "exact_2_speedup": seq / exact2 if exact2 > 0 else None,
         "oracle_2_speedup": seq / oracle2 if oracle2 > 0 else None,
+        "refine_share": float(sum(s.refine_s for s in steps) / seq) if seq > 0 else None,
+        "background_2_speedup": seq / background2 if background2 > 0 else None,
+        "background_exact_2_speedup": (seq / background_exact2 if background_exact2 > 0
+                                       else None),
     }
 
 
@@ -188,7 +269,8 @@ def run_chain_analysis(scene_path: str, *, trials: int, seed: int, strategy: str
             progress(1)
     keys = ("iterations", "dive_after_success", "retry_after_failure", "sample_share",
             "expansion_s", "pipelined_2_s", "pipelined_2_speedup", "exact_2_speedup",
-            "oracle_2_speedup")
+            "oracle_2_speedup", "refine_share", "background_2_speedup",
+            "background_exact_2_speedup")
     median = {k: float(np.median([r[k] for r in rows if r[k] is not None]))
               for k in keys if any(r[k] is not None for r in rows)}
     return {"benchmark": "parallel-chain", "scene": scene_path, "trials": trials,

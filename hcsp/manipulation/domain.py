@@ -99,18 +99,23 @@ class BackendStats:
     Attributes:
         motion_calls, motion_seconds: OMPL planner calls and wall time inside
             them (s), path simplification and re-checking included.
+        simplify_seconds: the part of ``motion_seconds`` spent by OMPL shortening
+            found paths (s; :attr:`~hcsp.manipulation.motion.MotionResult.shorten_time_s`):
+            work that decides neither whether an edge succeeds nor where it
+            ends, while the unshortened path passes the re-check.
         ik_calls, ik_seconds: IK queries and wall time (s), their collision
             checks included.
     """
 
     motion_calls: int = 0
     motion_seconds: float = 0.0
+    simplify_seconds: float = 0.0
     ik_calls: int = 0
     ik_seconds: float = 0.0
 
     def reset(self) -> None:
         self.motion_calls = self.ik_calls = 0
-        self.motion_seconds = self.ik_seconds = 0.0
+        self.motion_seconds = self.simplify_seconds = self.ik_seconds = 0.0
 
 
 @dataclass

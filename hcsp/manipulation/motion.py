@@ -157,6 +157,9 @@ class MotionResult:
     name. ``planning_time_s``: OMPL planning wall time (s, perf_counter).
     ``simplify_time_s``: simplification + densification + re-check (s).
     ``checks``: validity-function calls, start/goal and re-check included.
+    ``shorten_time_s``: OMPL's shortening of the found path alone (s, part of
+    ``simplify_time_s``): the work that neither decides whether the edge
+    succeeds nor where it ends while the unshortened path passes the re-check.
     """
 
     ok: bool
@@ -166,6 +169,7 @@ class MotionResult:
     planning_time_s: float
     simplify_time_s: float
     checks: int
+    shorten_time_s: float = 0.0
 
 
 def planner_table() -> dict[str, str]:
@@ -351,7 +355,8 @@ def plan_motion(
         if not reason:
             rows.setflags(write=False)
             t_simp = time.perf_counter() - t1
-            return MotionResult(True, rows, "", name, t_plan, t_simp, budget.checks)
+            return MotionResult(True, rows, "", name, t_plan, t_simp, budget.checks,
+                                outcome.simplify_time_s)
     return fail(f"{name} path failed the re-check: {reason}", t_plan, time.perf_counter() - t1)
 
 

@@ -10,7 +10,13 @@ from pathlib import Path
 
 import pytest
 
-from hcsp.bench.parallel_chain import StepTiming, chain_stats, pipelined_wall, trace_sequential
+from hcsp.bench.parallel_chain import (
+    StepTiming,
+    chain_stats,
+    deferred_refine_wall,
+    pipelined_wall,
+    trace_sequential,
+)
 from hcsp.scene import load_scene
 
 REPO = Path(__file__).resolve().parents[2]
@@ -63,6 +69,37 @@ def test_exact_waits_for_every_earlier_iteration_and_the_oracle_for_the_source_o
         pipelined_wall(steps, rule="fifo")
 
 
+def test_the_deferred_refine_schedules_by_hand() -> None:
+    # iterations without shortening: 1 [0, 2] w0 (4 s, 2 s of it shortening), 2 [2, 3] w1
+    # (none), 3 [3, 5] w1 (3 s, 1 s shortening); w0, idle from 2, shortens 1 in [2, 4]
+    # (before 3 may start at 3); 3's shortening waits for 3's end: [5, 6] on w0
+    steps = [StepTiming(0, 1, 1.0, 3.0, True, True, 2.0),
+             StepTiming(1, 2, 0.5, 0.5, False, True),
+             StepTiming(2, 3, 1.0, 2.0, True, True, 1.0)]
+    assert deferred_refine_wall(steps, overhead_s=0.0) == pytest.approx(6.0)
+    # overheads: iterations 0.1 apart (3 ends at 5.2), each shortening ready 0.1 later
+    assert deferred_refine_wall(steps, overhead_s=0.1) == pytest.approx(6.3)
+    # one worker: everything in a row
+    assert deferred_refine_wall(steps, workers=1, overhead_s=0.0) == pytest.approx(8.0)
+    stats = chain_stats(steps, overhead_s=0.0)
+    assert stats["refine_share"] == pytest.approx(3.0 / 8.0)
+    assert stats["background_2_speedup"] == pytest.approx(8.0 / 6.0)
+    # nothing to shorten: the serial schedule whatever the workers
+    plain = [StepTiming(s.source, s.node, s.sample_s, s.plan_s, s.ok, s.reached_is_sample)
+             for s in steps]
+    assert deferred_refine_wall(plain, overhead_s=0.0) == pytest.approx(8.0)
+    # "exact": 2 dives into 1 and starts at 1's sample, [1, 2]; 3 follows a failure, so
+    # it waits for every iteration: [2, 4]; the other worker shortens 1 in [2, 4], and
+    # 3's shortening runs in [4, 5]
+    assert deferred_refine_wall(steps, rule="exact", overhead_s=0.0) == pytest.approx(5.0)
+    # shortening that dominates: the iterations (0.1 s each) run back to back on w1
+    # until t = 1 while w0 shortens 1; the other 9 shortenings (0.9 s) then share both
+    heavy = [StepTiming(i, i + 1, 0.0, 1.0, True, True, 0.9) for i in range(10)]
+    assert deferred_refine_wall(heavy, overhead_s=0.0) == pytest.approx(1.0 + 5 * 0.9)
+    with pytest.raises(ValueError, match="rule"):
+        deferred_refine_wall(steps, rule="oracle")
+
+
 @pytest.mark.parametrize("scene_path", [GATES, PICK], ids=["gates_3", "pick_and_place"])
 def test_the_traced_run_is_the_in_process_tree(scene_path: Path) -> None:
     scene = load_scene(scene_path)
@@ -75,7 +112,15 @@ def test_the_traced_run_is_the_in_process_tree(scene_path: Path) -> None:
     assert 0.0 <= stats["dive_after_success"] <= 1.0
     seq = stats["expansion_s"]
     assert seq / 2 - 1e-9 <= stats["pipelined_2_s"] <= seq + 0.002 * len(steps) + 1e-9
-    for key in ("exact_2_speedup", "oracle_2_speedup"):  # 2 workers: at most twice, and
+    refine = [s.refine_s for s in steps]
+    assert all(0.0 <= r <= s.plan_s for r, s in zip(refine, steps, strict=True))
+    if scene_path == PICK:  # its arm edges are planned with OMPL and shortened
+        assert sum(refine) > 0.0 and 0.0 < stats["refine_share"] < 1.0
+    else:  # the gate world plans no paths with OMPL
+        assert sum(refine) == 0.0 and stats["background_2_speedup"] == pytest.approx(
+            seq / (seq + 0.002 * (len(steps) - 1)))
+    for key in ("exact_2_speedup", "oracle_2_speedup", "background_2_speedup",
+                "background_exact_2_speedup"):  # 2 workers: at most twice, and
         # at worst the serial time plus the dispatch overheads
         assert seq / (seq + 0.002 * len(steps)) - 1e-9 <= stats[key] <= 2.0 + 1e-9
 
