@@ -44,6 +44,7 @@ All times are wall seconds on this machine.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -139,7 +140,8 @@ def deferred_refine_wall(steps: Sequence[StepTiming], *, rule: str = "serial",
     success and end state, which shortening does not change — and its shortening
     becomes a job of its own, ready ``overhead_s`` after the iteration ends. A free
     worker starts the next iteration once it may start, else the oldest
-    shortening ready (never delaying an iteration that may already start). The
+    shortening ready, unless that would leave no worker free when the next
+    iteration may start (shortening never holds up the search). The
     wall time is when everything is done: every edge shortened as the sequential
     planner leaves it, so the same tree and trajectories.
 
@@ -169,9 +171,12 @@ def deferred_refine_wall(steps: Sequence[StepTiming], *, rule: str = "serial",
         while refines:  # idle workers shorten until this iteration may start
             w = int(np.argmin(free))
             start = max(free[w], refines[0][0])
-            if start >= ready:
-                break
-            free[w] = start + refines.pop(0)[1]
+            end = start + refines[0][1]
+            others = min((f for j, f in enumerate(free) if j != w), default=math.inf)
+            if start >= ready or (end > ready and others > ready):
+                break  # it would hold up an iteration that may start
+            free[w] = end
+            refines.pop(0)
         w = int(np.argmin(free))
         start = max(ready, free[w])
         end = free[w] = start + step.sample_s + step.plan_s - step.refine_s

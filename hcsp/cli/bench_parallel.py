@@ -199,8 +199,10 @@ what is measured (the plain sequential planner, the in-process tree):
             each choice after a failure right, oracle any order the states allow
   refine    share of expansion time spent shortening found paths (OMPL
             simplification), which changes neither an edge's success nor its end
-  bg ×2     the iterations without their shortening on one worker, the
-            shortenings on the other: the sequential tree and trajectories
+  bg ×2     the iterations one after another without their shortening, the
+            shortenings as jobs of their own on whichever worker is idle: the
+            sequential tree and trajectories; bg+exact ×2 the same with the
+            iterations started as exact allows (shortening deferred + --pipeline)
 
 example:
   hcsp bench parallel-chain --scene scenes/table_clearing.yaml --trials 10 --seed 0 \\
@@ -256,9 +258,10 @@ def _run_parallel_chain(args: argparse.Namespace) -> int:
                   "2-worker speed-ups of the sequential tree — exact (a choice after a failure "
                   "waits for all: --pipeline's bound), guess (it is guessed right), oracle "
                   "(any order the states allow); refine: share of expansion time shortening "
-                  "paths; bg: shortening deferred to the second worker")
+                  "paths; bg: shortening deferred to an idle worker (+exact: with --pipeline's "
+                  "rule)")
     for col in ("seed", "solved", "iter.", "dive", "retry", "sample", "expansion s",
-                "exact ×2", "guess ×2", "oracle ×2", "refine", "bg ×2"):
+                "exact ×2", "guess ×2", "oracle ×2", "refine", "bg ×2", "bg+exact ×2"):
         table.add_column(col, justify="right", no_wrap=True)
     for r in data["rows"]:
         table.add_row(str(r["seed"]), "yes" if r["solved"] else "no", str(r["iterations"]),
@@ -266,13 +269,15 @@ def _run_parallel_chain(args: argparse.Namespace) -> int:
                       _fmt(r["sample_share"], 2), _fmt(r["expansion_s"], 2),
                       _fmt(r["exact_2_speedup"], 2), _fmt(r["pipelined_2_speedup"], 2),
                       _fmt(r["oracle_2_speedup"], 2), _fmt(r["refine_share"], 2),
-                      _fmt(r["background_2_speedup"], 2))
+                      _fmt(r["background_2_speedup"], 2),
+                      _fmt(r["background_exact_2_speedup"], 2))
     m = data["median"]
     table.add_row("median", "", _fmt(m.get("iterations"), 0), _fmt(m.get("dive_after_success"), 2),
                   _fmt(m.get("retry_after_failure"), 2), _fmt(m.get("sample_share"), 2),
                   _fmt(m.get("expansion_s"), 2), _fmt(m.get("exact_2_speedup"), 2),
                   _fmt(m.get("pipelined_2_speedup"), 2), _fmt(m.get("oracle_2_speedup"), 2),
-                  _fmt(m.get("refine_share"), 2), _fmt(m.get("background_2_speedup"), 2))
+                  _fmt(m.get("refine_share"), 2), _fmt(m.get("background_2_speedup"), 2),
+                  _fmt(m.get("background_exact_2_speedup"), 2))
     out = _console()
     out.print(table)
     if json_path is not None:

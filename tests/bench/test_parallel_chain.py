@@ -100,6 +100,20 @@ def test_the_deferred_refine_schedules_by_hand() -> None:
         deferred_refine_wall(steps, rule="oracle")
 
 
+def test_a_shortening_never_holds_up_the_search() -> None:
+    # 1 [0, 1] w0 (5 s of shortening: w0 does it in [1.1, 6.1]), 2 [1.1, 2.1] w1,
+    # 3 [2.2, 2.7] w1 (0.5 s of shortening, ready at 2.8), 4 [2.8, 3.8] w1. At 3.8 w1
+    # could shorten 3 until 4.3, but 5 may start at 3.9 and w0 is busy until 6.1: 5
+    # runs [3.9, 6.9] and 3's shortening waits for w0, [6.1, 6.6]. (Greedy, 5 would
+    # start at 4.3 and end at 7.3.)
+    steps = [StepTiming(0, 1, 0.0, 6.0, True, True, 5.0),
+             StepTiming(1, 2, 0.0, 1.0, True, True),
+             StepTiming(2, 3, 0.0, 1.0, True, True, 0.5),
+             StepTiming(3, 4, 0.0, 1.0, True, True),
+             StepTiming(4, 5, 0.0, 3.0, True, True)]
+    assert deferred_refine_wall(steps, overhead_s=0.1) == pytest.approx(6.9)
+
+
 @pytest.mark.parametrize("scene_path", [GATES, PICK], ids=["gates_3", "pick_and_place"])
 def test_the_traced_run_is_the_in_process_tree(scene_path: Path) -> None:
     scene = load_scene(scene_path)
