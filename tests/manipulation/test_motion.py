@@ -93,6 +93,10 @@ def test_2d_wall_every_row_valid_and_steps_bounded() -> None:
     assert r.planner == "RRTConnect"
     assert r.path[:, 1].max() > 0.8  # went over the wall's top
     assert path_length(PLANE, r.path) < 2.2  # simplified (straight over the gap is ~1.7)
+    # the shortening alone is timed, within simplification + re-check
+    assert 0.0 < r.shorten_time_s <= r.simplify_time_s
+    plain = plan_motion(PLANE, S2, G2, WALL_2D, seed=1, simplify=False)
+    assert plain.ok and plain.shorten_time_s < r.shorten_time_s
 
 
 def test_7d_boxes() -> None:
