@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from itertools import pairwise
@@ -86,6 +87,19 @@ SCHEDULE_RULES: tuple[str, ...] = ("dive", "exact", "oracle")
 """When a traced iteration may start in :func:`pipelined_wall` (see there)."""
 
 
+def _may_start(step: StepTiming, prev: StepTiming | None, prev_start: float,
+               prev_end: float, end_all: float, *, rule: str, overhead_s: float) -> float:
+    """When ``step`` may start after ``prev`` (started ``prev_start``, ended ``prev_end``;
+    every earlier iteration ended by ``end_all``) under ``rule`` ``"serial"``,
+    ``"dive"`` or ``"exact"`` (see :func:`pipelined_wall`; serial: never early)."""
+    if prev is None:
+        return 0.0
+    if (rule != "serial" and prev.ok and prev.reached_is_sample
+            and step.source == prev.node):  # a dive: from the parent's sample on
+        return prev_start + prev.sample_s + overhead_s
+    return (end_all if rule == "exact" else prev_end) + overhead_s
+
+
 def pipelined_wall(steps: Sequence[StepTiming], *, workers: int = 2,
                    overhead_s: float = 0.002, rule: str = "dive") -> float:
     """Wall time (s) of the sequential iterations ``steps`` on ``workers`` workers, each
@@ -111,16 +125,11 @@ def pipelined_wall(steps: Sequence[StepTiming], *, workers: int = 2,
     prev_start = prev_end = 0.0
     made: dict[int, float] = {}  # node -> when its state is known
     for step in steps:
-        dive = (prev is not None and prev.ok and prev.reached_is_sample
-                and step.source == prev.node)
         if rule == "oracle":
             ready = made.get(step.source, 0.0) + (overhead_s if prev is not None else 0.0)
-        elif prev is None:
-            ready = 0.0
-        elif dive:
-            ready = prev_start + prev.sample_s + overhead_s
         else:
-            ready = (end_all if rule == "exact" else prev_end) + overhead_s
+            ready = _may_start(step, prev, prev_start, prev_end, end_all, rule=rule,
+                               overhead_s=overhead_s)
         w = int(np.argmin(free))
         start = max(ready, free[w])
         end = start + step.sample_s + step.plan_s
@@ -156,18 +165,12 @@ def deferred_refine_wall(steps: Sequence[StepTiming], *, rule: str = "serial",
     if rule not in ("serial", "exact", "dive"):
         raise ValueError(f"rule must be serial, exact or dive, got {rule!r}")
     free = [0.0] * workers
-    refines: list[tuple[float, float]] = []  # (ready, duration), oldest first
+    refines: deque[tuple[float, float]] = deque()  # (ready, duration), oldest first
     prev: StepTiming | None = None
     prev_start = prev_end = end_all = 0.0
     for step in steps:
-        dive = (prev is not None and prev.ok and prev.reached_is_sample
-                and step.source == prev.node)
-        if prev is None:
-            ready = 0.0
-        elif dive and rule != "serial":
-            ready = prev_start + prev.sample_s + overhead_s
-        else:
-            ready = (end_all if rule == "exact" else prev_end) + overhead_s
+        ready = _may_start(step, prev, prev_start, prev_end, end_all, rule=rule,
+                           overhead_s=overhead_s)
         while refines:  # idle workers shorten until this iteration may start
             w = int(np.argmin(free))
             start = max(free[w], refines[0][0])
@@ -176,7 +179,7 @@ def deferred_refine_wall(steps: Sequence[StepTiming], *, rule: str = "serial",
             if start >= ready or (end > ready and others > ready):
                 break  # it would hold up an iteration that may start
             free[w] = end
-            refines.pop(0)
+            refines.popleft()
         w = int(np.argmin(free))
         start = max(ready, free[w])
         end = free[w] = start + step.sample_s + step.plan_s - step.refine_s
