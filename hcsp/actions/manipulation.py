@@ -37,6 +37,7 @@ from hcsp.core.trajectory import Trajectory
 from hcsp.manipulation.domain import ManipulationWorld, MotionSettings
 from hcsp.manipulation.motion import plan_motion
 from hcsp.manipulation.samplers import SampleFailure, SamplerType
+from hcsp.manipulation.shortening import PendingShortening, shorten_pending
 from hcsp.manipulation.transforms import invert, pose_to_matrix
 from hcsp.manipulation.tsr import TSR
 
@@ -70,7 +71,14 @@ class ConfigurationPlanner:
         *,
         constraint: ConstraintFn | None = None,
         constraint_tolerance: float = 1e-3,
+        defer_shortening: bool = False,
     ) -> PlanResult:
+        """The edge of this group from ``source`` to ``target`` (the rest of the state fixed).
+
+        ``defer_shortening`` (ignored with a ``constraint``): return the
+        unshortened path when it passes the re-check, the shortening left in
+        :attr:`PlanResult.refinement` for :meth:`shorten` (same final path).
+        """
         s = self.settings
         space = self.world.space(self.group)
         t0 = time.perf_counter()
@@ -91,6 +99,7 @@ class ConfigurationPlanner:
             max_checks=s.max_checks,
             constraint=constraint,
             constraint_tol=constraint_tolerance,
+            defer_shortening=defer_shortening and constraint is None,
         )
         self.world.stats.motion_calls += 1
         self.world.stats.motion_seconds += time.perf_counter() - t0
@@ -99,7 +108,19 @@ class ConfigurationPlanner:
             return PlanResult(False, reason=result.reason)
         traj = Trajectory(self.group, result.path, duration_s=_duration(result.path))
         reached = self.world.with_group(target, self.group, result.path[-1])
-        return PlanResult(True, traj, reached=reached)
+        return PlanResult(True, traj, reached=reached, refinement=result.pending)
+
+    def shorten(self, source: State, pending: PendingShortening) -> Trajectory | None:
+        """The deferred shortening of an edge from ``source``: the shortened
+        trajectory, or None when it failed the re-check (the unshortened stands)."""
+        t0 = time.perf_counter()
+        result = shorten_pending(self.world.space(self.group), pending,
+                                 self.world.checker(source, self.group))
+        self.world.stats.motion_seconds += time.perf_counter() - t0
+        self.world.stats.simplify_seconds += result.shorten_time_s
+        if result.path is None:
+            return None
+        return Trajectory(self.group, result.path, duration_s=_duration(result.path))
 
 
 def _duration(path: np.ndarray, *, speed: float = 0.5) -> float:
@@ -141,7 +162,12 @@ class _PlannedAction(PrimitiveAction):
 
     def plan(self, source: State, target: State, rng: np.random.Generator,
              ctx: ExpansionContext) -> PlanResult:
-        return self.planner.plan(source, target, rng)
+        return self.planner.plan(source, target, rng, defer_shortening=ctx.defer_refinement)
+
+    def refine(self, source: State, refinement: Any) -> Trajectory | None:
+        if not isinstance(refinement, PendingShortening):
+            raise TypeError(f"{self.name}: cannot refine {type(refinement).__name__}")
+        return self.planner.shorten(source, refinement)
 
 
 class ConfigurationPlanningAction(_PlannedAction):
@@ -251,7 +277,7 @@ class TSRAction(_PlannedAction):
     def plan(self, source: State, target: State, rng: np.random.Generator,
              ctx: ExpansionContext) -> PlanResult:
         if self.path_tsr is None:
-            return self.planner.plan(source, target, rng)
+            return self.planner.plan(source, target, rng, defer_shortening=ctx.defer_refinement)
         T_world_arm = self.world.T_world_arm(source)
         tsr, fk = self.path_tsr, self.world.ik.fk
 

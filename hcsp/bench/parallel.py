@@ -73,6 +73,10 @@ class ParallelConfig:
             tree 0 has the trial's seed); a trial's ``iterations`` are then the
             winner's (tree 0's when none solved), its ``expansions`` all trees' and
             its ``winner`` the winning tree's index (-1: none solved).
+        defer_shortening: with N >= 2 workers, the sequential search on one
+            worker and path shortening on the others
+            (:class:`~hcsp.parallel.refine.RefiningPlanner`: the sequential tree
+            and trajectories; a trial ends when every edge is shortened).
     """
 
     scene: str = DEFAULT_SCENE
@@ -89,6 +93,7 @@ class ParallelConfig:
     pending: str | None = None
     pipeline: bool = False
     trees: bool = False
+    defer_shortening: bool = False
 
     def validate(self) -> None:
         """Raise ValueError with a one-line message on a bad setting."""
@@ -117,6 +122,10 @@ class ParallelConfig:
         if self.trees and (self.pipeline or self.pending is not None):
             raise ValueError("--trees runs one expansion per tree, nothing pending, no "
                              "pipeline: drop --pipeline / --pending")
+        if self.defer_shortening and (self.pipeline or self.trees or self.deterministic
+                                      or self.pending is not None):
+            raise ValueError("--defer-shortening runs the sequential search as it is: drop "
+                             "--pipeline / --trees / --deterministic / --pending")
 
 
 @dataclass
@@ -191,6 +200,12 @@ def _parallel_trial(scene: Any, backend: Any, workers: int, index: int,
 
         driver: Any = independent_trees(scene, backend, trees=workers, strategy=config.strategy,
                                         seed=seed, deterministic=config.deterministic)
+    elif config.defer_shortening and workers > 1:
+        from hcsp.parallel import SceneSpec
+        from hcsp.parallel.refine import RefiningPlanner
+
+        driver = RefiningPlanner(scene.planner(strategy=config.strategy, seed=seed),
+                                 backend, SceneSpec.from_scene(scene))
     elif config.pipeline and workers > 1:
         from hcsp.parallel import SceneSpec
         from hcsp.parallel.pipeline import PipelinedPlanner

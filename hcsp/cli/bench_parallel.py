@@ -89,6 +89,10 @@ def _register_parallel(sub: argparse._SubParsersAction) -> None:
                    help="with 2+ workers, one independent tree per worker (root "
                    "parallelization; the first to solve ends the trial) instead of one "
                    "shared tree with N expansions in flight")
+    p.add_argument("--defer-shortening", action="store_true",
+                   help="with 2+ workers, the sequential search on one worker and its path "
+                   "shortening on the others (the sequential tree and trajectories; a trial "
+                   "ends when every edge is shortened)")
     p.add_argument("--no-inprocess", action="store_true",
                    help="skip the in-process baseline")
     p.add_argument("--json", default=None, metavar="FILE", help="write the results as JSON")
@@ -108,7 +112,7 @@ def _run_parallel(args: argparse.Namespace) -> int:
         seed=args.seed, strategy=args.strategy, budget=args.budget,
         time_limit_s=args.time_limit, deterministic=args.deterministic,
         inprocess=not args.no_inprocess, pending=args.pending, pipeline=args.pipeline,
-        trees=args.trees,
+        trees=args.trees, defer_shortening=args.defer_shortening,
     ))
     json_path = _check_output(args.json)
     plot_path = _check_output(args.plot, ".png")
@@ -143,9 +147,11 @@ def _print_parallel(data: dict, *, elapsed: float) -> None:
 
     order = "in dispatch order" if data["deterministic"] else "as completed"
     pending = f" (pending: {data['pending'] or 'visit'})" if data["strategy"] == "mcts" else ""
-    if data.get("pipeline") or data.get("trees"):
+    if data.get("pipeline") or data.get("trees") or data.get("defer_shortening"):
         pending = ""
-    if data.get("pipeline"):
+    if data.get("defer_shortening"):
+        mode = "shortening deferred to idle workers with 2+ (the sequential tree)"
+    elif data.get("pipeline"):
         mode = "pipelined with 2+ workers (the sequential tree)"
     elif data.get("trees"):
         mode = f"one independent tree per worker, folded {order}"

@@ -60,6 +60,10 @@ class PlanResult:
     #: the state actually reached (defaults to the target); lets a planner
     #: snap or refine the target.
     reached: State | None = None
+    #: plain data of work left to improve the trajectory that changes neither
+    #: the outcome nor the state reached (e.g. a path still to shorten), only
+    #: when the context asked to defer it; :meth:`PrimitiveAction.refine` does it.
+    refinement: Any = None
 
 
 @dataclass(frozen=True)
@@ -73,6 +77,9 @@ class ExpansionContext:
 
     node_id: int
     iteration: int
+    #: hand back deferrable trajectory work in :attr:`PlanResult.refinement`
+    #: instead of doing it (a parallel driver runs it on another worker).
+    defer_refinement: bool = False
 
 
 class Action(ABC):  # noqa: B024 (abstract methods live in the two subclasses)
@@ -119,6 +126,13 @@ class PrimitiveAction(Action):
         self, source: State, target: State, rng: np.random.Generator, ctx: ExpansionContext
     ) -> PlanResult:
         """Plan a trajectory from ``source`` to ``target``."""
+
+    def refine(self, source: State, refinement: Any) -> Trajectory | None:
+        """Finish the work ``plan`` deferred (:attr:`PlanResult.refinement`) for an edge
+        from ``source``: the trajectory ``plan`` would have returned without deferral,
+        or None when that is the one already returned. Must be a deterministic
+        function of its arguments (it may run in another process)."""
+        raise NotImplementedError(f"{type(self).__name__} defers no trajectory work")
 
 
 # -- agenda --------------------------------------------------------------

@@ -56,13 +56,14 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
+from hcsp.manipulation.motion_checks import Checks, ConstraintFn, ValidityFn, released
 from hcsp.manipulation.motion_paths import (
     densify_checked,
     first_invalid,
@@ -70,12 +71,11 @@ from hcsp.manipulation.motion_paths import (
     path_length,
     unwrap,
 )
+from hcsp.manipulation.shortening import PendingShortening, shorten_checked, shortening_seed
 
 if TYPE_CHECKING:
     PLANNERS: Mapping[str, str]
 
-ValidityFn = Callable[[np.ndarray], "str | None"]
-ConstraintFn = Callable[[np.ndarray], float]
 DEFAULT_PLANNER = "rrtconnect"
 __all__ = [
     "DEFAULT_PLANNER",
@@ -83,6 +83,7 @@ __all__ = [
     "ConstraintFn",
     "JointSpace",
     "MotionResult",
+    "PendingShortening",
     "ValidityFn",
     "check_planner_name",
     "interpolate",
@@ -160,6 +161,8 @@ class MotionResult:
     ``shorten_time_s``: OMPL's shortening of the found path alone (s, part of
     ``simplify_time_s``): the work that neither decides whether the edge
     succeeds nor where it ends while the unshortened path passes the re-check.
+    ``pending``: with ``defer_shortening``, the path still to shorten
+    (:func:`~hcsp.manipulation.shortening.shorten_pending`); ``path`` is then the unshortened one.
     """
 
     ok: bool
@@ -170,6 +173,7 @@ class MotionResult:
     simplify_time_s: float
     checks: int
     shorten_time_s: float = 0.0
+    pending: PendingShortening | None = None
 
 
 def planner_table() -> dict[str, str]:
@@ -248,6 +252,7 @@ def plan_motion(
     constraint_tol: float = 1e-3,
     constraint_mode: Literal["reject", "project"] = "reject",
     max_checks: int | None = None,
+    defer_shortening: bool = False,
 ) -> MotionResult:
     """Plan a collision-free joint-space path from ``q_start`` to ``q_goal`` (both ``(dof,)``).
 
@@ -259,6 +264,14 @@ def plan_motion(
     path fails our re-check the unsimplified one is used. ``max_step``: output
     densification (rad or m per row). ``max_checks``: optional deterministic
     budget of validity calls for planning.
+
+    Shortening runs on its own seed (derived from ``seed``) from the planner's
+    waypoints (:mod:`hcsp.manipulation.shortening`). ``defer_shortening``
+    (real spaces only: an se2 path's winding decides the reached goal's
+    continuous theta; not with ``"project"``): when the unshortened path passes the re-check,
+    return it at once with the shortening still to do in ``pending``
+    (:func:`~hcsp.manipulation.shortening.shorten_pending` then gives the path this call would have
+    returned without deferral); when it does not, shorten here.
 
     ``constraint(q) >= 0`` is a distance to a constraint set (0 inside; e.g. a
     TSR's pose error): every checked configuration must have
@@ -283,16 +296,8 @@ def plan_motion(
     name = backend.PLANNER_CLASSES[key]
     budget = backend.Budget(deadline=math.inf, max_checks=max_checks)
 
-    def reason_of(q: np.ndarray) -> str | None:
-        budget.checks += 1
-        reason = invalid_reason(q)
-        if reason is not None and not (isinstance(reason, str) and reason):
-            raise ValueError(f"validity function must return None or a non-empty str: {reason!r}")
-        if reason is None and constraint is not None:
-            d = float(constraint(q))
-            if not d <= constraint_tol:
-                reason = f"constraint violated (distance {d:.3g} > {constraint_tol:g})"
-        return reason
+    checks = Checks(invalid_reason, constraint, constraint_tol, budget)
+    reason_of = checks.reason_of
 
     def fail(reason: str, t_plan: float = 0.0, t_simp: float = 0.0) -> MotionResult:
         one_line = " ".join(reason.split())
@@ -308,33 +313,26 @@ def plan_motion(
     if np.array_equal(qs, qg):
         return MotionResult(True, np.stack([qs, qg]), "", name, 0.0, 0.0, budget.checks)
 
-    def ompl_valid(q: np.ndarray) -> bool:
-        if budget.error is not None:
-            return False
-        try:
-            return reason_of(q) is None
-        except BaseException as exc:  # incl. KeyboardInterrupt: re-raised once OMPL returned
-            budget.error = exc
-            return False
-
+    projected = constraint_mode == "project"
+    separate = simplify and not projected  # shortened on its own seed, below
     outcome = backend.plan(
         kind=space.kind,
         lower=space.lower,
         upper=space.upper,
         q_start=qs,
         q_goal=qg,
-        is_valid=ompl_valid,
+        is_valid=checks.ompl_valid,
         resolution=resolution,
-        constraint=constraint if constraint_mode == "project" else None,
+        constraint=constraint if projected else None,
         constraint_tol=constraint_tol,
         planner_key=key,
         seed=seed,
         budget=budget,
         time_limit_s=time_limit_s,
-        simplify_time_s=simplify_time_s if simplify else None,
+        simplify_time_s=simplify_time_s if simplify and projected else None,
     )
     if budget.error is not None:
-        raise _released(budget.error)
+        raise released(budget.error)
     t_plan = outcome.planning_time_s
     if outcome.error:
         return fail(f"{name}: OMPL error: {outcome.error}", t_plan)
@@ -345,38 +343,41 @@ def plan_motion(
             return fail(f"{name} found no path in {time_limit_s:g} s", t_plan)
         return fail(f"{name} found no path ({outcome.status}, {t_plan:.2f} s)", t_plan)
     t1 = time.perf_counter() - outcome.simplify_time_s
-    reason = ""
     for waypoints in outcome.candidates:
         waypoints[0], waypoints[-1] = qs, qg
+    pending = None
+    if separate:
+        raw = outcome.candidates[0]
+        raw.setflags(write=False)
+        pending = PendingShortening(raw, shortening_seed(seed), resolution, max_step,
+                                    simplify_time_s)
+    t_short = outcome.simplify_time_s
+
+    def recheck(waypoints: np.ndarray) -> tuple[np.ndarray, str]:
         rows, to_check = densify_checked(
-            space, unwrap(space, waypoints), resolution=resolution, max_step=max_step
+            space, unwrap(space, waypoints.copy()), resolution=resolution, max_step=max_step
         )
-        reason = first_invalid(to_check, reason_of)
+        rows.setflags(write=False)
+        return rows, first_invalid(to_check, reason_of)
+
+    def done(rows: np.ndarray, later: PendingShortening | None = None) -> MotionResult:
+        t_simp = time.perf_counter() - t1
+        return MotionResult(True, rows, "", name, t_plan, t_simp, budget.checks, t_short, later)
+
+    if pending is not None and defer_shortening and space.kind == "real":
+        rows, reason = recheck(pending.waypoints)
         if not reason:
-            rows.setflags(write=False)
-            t_simp = time.perf_counter() - t1
-            return MotionResult(True, rows, "", name, t_plan, t_simp, budget.checks,
-                                outcome.simplify_time_s)
+            return done(rows, pending)
+    if pending is not None:
+        short, _, dt = shorten_checked(space, pending, reason_of, checks.ompl_valid)
+        t_short += dt
+        if budget.error is not None:
+            raise released(budget.error)
+        if short is not None:
+            return done(short)
+    reason = ""
+    for waypoints in outcome.candidates:
+        rows, reason = recheck(waypoints)
+        if not reason:
+            return done(rows)
     return fail(f"{name} path failed the re-check: {reason}", t_plan, time.perf_counter() - t1)
-
-
-def _released(exc: BaseException) -> BaseException:
-    """``exc`` after clearing the locals of the finished frames between OMPL and the user's code.
-
-    The exception was caught in our validity wrapper, called back from inside
-    OMPL; its traceback's frames reach (via ``f_back``) our frames holding OMPL
-    objects, and the wrapper's closure closes a reference cycle. If that cycle
-    is kept (e.g. by a test framework holding the exception), the garbage
-    collector later frees those OMPL objects in arbitrary order, which crashed
-    the next plan (segfault) or gave it wrong state values. Clearing stops at
-    the first frame still running (this call); the user's own frames are kept.
-    """
-    tb = exc.__traceback__
-    frame = tb.tb_frame.f_back if tb is not None else None
-    while frame is not None:
-        try:
-            frame.clear()
-        except RuntimeError:  # still executing
-            break
-        frame = frame.f_back
-    return exc

@@ -310,6 +310,32 @@ def simplify(
     return out
 
 
+def shorten(
+    *, seed: int, q_path: np.ndarray, time_budget_s: float, **problem_args: object
+) -> tuple[np.ndarray, float]:
+    """:func:`simplify` a found path given as waypoints ``(k, dof)``, on its own seed.
+
+    ``problem_args`` go to :func:`build_problem` (start and goal are the path's
+    ends; no constraint manifold). The result depends only on ``q_path``,
+    ``seed`` and the validity function, not on what was planned before, so a
+    path can be shortened later or in another process with the same result.
+    Returns the shortened waypoints and the shortening's wall time (s).
+    Serialized by the same lock as :func:`plan`.
+    """
+    with _LOCK:
+        seed_ompl(seed)
+        problem = build_problem(q_start=q_path[0], q_goal=q_path[-1], **problem_args)  # type: ignore[arg-type]
+        assert not problem.projected, "paths on a constraint manifold are shortened in plan()"
+        t0 = time.perf_counter()
+        path = og.PathGeometric(problem.si)
+        for q in q_path:
+            state = problem.si.allocState()  # owned by the path once appended: never freed here
+            _set(problem.kind, False, state, q)
+            path.append(state)
+        short = simplify(problem, path, time_budget_s=time_budget_s)
+        return waypoints(problem, short), time.perf_counter() - t0
+
+
 def waypoints(problem: OmplProblem, path: og.PathGeometric) -> np.ndarray:
     """The path's states ``(k, dof)``; a projected path is first densified along the manifold.
 

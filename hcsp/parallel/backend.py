@@ -186,6 +186,11 @@ class Backend(ABC):
         return len(self._queue) + sum(s.state == "busy" for s in self._slots)
 
     @property
+    def idle_workers(self) -> int:
+        """Workers ready for a job that no queued job is waiting for."""
+        return max(0, sum(s.state == "idle" for s in self._slots) - len(self._queue))
+
+    @property
     def live_workers(self) -> int:
         return sum(s.state != "dead" for s in self._slots)
 

@@ -27,7 +27,9 @@ Fault injection, for tests only: the environment variable
 :data:`FAULT_ENV` (read by the worker at each job) holds comma-separated
 ``crash@N`` (the worker exits abruptly on iteration N's expansion),
 ``hang@N`` (it sleeps for an hour) or ``raise@N`` (an error outside the
-primitive). Nothing in a scene file can name it.
+primitive); ``crash-refine@N``, ``hang-refine@N`` and ``raise-refine@N`` do the
+same to the refinement of iteration N's edge instead. Nothing in a scene file
+can name it.
 """
 
 from __future__ import annotations
@@ -48,7 +50,8 @@ from hcsp.core.state import Attachment, State
 from hcsp.core.trajectory import Trajectory
 
 FAULT_ENV = "HCSP_PARALLEL_FAULT"
-"""Test-only fault injection read by workers: ``crash@N``, ``hang@N``, ``raise@N``."""
+"""Test-only fault injection read by workers: ``crash@N``, ``hang@N``, ``raise@N``
+(``...-refine@N``: on iteration N's refinement job)."""
 
 PlainState = dict[str, Any]
 """A state as plain data (:func:`encode_state`)."""
@@ -156,10 +159,15 @@ class ExpansionJob:
         scene_key: :attr:`SceneSpec.key` of the scene.
         phase: ``"full"`` (sample and plan), ``"sample"`` (only generate the
             intermediate state; the outcome carries the generator's state
-            after it) or ``"plan"`` (plan the edge to ``target``), so a driver
+            after it), ``"plan"`` (plan the edge to ``target``), so a driver
             can act on a sample before its edge is planned
-            (:mod:`hcsp.parallel.pipeline`).
+            (:mod:`hcsp.parallel.pipeline`), or ``"refine"`` (finish the
+            trajectory work an expansion deferred, ``refinement``, for the
+            edge from ``source``: :mod:`hcsp.parallel.refine`).
         target, sample_reason: the sample a ``"plan"`` job plans to.
+        defer_refinement: a ``"full"`` or ``"plan"`` job hands deferrable
+            trajectory work back (:attr:`ExpansionOutcome.refinement`).
+        refinement: what a ``"refine"`` job finishes.
     """
 
     iteration: int
@@ -172,13 +180,17 @@ class ExpansionJob:
     phase: str = "full"
     target: PlainState | None = None
     sample_reason: str = ""
+    defer_refinement: bool = False
+    refinement: Any = None
 
     @classmethod
     def of(cls, expansion: Expansion, source: State, *, node_id: int, action_index: int,
-           scene_key: str, phase: str = "full") -> ExpansionJob:
+           scene_key: str, phase: str = "full",
+           defer_refinement: bool = False) -> ExpansionJob:
         """The job finishing ``expansion`` from ``source`` (or its sample, ``phase``)."""
         return cls(expansion.iteration, node_id, encode_state(source), action_index,
-                   expansion.option.path, expansion.rng.bit_generator.state, scene_key, phase)
+                   expansion.option.path, expansion.rng.bit_generator.state, scene_key, phase,
+                   defer_refinement=defer_refinement)
 
 
 @dataclass(frozen=True)
@@ -199,6 +211,10 @@ class ExpansionOutcome:
             expansion is a failed edge with ``reason``.
         rng_state: after a ``"sample"`` job, the generator's state after the
             sample (the plan continues from it).
+        refinement: the trajectory work the expansion deferred (None: none);
+            after a ``"refine"`` job, ``trajectory`` is the refined trajectory
+            (None: the edge's trajectory stands) and ``ok`` False if refining
+            failed (``reason``).
     """
 
     iteration: int
@@ -212,6 +228,7 @@ class ExpansionOutcome:
     worker: str
     lost: bool = False
     rng_state: dict[str, Any] | None = None
+    refinement: Any = None
 
     @classmethod
     def failure(cls, iteration: int, reason: str, *, worker: str,
@@ -228,13 +245,14 @@ class ExpansionOutcome:
                 PlanResult(self.ok, decode_trajectory(self.trajectory), self.reason, reached))
 
 
-def _inject_fault(iteration: int) -> None:
+def _inject_fault(iteration: int, phase: str) -> None:
     spec = os.environ.get(FAULT_ENV)
     if not spec:
         return
     for item in spec.split(","):
         kind, _, at = item.strip().partition("@")
-        if not at or int(at) != iteration:
+        kind, refine, _ = kind.partition("-refine")
+        if not at or int(at) != iteration or bool(refine) != (phase == "refine"):
             continue
         if kind == "crash":
             os._exit(70)
@@ -251,7 +269,7 @@ def run_job(job: ExpansionJob, ws: WorkerScene, *, worker: str = "") -> Expansio
     (:func:`~hcsp.core.search.expand_option`); a job naming another scene or
     a primitive the hierarchy does not have at its index is a lost expansion.
     """
-    _inject_fault(job.iteration)
+    _inject_fault(job.iteration, job.phase)
     action = ws.actions[job.action_index] if 0 <= job.action_index < len(ws.actions) else None
     if not isinstance(action, PrimitiveAction) or action.name != job.action_path[-1]:
         return ExpansionOutcome.failure(
@@ -260,9 +278,12 @@ def run_job(job: ExpansionJob, ws: WorkerScene, *, worker: str = "") -> Expansio
     rng = np.random.Generator(np.random.PCG64())
     rng.bit_generator.state = job.rng_state
     source = decode_state(job.source)
-    ctx = ExpansionContext(node_id=job.node_id, iteration=job.iteration)
+    ctx = ExpansionContext(node_id=job.node_id, iteration=job.iteration,
+                           defer_refinement=job.defer_refinement)
     option = Option(action, (), job.action_path)
     t0 = time.perf_counter()
+    if job.phase == "refine":
+        return _refine(job, action, source, worker)
     if job.phase == "sample":
         sample = sample_option(option, source, rng, ctx)
         return ExpansionOutcome(
@@ -291,7 +312,22 @@ def run_job(job: ExpansionJob, ws: WorkerScene, *, worker: str = "") -> Expansio
         reason=result.reason,
         plan_time_s=elapsed,
         worker=worker,
+        refinement=result.refinement,
     )
+
+
+def _refine(job: ExpansionJob, action: PrimitiveAction, source: State,
+            worker: str) -> ExpansionOutcome:
+    """A ``"refine"`` job: the edge's final trajectory (None: the one it has stands)."""
+    t0 = time.perf_counter()
+    try:
+        traj, ok, reason = action.refine(source, job.refinement), True, ""
+    except Exception as exc:  # the edge keeps the trajectory it has
+        traj, ok, reason = None, False, f"refining raised {type(exc).__name__}: {exc}"
+    return ExpansionOutcome(
+        iteration=job.iteration, target=None, sample_reason="", ok=ok, reached=None,
+        trajectory=encode_trajectory(traj), reason=reason,
+        plan_time_s=time.perf_counter() - t0, worker=worker)
 
 
 def run_job_safely(job: ExpansionJob, ws: WorkerScene, *, worker: str) -> ExpansionOutcome:

@@ -154,8 +154,10 @@ def test_greedy_walks_back_off_a_wrong_branch(trace: PlanningTrace) -> None:
     run = replay(trace, Greedy(), iteration_time_s=0.5)
     back = [m for m in run.moves if tree[m.a].parent == m.b]
     assert back and run.moves[-1].b == tree.goal_ids[0]
+    # every step back is a detour: it and its way down again come on top of the solution
+    assert len(run.moves) >= len(tree.solution()) - 1 + 2 * len(back)
     conservative = replay(trace, Conservative(), iteration_time_s=0.5)
-    assert run.traversals_after > conservative.traversals_after
+    assert len(conservative.moves) == len(tree.solution()) - 1 < len(run.moves)
 
 
 @pytest.mark.parametrize("make", [Greedy, lambda: MinExpectedTraversals(None)],

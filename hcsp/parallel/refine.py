@@ -1,0 +1,262 @@
+"""Deferred refinement: the sequential search on one worker, path shortening on the others.
+
+Path shortening is about 40 % of table clearing's expansion time (``hcsp bench
+parallel-chain``), and it decides neither whether an edge succeeds nor where
+it ends (:mod:`hcsp.manipulation.shortening`). :class:`RefiningPlanner` runs
+the search exactly as the sequential planner does — one iteration at a time,
+the policy's own choice on the real tree — but each expansion is planned with
+``defer_refinement``: when the unshortened path passes the re-check the edge
+is folded in at once and its shortening (:attr:`PlanResult.refinement`)
+becomes a job of its own for an idle worker (:meth:`PrimitiveAction.refine`,
+phase ``"refine"``); when the shortening returns, the node's trajectory is
+replaced (:class:`EdgeRefined`).
+
+Scheduling: a refinement is sent only to a worker that is idle while an
+iteration is in flight (so it never holds up the next iteration: that one
+goes to the worker the last one freed), and to every idle worker once the
+search has stopped. The run ends when the search has stopped *and* every
+refinement is back, so **the tree and every trajectory are the sequential
+planner's**, node for node, whatever the backend or timing (a shortening
+runs on its own seed). Only a time limit can leave edges unshortened
+(``unrefined``); a lost refinement (crashed or hung worker) leaves its edge
+unshortened too, with the reason, and the search goes on.
+
+With one worker nothing is refined until the search stops, which is the
+sequential planner's work in another order. Times are wall-clock seconds.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from dataclasses import dataclass, field, replace
+
+from hcsp.core.events import NodeSelected, SearchExhausted, StepFinished
+from hcsp.core.search import Expansion, Planner
+from hcsp.core.trajectory import Trajectory
+from hcsp.parallel.backend import Backend
+from hcsp.parallel.driver import ParallelRunResult
+from hcsp.parallel.jobs import (
+    ExpansionJob,
+    ExpansionOutcome,
+    SceneSpec,
+    decode_trajectory,
+    encode_state,
+)
+
+
+@dataclass(frozen=True)
+class EdgeRefined:
+    """Node ``node_id``'s edge got its final trajectory (``trajectory``; None: the
+    one it had stands), ``elapsed_s`` after the node was added; ``reason`` says why
+    a refinement was lost or failed ("" otherwise)."""
+
+    iteration: int
+    node_id: int
+    trajectory: Trajectory | None
+    elapsed_s: float
+    reason: str = ""
+
+
+@dataclass(frozen=True)
+class RefiningRunResult(ParallelRunResult):
+    """:class:`ParallelRunResult` plus the refinements.
+
+    Attributes:
+        search_wall_s: wall time until the search stopped (s), before the last
+            refinements came back.
+        refined: edges whose trajectory was replaced by the refined one.
+        kept: refinements that kept the edge's trajectory (the shortened path
+            failed the re-check: the unshortened one is the sequential result).
+        unrefined: refinements not done when a time limit stopped the run.
+        refine_lost: refinements lost with their worker or failed
+            (their edges keep the unshortened trajectory).
+    """
+
+    search_wall_s: float = 0.0
+    refined: int = 0
+    kept: int = 0
+    unrefined: int = 0
+    refine_lost: int = 0
+    reasons: tuple[str, ...] = field(default=())
+
+
+@dataclass(eq=False)
+class _Pending:
+    node_id: int
+    iteration: int
+    job: ExpansionJob
+    added_at: float
+
+
+class RefiningPlanner:
+    """Grows ``planner``'s tree as the sequential planner does, shortening elsewhere.
+
+    Args:
+        planner: a fresh planner (e.g. ``scene.planner(seed=...)``).
+        backend: a started backend (or one this driver starts on ``spec``).
+        spec: the scene the workers built.
+    """
+
+    def __init__(self, planner: Planner, backend: Backend, spec: SceneSpec) -> None:
+        self.planner, self.backend, self.spec = planner, backend, spec
+        self._index = {id(a): i for i, a in enumerate(planner.root_action.walk())}
+        self._iteration: tuple[int, Expansion] | None = None  # ticket, expansion in flight
+        self._waiting: deque[_Pending] = deque()
+        self._running: dict[int, _Pending] = {}
+        self._last_fold = time.perf_counter()
+        self.lost = self.refined = self.kept = self.refine_lost = 0
+        self.reasons: list[str] = []
+        self.exhausted = False
+        backend.ensure_started(spec)
+
+    @property
+    def tree(self):
+        return self.planner.tree
+
+    @property
+    def in_flight(self) -> dict[int, int]:
+        """Iteration -> source node of the expansion in flight."""
+        if self._iteration is None:
+            return {}
+        exp = self._iteration[1]
+        return {exp.iteration: exp.selection.node_id}
+
+    @property
+    def refinements_left(self) -> int:
+        """Refinements waiting or running."""
+        return len(self._waiting) + len(self._running)
+
+    # -- jobs -------------------------------------------------------------------------------
+    def _dispatch(self, exp: Expansion) -> None:
+        tree = self.planner.tree
+        job = ExpansionJob.of(exp, tree[exp.selection.node_id].state, node_id=len(tree),
+                              action_index=self._index[id(exp.option.primitive)],
+                              scene_key=self.spec.key, defer_refinement=True)
+        self._iteration = (self.backend.submit(job), exp)
+
+    def _top_up(self, *, search_stopped: bool) -> None:
+        """Send waiting refinements to idle workers (while an iteration is in flight,
+        or once the search has stopped)."""
+        while self._waiting and self.backend.idle_workers > 0 and (
+                search_stopped or self._iteration is not None):
+            p = self._waiting.popleft()
+            self._running[self.backend.submit(p.job)] = p
+
+    def _fold(self, out: ExpansionOutcome) -> None:
+        assert self._iteration is not None
+        _, exp = self._iteration
+        self._iteration = None
+        planner = self.planner
+        if out.lost:
+            self.lost += 1
+        planner.emit(NodeSelected(exp.iteration, exp.selection))
+        sample, result = out.results()
+        node = planner.commit(exp, sample, result, out.plan_time_s)
+        now = time.perf_counter()
+        elapsed, self._last_fold = now - self._last_fold, now
+        planner.planning_time_s += elapsed
+        planner.emit(StepFinished(exp.iteration, elapsed))
+        if out.refinement is not None and not out.lost and node.trajectory is not None:
+            source = planner.tree[exp.selection.node_id].state
+            job = replace(ExpansionJob.of(exp, source, node_id=node.id,
+                                          action_index=self._index[id(exp.option.primitive)],
+                                          scene_key=self.spec.key, phase="refine"),
+                          refinement=out.refinement, source=encode_state(source))
+            self._waiting.append(_Pending(node.id, exp.iteration, job, now))
+
+    def _refined(self, p: _Pending, out: ExpansionOutcome) -> None:
+        reason = ""
+        traj = None
+        if out.lost or not out.ok:
+            self.refine_lost += 1
+            reason = out.reason
+            self.reasons.append(reason)
+        else:
+            traj = decode_trajectory(out.trajectory)
+            if traj is None:
+                self.kept += 1
+            else:
+                self.refined += 1
+                self.planner.tree[p.node_id].trajectory = traj
+        self.planner.emit(EdgeRefined(p.iteration, p.node_id, traj,
+                                      time.perf_counter() - p.added_at, reason))
+
+    def _collect(self, timeout: float | None) -> None:
+        for ticket, out in self.backend.wait(timeout):
+            if self._iteration is not None and ticket == self._iteration[0]:
+                self._fold(out)
+            elif ticket in self._running:
+                self._refined(self._running.pop(ticket), out)
+
+    def restart_clock(self) -> None:
+        self._last_fold = time.perf_counter()
+
+    def abandon(self) -> int:
+        """Drop the iteration in flight (1 if there was one) and every refinement
+        left (counted unrefined); their edges keep the unshortened trajectory."""
+        tickets = list(self._running)
+        n = 0
+        if self._iteration is not None:
+            tickets.append(self._iteration[0])
+            self._iteration, n = None, 1
+        self.backend.discard(tickets)
+        self._running.clear()
+        self._waiting.clear()
+        return n
+
+    # -- the loop ---------------------------------------------------------------------------
+    def run(self, *, budget: int | None = None, time_limit: float | None = None,
+            until_solved: bool = True) -> RefiningRunResult:
+        """Grow the tree until solved (if ``until_solved``), ``budget`` more iterations,
+        ``time_limit`` seconds of wall time, or exhaustion; then wait for the
+        refinements (not past ``time_limit``)."""
+        if budget is None and time_limit is None and not until_solved:
+            raise ValueError("run() needs a budget, a time limit or until_solved=True")
+        planner = self.planner
+        planner.start()
+        start_it, lost0 = planner.iteration, self.lost
+        counts0 = (self.refined, self.kept, self.refine_lost, len(self.reasons))
+        stop_at = None if budget is None else start_it + budget
+        folded = 0
+        t0 = self._last_fold = time.perf_counter()
+        search_wall = None
+        stopped_by = "budget"
+        while True:
+            over = time_limit is not None and time.perf_counter() - t0 >= time_limit
+            if over:
+                stopped_by = "time_limit"
+                break
+            if search_wall is None and self._iteration is None:
+                if until_solved and planner.tree.solved:
+                    stopped_by, search_wall = "solved", time.perf_counter() - t0
+                elif stop_at is not None and planner.iteration >= stop_at:
+                    search_wall = time.perf_counter() - t0
+                else:
+                    exp = planner.propose(announce=False)
+                    if exp is None:
+                        self.exhausted = True
+                        planner.emit(SearchExhausted(planner.iteration))
+                        stopped_by, search_wall = "exhausted", time.perf_counter() - t0
+                    else:
+                        self._dispatch(exp)
+            self._top_up(search_stopped=search_wall is not None)
+            if search_wall is not None and not self.refinements_left:
+                break
+            left = None if time_limit is None else max(
+                time_limit - (time.perf_counter() - t0), 0.0)
+            had = self._iteration is not None
+            self._collect(left)
+            folded += had and self._iteration is None
+        unrefined = self.refinements_left
+        abandoned = self.abandon()
+        wall = time.perf_counter() - t0
+        refined0, kept0, lost_r0, reasons0 = counts0
+        return RefiningRunResult(
+            solved=planner.tree.solved, iterations=planner.iteration,
+            planning_time_s=planner.planning_time_s, stopped_by=stopped_by,
+            solution=tuple(planner.tree.solution()), expansions=folded, abandoned=abandoned,
+            lost=self.lost - lost0, wall_s=wall,
+            search_wall_s=wall if search_wall is None else search_wall,
+            refined=self.refined - refined0, kept=self.kept - kept0, unrefined=unrefined,
+            refine_lost=self.refine_lost - lost_r0, reasons=tuple(self.reasons[reasons0:]))
