@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from hcsp.cli import UserError, one_line_errors
+from hcsp.cli.plan_parallel import add_parallel_arguments, run_parallel
 from hcsp.core.search import RunResult
 from hcsp.core.state import State
 from hcsp.core.tree import EdgeStatus, TrajectoryTree
@@ -31,6 +32,7 @@ examples:
   hcsp plan scenes/gates_8.yaml --record run.rrd     # then: hcsp replay run.rrd --check
   hcsp plan scenes/table_clearing.yaml --workers 2   # expansions on 2 local processes
   hcsp plan scenes/table_clearing.yaml --workers 2 --trees 2   # 2 independent trees
+  hcsp plan scenes/table_clearing.yaml --workers 2 --defer-shortening
   hcsp plan scenes/table_clearing.yaml --ray         # on Ray actors (a local Ray instance)
   hcsp plan scenes/table_clearing.yaml --ray HOST:6379 --workers 16   # on a Ray cluster
 
@@ -50,7 +52,11 @@ default 2N), kept only if the policy then chooses it. --trees T grows T
 independent trees instead (each its own policy; tree 0 has --seed, the
 others derived seeds) on the same workers, K/T in flight each, and reports
 the first to solve (root parallelization: it pays where the time to a
-solution is heavy-tailed, and Ray's latency costs it throughput only). A worker that
+solution is heavy-tailed, and Ray's latency costs it throughput only).
+--defer-shortening runs the sequential search one iteration at a time and
+sends each arm path's shortening (about 40 % of table clearing's time; it
+changes neither an edge's outcome nor where it ends) to a worker the search
+leaves idle: the sequential tree and trajectories, node for node. A worker that
 crashes, or exceeds --expansion-timeout, costs one failed edge.
 
 exit status: 0 solved, 1 not solved within the budget/time limit,
@@ -136,35 +142,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="keep planning after the first solution, until the budget or time limit",
     )
-    par = parser.add_argument_group("parallel search (thesis §7.1.1)")
-    par.add_argument("--workers", type=_positive_int, metavar="N",
-                     help="expand on N worker processes (local spawned processes, or Ray "
-                     "actors with --ray; default with --ray: the cluster's CPUs)")
-    par.add_argument("--ray", nargs="?", const="", default=None, metavar="ADDRESS",
-                     help="expand on Ray actors: a new local Ray instance, or the cluster at "
-                     "ADDRESS (HOST:PORT, ray://HOST:PORT or auto)")
-    par.add_argument("--in-flight", type=_positive_int, metavar="K",
-                     help="expansions in flight at once (default: the workers; with "
-                     "--pipeline: iterations along the chain, default twice the workers)")
-    par.add_argument("--deterministic", action="store_true",
-                     help="fold outcomes in dispatch order: the same seed and --in-flight give "
-                     "the same tree on any backend (workers may wait for the oldest)")
-    par.add_argument("--pending", choices=("visit", "loss"), default=None,
-                     help="how MCTS counts an expansion in flight in its source's score: a "
-                     "virtual visit (σ shrinks; default) or a virtual loss (a failed child)")
-    par.add_argument("--pipeline", action="store_true",
-                     help="keep the sequential planner's tree and overlap its dive: as soon as "
-                     "an expansion's sample is back, its would-be child is expanded too "
-                     "(--in-flight iterations along the chain; kept only if the policy then "
-                     "chooses it)")
-    par.add_argument("--trees", type=_positive_int, metavar="T", default=None,
-                     help="grow T independent trees (own seeds, own policies) on the shared "
-                     "workers and report the first to solve: root parallelization, fastest "
-                     "where time to a solution is heavy-tailed (T <= --in-flight; the budget "
-                     "is per tree; --deterministic: the lowest-iteration solve wins)")
-    par.add_argument("--expansion-timeout", type=_seconds, default=300.0, metavar="SECONDS",
-                     help="a worker taking longer over one expansion is replaced and the "
-                     "expansion counts as failed (default 300)")
+    add_parallel_arguments(parser, positive_int=_positive_int, seconds=_seconds)
     parser.add_argument(
         "--record",
         metavar="FILE.rrd",
@@ -193,13 +171,14 @@ def run(args: argparse.Namespace) -> int:
         if args.record is not None:
             raise UserError("--record cannot be combined with --workers or --ray "
                             "(hcsp replay --check re-plans one expansion at a time)")
-        result, planner, par_info = _run_parallel(args, scene, strategy, seed, budget,
-                                                  time_limit)
+        result, planner, par_info = run_parallel(args, scene, strategy, seed, budget,
+                                                 time_limit)
     else:
         for flag, given in (("--in-flight", args.in_flight is not None),
                             ("--deterministic", args.deterministic),
                             ("--pending", args.pending is not None),
                             ("--pipeline", args.pipeline),
+                            ("--defer-shortening", args.defer_shortening),
                             ("--trees", args.trees is not None)):
             if given:
                 raise UserError(f"{flag} needs --workers or --ray")
@@ -232,75 +211,6 @@ def run(args: argparse.Namespace) -> int:
     if args.record is not None:
         print(f"recorded {args.record} (replay: hcsp replay {args.record})")
     return 0 if result.solved else 1
-
-
-def _run_parallel(args: argparse.Namespace, scene, strategy: str, seed: int, budget: int,
-                  time_limit: float | None):
-    """Plan with expansions on local processes or Ray actors (thesis §7.1.1)."""
-    from hcsp.parallel import BackendError, LocalBackend, SceneSpec, parallel_planner
-
-    spec = SceneSpec.from_scene(scene)
-    try:
-        if args.ray is not None:
-            from hcsp.parallel.ray_backend import RayBackend
-
-            backend = RayBackend(workers=args.workers, address=args.ray or None,
-                                 timeout_s=args.expansion_timeout)
-        else:
-            backend = LocalBackend(workers=args.workers, timeout_s=args.expansion_timeout)
-        if args.pipeline and (args.deterministic or args.pending is not None):
-            raise UserError("--pipeline keeps the sequential tree by itself: drop "
-                            "--deterministic / --pending")
-        if args.trees is not None and args.pipeline:
-            raise UserError("--trees grows independent trees, --pipeline one: pick one")
-        if args.trees is not None and args.keep_going:
-            raise UserError("--trees stops at the first tree to solve: drop --keep-going")
-        with backend:
-            backend.start(spec)
-            if args.trees is not None:
-                from hcsp.parallel.roots import independent_trees
-
-                driver = independent_trees(scene, backend, trees=args.trees,
-                                           strategy=strategy, seed=seed,
-                                           in_flight=args.in_flight,
-                                           deterministic=args.deterministic,
-                                           pending=args.pending)
-            elif args.pipeline:
-                from hcsp.parallel.pipeline import PipelinedPlanner
-
-                driver = PipelinedPlanner(scene.planner(strategy=strategy, seed=seed),
-                                          backend, spec, depth=args.in_flight)
-            else:
-                driver = parallel_planner(scene, backend, strategy=strategy, seed=seed,
-                                          in_flight=args.in_flight,
-                                          deterministic=args.deterministic,
-                                          pending=args.pending)
-            # independent trees always stop at the first solve (--keep-going refused above)
-            until = {} if args.trees is not None else {"until_solved": not args.keep_going}
-            result = driver.run(budget=budget, time_limit=time_limit, **until)
-    except (BackendError, ValueError) as exc:
-        raise UserError(str(exc)) from None
-    pipelined = args.pipeline
-    info = {
-        "backend": backend.name,
-        "workers": backend.workers,
-        "in_flight": driver.depth if pipelined else driver.k,
-        "deterministic": True if pipelined else driver.deterministic,
-        "mode": "in order, pipelined" if pipelined else (
-            "in dispatch order" if driver.deterministic else "as completed"),
-        "pending": None if pipelined else getattr(driver.planner.policy, "pending", None),
-        "expansions": result.expansions,
-        "abandoned": result.abandoned,
-        "lost": result.lost,
-        "wall_s": result.wall_s,
-        "restarts": backend.stats.restarts,
-        **({"speculated": result.speculated, "hits": result.hits} if pipelined else {}),
-        **({"trees": len(result.tree_seeds), "winner": result.winner,
-            "tree_seeds": list(result.tree_seeds),
-            "tree_iterations": list(result.tree_iterations),
-            "tree_solved": list(result.tree_solved)} if args.trees is not None else {}),
-    }
-    return result, driver.planner, info
 
 
 def _run_serial(args: argparse.Namespace, scene, strategy: str, seed: int, budget: int,
@@ -390,6 +300,12 @@ def _parallel_line(info: dict[str, Any] | None) -> list[str]:
         sizes = ", ".join(str(n) for n in info["tree_iterations"])
         lines.append(f"trees       {info['trees']} independent, {won}; iterations per tree: "
                      f"{sizes}")
+    if "shortened" in info:
+        lines.append(f"shortening  deferred: {info['shortened']} paths shortened on idle "
+                     f"workers, {info['kept_unshortened']} kept unshortened (the shortened "
+                     f"failed the re-check), {info['unshortened']} not done by the time limit, "
+                     f"{info['shortening_lost']} lost; search {info['search_wall_s']:.2f} s "
+                     f"of the wall time")
     return lines
 
 

@@ -22,15 +22,34 @@ class Checks:
     ``ompl_valid(q)``: a bool for OMPL callbacks, which must not raise: an
     exception is kept in ``budget.error`` (re-raised once OMPL returned) and
     every later call answers False.
+
+    Answers are remembered by the configuration's exact bytes (the validity
+    function is a deterministic function of ``q``): the re-check of a path
+    tests the very points OMPL's motion validator tested on its edges
+    (``a + (b - a) * j / n``, start to goal), so re-checking the planner's
+    own path costs lookups, not collision checks. Every call still counts in
+    ``budget.checks`` (the deterministic planning budget is unchanged);
+    ``calls`` counts the validity function's real calls.
     """
 
     def __init__(self, invalid_reason: ValidityFn, constraint: ConstraintFn | None,
                  constraint_tol: float, budget: object) -> None:
         self.invalid_reason, self.constraint, self.tol = invalid_reason, constraint, constraint_tol
         self.budget = budget
+        self.calls = 0
+        self._known: dict[bytes, str | None] = {}
 
     def reason_of(self, q: np.ndarray) -> str | None:
         self.budget.checks += 1  # type: ignore[attr-defined]
+        key = np.ascontiguousarray(q, dtype=np.float64).tobytes()
+        if key in self._known:
+            return self._known[key]
+        reason = self._reason(q)
+        self._known[key] = reason
+        return reason
+
+    def _reason(self, q: np.ndarray) -> str | None:
+        self.calls += 1
         reason = self.invalid_reason(q)
         if reason is not None and not (isinstance(reason, str) and reason):
             raise ValueError(f"validity function must return None or a non-empty str: {reason!r}")

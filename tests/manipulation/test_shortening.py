@@ -77,3 +77,25 @@ def test_no_deferral_without_simplification_or_on_a_manifold() -> None:
                      seed=1, constraint=lambda q: abs(float(np.hypot(*q)) - 1.0),
                      constraint_tol=1e-2, constraint_mode="project", defer_shortening=True)
     assert on.ok and on.pending is None
+
+
+def test_rechecking_the_planners_path_is_lookups() -> None:
+    """The re-check tests the points OMPL's motion validator tested on the path's
+    edges, so an unshortened path costs (almost) no new validity calls."""
+    calls = [0]
+
+    def counting(q: np.ndarray) -> str | None:
+        calls[0] += 1
+        return WALL_7D(q)
+
+    r = plan_motion(ARM, S7, G7, counting, seed=2, simplify=False)
+    assert r.ok
+    answered = r.checks  # every answer, remembered or not
+    assert calls[0] < answered
+    # the same plan without memory would have called the function for every answer;
+    # the path's re-check alone tests this many configurations
+    from hcsp.manipulation.motion_paths import densify_checked, unwrap
+
+    _, to_check = densify_checked(ARM, unwrap(ARM, r.path.copy()), resolution=0.02,
+                                  max_step=0.05)
+    assert answered - calls[0] >= 0.9 * len(to_check)

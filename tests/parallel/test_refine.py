@@ -4,6 +4,8 @@ worker costs one expansion or leaves one edge unshortened."""
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -11,6 +13,7 @@ from hcsp.core.tree import EdgeStatus, TrajectoryTree
 from hcsp.parallel import FAULT_ENV, LocalBackend, SceneSpec
 from hcsp.parallel.refine import EdgeRefined, RefiningPlanner
 from hcsp.scene import load_scene
+from tests.cli_runner import run_hcsp
 from tests.parallel.conftest import SCENES
 
 
@@ -128,3 +131,43 @@ def test_a_hung_refinement_leaves_its_edge_unshortened(pick, monkeypatch) -> Non
     assert [e.node_id for e in lost] == [moved[0].id] and lost[0].trajectory is None
     kept = driver.tree[moved[0].id].trajectory
     assert len(kept.waypoints) > len(moved[0].trajectory.waypoints)  # the unshortened path
+
+
+def test_plan_cli_defer_shortening_matches_the_serial_plan(tmp_path) -> None:
+    scene = SCENES / "pick_and_place.yaml"
+
+    def plan(*extra: str) -> dict:
+        out = tmp_path / f"{len(extra)}.json"
+        res = run_hcsp("plan", scene, "--seed", "2", "--json", out, *extra, cwd=tmp_path)
+        assert res.returncode == 0, res.stdout + res.stderr
+        return json.loads(out.read_text())
+
+    serial, deferred = plan(), plan("--workers", "2", "--defer-shortening")
+    par = deferred["parallel"]
+    assert par["mode"] == "in order, shortening deferred" and par["in_flight"] == 1
+    assert par["shortened"] + par["kept_unshortened"] > 0 and par["unshortened"] == 0
+    # the replayable solution record: the same waypoints, so the same shortened paths
+    assert deferred["solution"] == serial["solution"]
+    assert deferred["iterations"] == serial["iterations"]
+    for extra, words in ((["--defer-shortening"], "--defer-shortening needs --workers"),
+                         (["--workers", "2", "--defer-shortening", "--pipeline"],
+                          "--defer-shortening runs the sequential search as it is")):
+        res = run_hcsp("plan", scene, *extra, cwd=tmp_path)
+        assert res.returncode == 2 and "Traceback" not in res.stderr
+        assert len(res.stderr.strip().splitlines()) == 1 and words in res.stderr
+
+
+def test_bench_parallel_defer_shortening(tmp_path) -> None:
+    res = run_hcsp("bench", "parallel", "--scene", SCENES / "pick_and_place.yaml", "--workers",
+                   "1,2", "--backends", "local", "--trials", "2", "--seed", "1",
+                   "--defer-shortening", "--no-inprocess", "-q", "--json", tmp_path / "d.json",
+                   cwd=tmp_path)
+    assert res.returncode == 0, res.stdout + res.stderr
+    data = json.loads((tmp_path / "d.json").read_text())
+    per = data["backends"]["local"]
+    assert data["defer_shortening"] is True and per["2"]["solved"] == 2
+    # the sequential tree either way: the same iterations trial by trial
+    assert per["1"]["trials"]["iterations"] == per["2"]["trials"]["iterations"]
+    assert "shortening deferred" in res.stdout
+    bad = run_hcsp("bench", "parallel", "--defer-shortening", "--trees", cwd=tmp_path)
+    assert bad.returncode == 2 and "--defer-shortening runs the sequential search" in bad.stderr
