@@ -122,10 +122,10 @@ class ParallelConfig:
         if self.trees and (self.pipeline or self.pending is not None):
             raise ValueError("--trees runs one expansion per tree, nothing pending, no "
                              "pipeline: drop --pipeline / --pending")
-        if self.defer_shortening and (self.pipeline or self.trees or self.deterministic
+        if self.defer_shortening and (self.trees or self.deterministic
                                       or self.pending is not None):
-            raise ValueError("--defer-shortening runs the sequential search as it is: drop "
-                             "--pipeline / --trees / --deterministic / --pending")
+            raise ValueError("--defer-shortening runs the sequential search (alone or with "
+                             "--pipeline): drop --trees / --deterministic / --pending")
 
 
 @dataclass
@@ -200,7 +200,7 @@ def _parallel_trial(scene: Any, backend: Any, workers: int, index: int,
 
         driver: Any = independent_trees(scene, backend, trees=workers, strategy=config.strategy,
                                         seed=seed, deterministic=config.deterministic)
-    elif config.defer_shortening and workers > 1:
+    elif config.defer_shortening and not config.pipeline and workers > 1:
         from hcsp.parallel import SceneSpec
         from hcsp.parallel.refine import RefiningPlanner
 
@@ -211,7 +211,8 @@ def _parallel_trial(scene: Any, backend: Any, workers: int, index: int,
         from hcsp.parallel.pipeline import PipelinedPlanner
 
         driver = PipelinedPlanner(scene.planner(strategy=config.strategy, seed=seed),
-                                       backend, SceneSpec.from_scene(scene))
+                                  backend, SceneSpec.from_scene(scene),
+                                  defer_shortening=config.defer_shortening)
     else:
         driver = parallel_planner(scene, backend, strategy=config.strategy, seed=seed,
                                   in_flight=workers, deterministic=config.deterministic,

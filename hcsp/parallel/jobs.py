@@ -242,7 +242,8 @@ class ExpansionOutcome:
         target = None if self.target is None else decode_state(self.target)
         reached = None if self.reached is None else decode_state(self.reached)
         return (Sample(target, self.sample_reason),
-                PlanResult(self.ok, decode_trajectory(self.trajectory), self.reason, reached))
+                PlanResult(self.ok, decode_trajectory(self.trajectory), self.reason, reached,
+                           self.refinement))
 
 
 def _inject_fault(iteration: int, phase: str) -> None:

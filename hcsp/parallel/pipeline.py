@@ -39,7 +39,6 @@ from hcsp.core.search import Expansion, Planner, choose_option, expansion_rng, p
 from hcsp.core.state import State
 from hcsp.core.tree import EdgeStatus
 from hcsp.parallel.backend import Backend
-from hcsp.parallel.driver import ParallelRunResult
 from hcsp.parallel.jobs import (
     ExpansionJob,
     ExpansionOutcome,
@@ -47,6 +46,7 @@ from hcsp.parallel.jobs import (
     decode_state,
     encode_state,
 )
+from hcsp.parallel.refine import Refinements, RefiningRunResult
 
 
 @dataclass(eq=False)
@@ -66,9 +66,10 @@ class _Stage:
 
 
 @dataclass(frozen=True)
-class PipelinedRunResult(ParallelRunResult):
-    """:class:`ParallelRunResult` plus the run's speculations: sent, chosen by the
-    policy (hits) and discarded."""
+class PipelinedRunResult(RefiningRunResult):
+    """:class:`~hcsp.parallel.refine.RefiningRunResult` (its refinements: with
+    ``defer_shortening``) plus the run's speculations: sent, chosen by the policy
+    (hits) and discarded."""
 
     speculated: int = 0
     hits: int = 0
@@ -88,10 +89,14 @@ class PipelinedPlanner:
             backend's workers, so that a worker freed early — a sample that
             found no target — can take the next stage while the oldest is
             still being planned).
+        defer_shortening: plan edges with their shortening deferred and run
+            the shortenings on workers the chain leaves idle
+            (:mod:`hcsp.parallel.refine`); the run ends when they are back, so
+            the trajectories too are the sequential planner's.
     """
 
     def __init__(self, planner: Planner, backend: Backend, spec: SceneSpec, *,
-                 depth: int | None = None) -> None:
+                 depth: int | None = None, defer_shortening: bool = False) -> None:
         depth = 2 * backend.workers if depth is None else int(depth)
         if depth < 1:
             raise ValueError(f"depth must be >= 1, got {depth}")
@@ -103,6 +108,7 @@ class PipelinedPlanner:
         self.lost = 0
         self.speculated = self.hits = self.discarded = 0
         self.exhausted = False
+        self.refinements = Refinements(planner, backend, spec) if defer_shortening else None
         backend.ensure_started(spec)
 
     @property
@@ -119,7 +125,8 @@ class PipelinedPlanner:
         exp = stage.expansion
         job = ExpansionJob.of(exp, stage.source, node_id=stage.node_id,
                               action_index=self._index[id(exp.option.primitive)],
-                              scene_key=self.spec.key, phase=phase)
+                              scene_key=self.spec.key, phase=phase,
+                              defer_refinement=self.refinements is not None)
         if phase == "plan":
             assert stage.sample is not None and stage.sample.target is not None
             assert stage.rng_after_sample is not None
@@ -163,6 +170,8 @@ class PipelinedPlanner:
     def _arrived(self, ticket: int, out: ExpansionOutcome, stop_at: int | None) -> None:
         entry = self._by_ticket.pop(ticket, None)
         if entry is None:
+            if self.refinements is not None:
+                self.refinements.accept(ticket, out)
             return
         stage, phase = entry
         if stage not in self._chain:
@@ -202,6 +211,9 @@ class PipelinedPlanner:
         planner, it = self.planner, head.expansion.iteration
         planner.emit(NodeSelected(it, head.expansion.selection))
         node = planner.commit(head.expansion, head.sample, head.result, head.work_s)
+        if (self.refinements is not None and head.result.refinement is not None
+                and node.trajectory is not None):
+            self.refinements.add(head.expansion, node.id, head.result.refinement)
         now = time.perf_counter()
         elapsed, self._last_fold = now - self._last_fold, now
         planner.planning_time_s += elapsed
@@ -242,6 +254,7 @@ class PipelinedPlanner:
             raise ValueError("run() needs a budget, a time limit or until_solved=True")
         planner = self.planner
         planner.start()
+        self._counts0 = None if self.refinements is None else self.refinements.counts()
         start_it, lost0 = planner.iteration, self.lost
         spec0, hits0, disc0 = self.speculated, self.hits, self.discarded
         stop_at = None if budget is None else start_it + budget
@@ -279,11 +292,35 @@ class PipelinedPlanner:
                     break
                 if self._chain and self._chain[-1].sample is not None:
                     self._speculate(self._chain[-1], stop_at)
+            if self.refinements is not None:  # workers the chain leaves idle
+                self.refinements.top_up()
         abandoned = self.abandon()
+        search_wall = time.perf_counter() - t0
+        unrefined, counts0 = self._finish_refinements(time_limit, t0)
         return PipelinedRunResult(
             solved=planner.tree.solved, iterations=planner.iteration,
             planning_time_s=planner.planning_time_s, stopped_by=stopped_by,
             solution=tuple(planner.tree.solution()), expansions=folded, abandoned=abandoned,
             lost=self.lost - lost0, wall_s=time.perf_counter() - t0,
+            search_wall_s=search_wall, **self._refinement_fields(unrefined, counts0),
             speculated=self.speculated - spec0, hits=self.hits - hits0,
             discarded=self.discarded - disc0)
+
+    def _finish_refinements(self, time_limit: float | None, t0: float):
+        """Wait (within the time limit) for the refinements left; how many were not
+        done, and the refinement counts at the run's start."""
+        r = self.refinements
+        if r is None:
+            return 0, None
+        while len(r) and (time_limit is None or time.perf_counter() - t0 < time_limit):
+            r.top_up()
+            left = None if time_limit is None else max(time_limit - (time.perf_counter() - t0),
+                                                        0.0)
+            for ticket, out in self.backend.wait(left):
+                r.accept(ticket, out)  # outcomes of discarded speculations never come back
+        return r.abandon(), self._counts0
+
+    def _refinement_fields(self, unrefined: int, counts0) -> dict:
+        if self.refinements is None or counts0 is None:
+            return {}
+        return self.refinements.since(counts0, unrefined=unrefined)

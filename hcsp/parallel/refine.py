@@ -41,7 +41,6 @@ from hcsp.parallel.jobs import (
     ExpansionOutcome,
     SceneSpec,
     decode_trajectory,
-    encode_state,
 )
 
 
@@ -89,6 +88,85 @@ class _Pending:
     added_at: float
 
 
+class Refinements:
+    """The deferred trajectory work of a driver's tree: queued, sent to idle
+    workers, folded back into the tree (:class:`EdgeRefined`), counted.
+
+    Args:
+        planner: the planner whose tree the edges are in (events go to it).
+        backend: where the refinements run.
+        spec: the scene the workers built.
+    """
+
+    def __init__(self, planner: Planner, backend: Backend, spec: SceneSpec) -> None:
+        self.planner, self.backend, self.spec = planner, backend, spec
+        self._index = {id(a): i for i, a in enumerate(planner.root_action.walk())}
+        self._waiting: deque[_Pending] = deque()
+        self._running: dict[int, _Pending] = {}
+        self.refined = self.kept = self.lost = 0
+        self.reasons: list[str] = []
+
+    def __len__(self) -> int:
+        """Refinements waiting or running."""
+        return len(self._waiting) + len(self._running)
+
+    def add(self, exp: Expansion, node_id: int, refinement: object) -> None:
+        """Queue the refinement of node ``node_id``'s edge (added by ``exp``)."""
+        source = self.planner.tree[exp.selection.node_id].state
+        job = replace(ExpansionJob.of(exp, source, node_id=node_id,
+                                      action_index=self._index[id(exp.option.primitive)],
+                                      scene_key=self.spec.key, phase="refine"),
+                      refinement=refinement)
+        self._waiting.append(_Pending(node_id, exp.iteration, job, time.perf_counter()))
+
+    def top_up(self) -> None:
+        """Send waiting refinements to the workers that are idle now."""
+        while self._waiting and self.backend.idle_workers > 0:
+            p = self._waiting.popleft()
+            self._running[self.backend.submit(p.job)] = p
+
+    def accept(self, ticket: int, out: ExpansionOutcome) -> bool:
+        """Fold ``out`` if ``ticket`` is a refinement's (else False: not ours)."""
+        p = self._running.pop(ticket, None)
+        if p is None:
+            return False
+        reason = ""
+        traj = None
+        if out.lost or not out.ok:
+            self.lost += 1
+            reason = out.reason
+            self.reasons.append(reason)
+        else:
+            traj = decode_trajectory(out.trajectory)
+            if traj is None:
+                self.kept += 1
+            else:
+                self.refined += 1
+                self.planner.tree[p.node_id].trajectory = traj
+        self.planner.emit(EdgeRefined(p.iteration, p.node_id, traj,
+                                      time.perf_counter() - p.added_at, reason))
+        return True
+
+    def abandon(self) -> int:
+        """Drop every refinement left (their edges keep what they have); how many."""
+        n = len(self)
+        self.backend.discard(list(self._running))
+        self._running.clear()
+        self._waiting.clear()
+        return n
+
+    def counts(self) -> tuple[int, int, int, int]:
+        """``(refined, kept, lost, reasons so far)``, to report one run's share."""
+        return self.refined, self.kept, self.lost, len(self.reasons)
+
+    def since(self, counts: tuple[int, int, int, int], *, unrefined: int) -> dict[str, object]:
+        """The :class:`RefiningRunResult` fields of the run that began at ``counts``."""
+        refined0, kept0, lost0, reasons0 = counts
+        return {"refined": self.refined - refined0, "kept": self.kept - kept0,
+                "unrefined": unrefined, "refine_lost": self.lost - lost0,
+                "reasons": tuple(self.reasons[reasons0:])}
+
+
 class RefiningPlanner:
     """Grows ``planner``'s tree as the sequential planner does, shortening elsewhere.
 
@@ -102,11 +180,9 @@ class RefiningPlanner:
         self.planner, self.backend, self.spec = planner, backend, spec
         self._index = {id(a): i for i, a in enumerate(planner.root_action.walk())}
         self._iteration: tuple[int, Expansion] | None = None  # ticket, expansion in flight
-        self._waiting: deque[_Pending] = deque()
-        self._running: dict[int, _Pending] = {}
+        self.refinements = Refinements(planner, backend, spec)
         self._last_fold = time.perf_counter()
-        self.lost = self.refined = self.kept = self.refine_lost = 0
-        self.reasons: list[str] = []
+        self.lost = 0
         self.exhausted = False
         backend.ensure_started(spec)
 
@@ -122,11 +198,6 @@ class RefiningPlanner:
         exp = self._iteration[1]
         return {exp.iteration: exp.selection.node_id}
 
-    @property
-    def refinements_left(self) -> int:
-        """Refinements waiting or running."""
-        return len(self._waiting) + len(self._running)
-
     # -- jobs -------------------------------------------------------------------------------
     def _dispatch(self, exp: Expansion) -> None:
         tree = self.planner.tree
@@ -134,14 +205,6 @@ class RefiningPlanner:
                               action_index=self._index[id(exp.option.primitive)],
                               scene_key=self.spec.key, defer_refinement=True)
         self._iteration = (self.backend.submit(job), exp)
-
-    def _top_up(self, *, search_stopped: bool) -> None:
-        """Send waiting refinements to idle workers (while an iteration is in flight,
-        or once the search has stopped)."""
-        while self._waiting and self.backend.idle_workers > 0 and (
-                search_stopped or self._iteration is not None):
-            p = self._waiting.popleft()
-            self._running[self.backend.submit(p.job)] = p
 
     def _fold(self, out: ExpansionOutcome) -> None:
         assert self._iteration is not None
@@ -158,36 +221,14 @@ class RefiningPlanner:
         planner.planning_time_s += elapsed
         planner.emit(StepFinished(exp.iteration, elapsed))
         if out.refinement is not None and not out.lost and node.trajectory is not None:
-            source = planner.tree[exp.selection.node_id].state
-            job = replace(ExpansionJob.of(exp, source, node_id=node.id,
-                                          action_index=self._index[id(exp.option.primitive)],
-                                          scene_key=self.spec.key, phase="refine"),
-                          refinement=out.refinement, source=encode_state(source))
-            self._waiting.append(_Pending(node.id, exp.iteration, job, now))
-
-    def _refined(self, p: _Pending, out: ExpansionOutcome) -> None:
-        reason = ""
-        traj = None
-        if out.lost or not out.ok:
-            self.refine_lost += 1
-            reason = out.reason
-            self.reasons.append(reason)
-        else:
-            traj = decode_trajectory(out.trajectory)
-            if traj is None:
-                self.kept += 1
-            else:
-                self.refined += 1
-                self.planner.tree[p.node_id].trajectory = traj
-        self.planner.emit(EdgeRefined(p.iteration, p.node_id, traj,
-                                      time.perf_counter() - p.added_at, reason))
+            self.refinements.add(exp, node.id, out.refinement)
 
     def _collect(self, timeout: float | None) -> None:
         for ticket, out in self.backend.wait(timeout):
             if self._iteration is not None and ticket == self._iteration[0]:
                 self._fold(out)
-            elif ticket in self._running:
-                self._refined(self._running.pop(ticket), out)
+            else:
+                self.refinements.accept(ticket, out)
 
     def restart_clock(self) -> None:
         self._last_fold = time.perf_counter()
@@ -195,15 +236,12 @@ class RefiningPlanner:
     def abandon(self) -> int:
         """Drop the iteration in flight (1 if there was one) and every refinement
         left (counted unrefined); their edges keep the unshortened trajectory."""
-        tickets = list(self._running)
-        n = 0
-        if self._iteration is not None:
-            tickets.append(self._iteration[0])
-            self._iteration, n = None, 1
-        self.backend.discard(tickets)
-        self._running.clear()
-        self._waiting.clear()
-        return n
+        self.refinements.abandon()
+        if self._iteration is None:
+            return 0
+        self.backend.discard([self._iteration[0]])
+        self._iteration = None
+        return 1
 
     # -- the loop ---------------------------------------------------------------------------
     def run(self, *, budget: int | None = None, time_limit: float | None = None,
@@ -216,7 +254,7 @@ class RefiningPlanner:
         planner = self.planner
         planner.start()
         start_it, lost0 = planner.iteration, self.lost
-        counts0 = (self.refined, self.kept, self.refine_lost, len(self.reasons))
+        counts0 = self.refinements.counts()
         stop_at = None if budget is None else start_it + budget
         folded = 0
         t0 = self._last_fold = time.perf_counter()
@@ -240,23 +278,24 @@ class RefiningPlanner:
                         stopped_by, search_wall = "exhausted", time.perf_counter() - t0
                     else:
                         self._dispatch(exp)
-            self._top_up(search_stopped=search_wall is not None)
-            if search_wall is not None and not self.refinements_left:
+            # a refinement never holds up the next iteration: it only takes a worker
+            # the search leaves idle (the iteration in flight has its own)
+            if search_wall is not None or self._iteration is not None:
+                self.refinements.top_up()
+            if search_wall is not None and not self.refinements:
                 break
             left = None if time_limit is None else max(
                 time_limit - (time.perf_counter() - t0), 0.0)
             had = self._iteration is not None
             self._collect(left)
             folded += had and self._iteration is None
-        unrefined = self.refinements_left
+        unrefined = len(self.refinements)
         abandoned = self.abandon()
         wall = time.perf_counter() - t0
-        refined0, kept0, lost_r0, reasons0 = counts0
         return RefiningRunResult(
             solved=planner.tree.solved, iterations=planner.iteration,
             planning_time_s=planner.planning_time_s, stopped_by=stopped_by,
             solution=tuple(planner.tree.solution()), expansions=folded, abandoned=abandoned,
             lost=self.lost - lost0, wall_s=wall,
             search_wall_s=wall if search_wall is None else search_wall,
-            refined=self.refined - refined0, kept=self.kept - kept0, unrefined=unrefined,
-            refine_lost=self.refine_lost - lost_r0, reasons=tuple(self.reasons[reasons0:]))
+            **self.refinements.since(counts0, unrefined=unrefined))  # type: ignore[arg-type]

@@ -171,3 +171,18 @@ def test_bench_parallel_defer_shortening(tmp_path) -> None:
     assert "shortening deferred" in res.stdout
     bad = run_hcsp("bench", "parallel", "--defer-shortening", "--trees", cwd=tmp_path)
     assert bad.returncode == 2 and "--defer-shortening runs the sequential search" in bad.stderr
+
+
+def test_pipeline_with_deferred_shortening_keeps_tree_and_trajectories(pick, pick_local2) -> None:
+    from hcsp.parallel.pipeline import PipelinedPlanner
+
+    serial = pick.planner(seed=2)
+    serial.run(budget=400, until_solved=True)
+    driver = PipelinedPlanner(pick.planner(seed=2), pick_local2, SceneSpec.from_scene(pick),
+                              defer_shortening=True)
+    result = driver.run(budget=400)
+    pick_local2.drain()
+    assert result.solved and driver.tree.signature() == serial.tree.signature()
+    _same_trajectories(driver.tree, serial.tree)
+    assert result.refined + result.kept > 0 and result.unrefined == 0
+    assert result.speculated > 0 and 0 < result.search_wall_s <= result.wall_s
