@@ -49,8 +49,9 @@ def plot_parallel(data: dict[str, Any], path: str | Path, *, dpi: int = 120) -> 
     ax_t.set_yscale("log")
     ax_t.set_ylabel("wall time to a solution (s)")
     mode = ("one tree per worker" if data.get("trees") else
-            "pipelined" if data.get("pipeline") else
-            "shortening deferred" if data.get("defer_shortening") else "one shared tree")
+            "pipelined" if data.get("pipeline") else "one shared tree")
+    if data.get("defer_shortening"):
+        mode = "pipelined, shortening deferred" if data.get("pipeline") else "shortening deferred"
     ax_t.set_title(f"{Path(data['scene']).name}: {data['trials']} trials, {data['strategy']}, "
                    f"{mode}")
     for ax, key, title in ((ax_w, "speedup_wall", "speed-up, median wall time to a solution"),

@@ -150,7 +150,8 @@ def _print_parallel(data: dict, *, elapsed: float) -> None:
     if data.get("pipeline") or data.get("trees") or data.get("defer_shortening"):
         pending = ""
     if data.get("defer_shortening"):
-        mode = "shortening deferred to idle workers with 2+ (the sequential tree)"
+        mode = ("pipelined, " if data.get("pipeline") else "") + (
+            "shortening deferred to idle workers with 2+ (the sequential tree)")
     elif data.get("pipeline"):
         mode = "pipelined with 2+ workers (the sequential tree)"
     elif data.get("trees"):

@@ -18,6 +18,9 @@ policy and the observers stay in one driver:
 * :mod:`hcsp.parallel.pipeline`: :class:`PipelinedPlanner`, the sequential
   planner's own tree with its dive overlapped (speculative child expansions
   started from samples, kept when the policy chooses them);
+* :mod:`hcsp.parallel.refine`: :class:`RefiningPlanner`, the sequential
+  search on one worker and the path shortenings it defers on the idle ones
+  (the sequential tree and trajectories);
 * :mod:`hcsp.parallel.roots`: :class:`IndependentTrees`, T independent
   trees on the shared workers, the first to solve reported (root
   parallelization, ``--trees T``).
@@ -45,12 +48,14 @@ from hcsp.parallel.jobs import (
 )
 from hcsp.parallel.local import LocalBackend
 from hcsp.parallel.pipeline import PipelinedPlanner, PipelinedRunResult
+from hcsp.parallel.refine import EdgeRefined, RefiningPlanner, RefiningRunResult
 from hcsp.parallel.roots import IndependentTrees, IndependentTreesResult, independent_trees
 
 __all__ = [
     "FAULT_ENV",
     "Backend",
     "BackendError",
+    "EdgeRefined",
     "ExpansionAbandoned",
     "ExpansionDispatched",
     "ExpansionJob",
@@ -62,6 +67,8 @@ __all__ = [
     "ParallelRunResult",
     "PipelinedPlanner",
     "PipelinedRunResult",
+    "RefiningPlanner",
+    "RefiningRunResult",
     "SceneSpec",
     "decode_state",
     "encode_state",

@@ -306,6 +306,10 @@ def test_an_edit_during_a_run_asks_first(page: Page, workbench: WorkbenchFactory
     # a grasp that never holds: the run goes on (slowly: each iteration plans motions)
     endless = tmp_path / "endless.yaml"
     text = PICK.read_text().replace("max_checks: 20000", "max_checks: 300")  # short steps
+    # no budget or time limit that a fast machine could reach while the test edits
+    text = text.replace("\n  budget: 2000", "\n  budget: 1000000").replace(
+        "\n  time_limit: 60", "\n  time_limit: 3600")
+    assert "budget: 1000000" in text and "time_limit: 3600" in text
     endless.write_text(text.replace("params: {object: glass}",
                                     "params: {object: glass, max_distance: 0.0}", 1))
     bench = workbench(endless, seed=0, project_dir=tmp_path)
