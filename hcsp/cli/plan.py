@@ -54,7 +54,7 @@ others derived seeds) on the same workers, K/T in flight each, and reports
 the first to solve (root parallelization: it pays where the time to a
 solution is heavy-tailed, and Ray's latency costs it throughput only).
 --defer-shortening runs the sequential search one iteration at a time and
-sends each arm path's shortening (about 40 % of table clearing's time; it
+sends each arm path's shortening (25-40 % of table clearing's time; it
 changes neither an edge's outcome nor where it ends) to a worker the search
 leaves idle: the sequential tree and trajectories, node for node. A worker that
 crashes, or exceeds --expansion-timeout, costs one failed edge.

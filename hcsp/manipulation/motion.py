@@ -364,10 +364,12 @@ def plan_motion(
         t_simp = time.perf_counter() - t1
         return MotionResult(True, rows, "", name, t_plan, t_simp, budget.checks, t_short, later)
 
+    reason, candidates = "", outcome.candidates
     if pending is not None and defer_shortening and space.kind == "real":
         rows, reason = recheck(pending.waypoints)
         if not reason:
             return done(rows, pending)
+        candidates = []  # the unshortened path, the only candidate, failed already
     if pending is not None:
         short, _, dt = shorten_checked(space, pending, reason_of, checks.ompl_valid)
         t_short += dt
@@ -375,8 +377,7 @@ def plan_motion(
             raise released(budget.error)
         if short is not None:
             return done(short)
-    reason = ""
-    for waypoints in outcome.candidates:
+    for waypoints in candidates:
         rows, reason = recheck(waypoints)
         if not reason:
             return done(rows)

@@ -3,7 +3,7 @@
 :func:`~hcsp.manipulation.motion.plan_motion` shortens every path it finds
 (OMPL's ``reduceVertices`` / ``partialShortcutPath`` / ``collapseCloseVertices``,
 :func:`~hcsp.manipulation.ompl_backend.simplify`). On table clearing that is
-about 40 % of the search's time (``hcsp bench parallel-chain``), yet it
+a quarter to two fifths of the search's time (``hcsp bench parallel-chain``), yet it
 decides neither whether the edge succeeds nor where it ends: the edge ends at
 the goal configuration either way, and if the shortened path fails the
 re-check the unshortened one is used. So the shortening is a function of plain

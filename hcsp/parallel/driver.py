@@ -44,6 +44,7 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
+from hcsp.core.action import PlanResult, Sample
 from hcsp.core.events import NodeSelected, SearchExhausted, StepFinished
 from hcsp.core.search import Expansion, Planner, RunResult
 from hcsp.core.tree import Node
@@ -84,6 +85,20 @@ class ParallelRunResult(RunResult):
     abandoned: int = 0
     lost: int = 0
     wall_s: float = 0.0
+
+
+def commit_timed(planner: Planner, expansion: Expansion, sample: Sample, result: PlanResult,
+                 work_s: float, last_fold: float) -> tuple[Node, float]:
+    """Steps 4–5 of an expansion that ran elsewhere, as the in-process planner emits
+    them: :class:`NodeSelected`, the commit, the wall time since ``last_fold``
+    (a ``perf_counter`` value, s) added to the planning time, :class:`StepFinished`.
+    Returns the new node and the fold's time (the next ``last_fold``)."""
+    planner.emit(NodeSelected(expansion.iteration, expansion.selection))
+    node = planner.commit(expansion, sample, result, work_s)
+    now = time.perf_counter()
+    planner.planning_time_s += now - last_fold
+    planner.emit(StepFinished(expansion.iteration, now - last_fold))
+    return node, now
 
 
 @dataclass(eq=False)
@@ -170,13 +185,9 @@ class ParallelPlanner:
             self.planner.policy.remove_pending(self.planner.tree, f.source)
         if f.outcome.lost:
             self.lost += 1
-        self.planner.emit(NodeSelected(it, f.expansion.selection))
         sample, result = f.outcome.results()
-        node = self.planner.commit(f.expansion, sample, result, f.outcome.plan_time_s)
-        now = time.perf_counter()
-        elapsed, self._last_fold = now - self._last_fold, now
-        self.planner.planning_time_s += elapsed
-        self.planner.emit(StepFinished(it, elapsed))
+        node, self._last_fold = commit_timed(self.planner, f.expansion, sample, result,
+                                             f.outcome.plan_time_s, self._last_fold)
         return node
 
     def ready(self) -> list[int]:

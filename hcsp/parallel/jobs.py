@@ -279,12 +279,12 @@ def run_job(job: ExpansionJob, ws: WorkerScene, *, worker: str = "") -> Expansio
     rng = np.random.Generator(np.random.PCG64())
     rng.bit_generator.state = job.rng_state
     source = decode_state(job.source)
+    if job.phase == "refine":
+        return _refine(job, action, source, worker)
     ctx = ExpansionContext(node_id=job.node_id, iteration=job.iteration,
                            defer_refinement=job.defer_refinement)
     option = Option(action, (), job.action_path)
     t0 = time.perf_counter()
-    if job.phase == "refine":
-        return _refine(job, action, source, worker)
     if job.phase == "sample":
         sample = sample_option(option, source, rng, ctx)
         return ExpansionOutcome(

@@ -34,11 +34,12 @@ import time
 from dataclasses import dataclass, field, replace
 
 from hcsp.core.action import ActionError, ExpansionContext, PlanResult, Sample, resolve_after
-from hcsp.core.events import NodeSelected, SearchExhausted, StepFinished
+from hcsp.core.events import SearchExhausted
 from hcsp.core.search import Expansion, Planner, choose_option, expansion_rng, plan_sample
 from hcsp.core.state import State
 from hcsp.core.tree import EdgeStatus
 from hcsp.parallel.backend import Backend
+from hcsp.parallel.driver import commit_timed
 from hcsp.parallel.jobs import (
     ExpansionJob,
     ExpansionOutcome,
@@ -208,16 +209,12 @@ class PipelinedPlanner:
         policy's real choice (not once solved, if the run stops there)."""
         head = self._chain.pop(0)
         assert head.sample is not None and head.result is not None and head.verified
-        planner, it = self.planner, head.expansion.iteration
-        planner.emit(NodeSelected(it, head.expansion.selection))
-        node = planner.commit(head.expansion, head.sample, head.result, head.work_s)
+        planner = self.planner
+        node, self._last_fold = commit_timed(planner, head.expansion, head.sample, head.result,
+                                             head.work_s, self._last_fold)
         if (self.refinements is not None and head.result.refinement is not None
                 and node.trajectory is not None):
             self.refinements.add(head.expansion, node.id, head.result.refinement)
-        now = time.perf_counter()
-        elapsed, self._last_fold = now - self._last_fold, now
-        planner.planning_time_s += elapsed
-        planner.emit(StepFinished(it, elapsed))
         if (until_solved and planner.tree.solved) or not self._chain:
             return
         nxt = self._chain[0]
@@ -254,7 +251,7 @@ class PipelinedPlanner:
             raise ValueError("run() needs a budget, a time limit or until_solved=True")
         planner = self.planner
         planner.start()
-        self._counts0 = None if self.refinements is None else self.refinements.counts()
+        counts0 = None if self.refinements is None else self.refinements.counts()
         start_it, lost0 = planner.iteration, self.lost
         spec0, hits0, disc0 = self.speculated, self.hits, self.discarded
         stop_at = None if budget is None else start_it + budget
@@ -296,31 +293,27 @@ class PipelinedPlanner:
                 self.refinements.top_up()
         abandoned = self.abandon()
         search_wall = time.perf_counter() - t0
-        unrefined, counts0 = self._finish_refinements(time_limit, t0)
+        unrefined = self._finish_refinements(time_limit, t0)
+        refined = ({} if self.refinements is None or counts0 is None
+                   else self.refinements.since(counts0, unrefined=unrefined))
         return PipelinedRunResult(
             solved=planner.tree.solved, iterations=planner.iteration,
             planning_time_s=planner.planning_time_s, stopped_by=stopped_by,
             solution=tuple(planner.tree.solution()), expansions=folded, abandoned=abandoned,
             lost=self.lost - lost0, wall_s=time.perf_counter() - t0,
-            search_wall_s=search_wall, **self._refinement_fields(unrefined, counts0),
+            search_wall_s=search_wall, **refined,  # type: ignore[arg-type]
             speculated=self.speculated - spec0, hits=self.hits - hits0,
             discarded=self.discarded - disc0)
 
-    def _finish_refinements(self, time_limit: float | None, t0: float):
-        """Wait (within the time limit) for the refinements left; how many were not
-        done, and the refinement counts at the run's start."""
+    def _finish_refinements(self, time_limit: float | None, t0: float) -> int:
+        """Wait (within the time limit) for the refinements left; how many were not done."""
         r = self.refinements
         if r is None:
-            return 0, None
+            return 0
         while len(r) and (time_limit is None or time.perf_counter() - t0 < time_limit):
             r.top_up()
             left = None if time_limit is None else max(time_limit - (time.perf_counter() - t0),
                                                         0.0)
             for ticket, out in self.backend.wait(left):
                 r.accept(ticket, out)  # outcomes of discarded speculations never come back
-        return r.abandon(), self._counts0
-
-    def _refinement_fields(self, unrefined: int, counts0) -> dict:
-        if self.refinements is None or counts0 is None:
-            return {}
-        return self.refinements.since(counts0, unrefined=unrefined)
+        return r.abandon()

@@ -1,6 +1,6 @@
 """Deferred refinement: the sequential search on one worker, path shortening on the others.
 
-Path shortening is about 40 % of table clearing's expansion time (``hcsp bench
+Path shortening is a quarter to two fifths of table clearing's expansion time (``hcsp bench
 parallel-chain``), and it decides neither whether an edge succeeds nor where
 it ends (:mod:`hcsp.manipulation.shortening`). :class:`RefiningPlanner` runs
 the search exactly as the sequential planner does — one iteration at a time,
@@ -31,11 +31,11 @@ import time
 from collections import deque
 from dataclasses import dataclass, field, replace
 
-from hcsp.core.events import NodeSelected, SearchExhausted, StepFinished
+from hcsp.core.events import SearchExhausted
 from hcsp.core.search import Expansion, Planner
 from hcsp.core.trajectory import Trajectory
 from hcsp.parallel.backend import Backend
-from hcsp.parallel.driver import ParallelRunResult
+from hcsp.parallel.driver import ParallelRunResult, commit_timed
 from hcsp.parallel.jobs import (
     ExpansionJob,
     ExpansionOutcome,
@@ -210,16 +210,11 @@ class RefiningPlanner:
         assert self._iteration is not None
         _, exp = self._iteration
         self._iteration = None
-        planner = self.planner
         if out.lost:
             self.lost += 1
-        planner.emit(NodeSelected(exp.iteration, exp.selection))
         sample, result = out.results()
-        node = planner.commit(exp, sample, result, out.plan_time_s)
-        now = time.perf_counter()
-        elapsed, self._last_fold = now - self._last_fold, now
-        planner.planning_time_s += elapsed
-        planner.emit(StepFinished(exp.iteration, elapsed))
+        node, self._last_fold = commit_timed(self.planner, exp, sample, result,
+                                             out.plan_time_s, self._last_fold)
         if out.refinement is not None and not out.lost and node.trajectory is not None:
             self.refinements.add(exp, node.id, out.refinement)
 

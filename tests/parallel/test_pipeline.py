@@ -12,20 +12,7 @@ import pytest
 from hcsp.core.tree import EdgeStatus
 from hcsp.parallel import FAULT_ENV, LocalBackend, SceneSpec
 from hcsp.parallel.pipeline import PipelinedPlanner
-from hcsp.scene import load_scene
-from tests.parallel.conftest import REPO, SCENES
-
-
-@pytest.fixture(scope="module")
-def pick():
-    return load_scene(SCENES / "pick_and_place.yaml")
-
-
-@pytest.fixture(scope="module")
-def pick_local2(pick):
-    with LocalBackend(workers=2, timeout_s=120.0) as backend:
-        backend.start(SceneSpec.from_scene(pick))
-        yield backend
+from tests.parallel.conftest import REPO
 
 
 def _pipelined(scene, backend, *, seed: int, depth: int | None = None, **run):

@@ -12,21 +12,8 @@ import pytest
 from hcsp.core.tree import EdgeStatus, TrajectoryTree
 from hcsp.parallel import FAULT_ENV, LocalBackend, SceneSpec
 from hcsp.parallel.refine import EdgeRefined, RefiningPlanner
-from hcsp.scene import load_scene
 from tests.cli_runner import run_hcsp
 from tests.parallel.conftest import SCENES
-
-
-@pytest.fixture(scope="module")
-def pick():
-    return load_scene(SCENES / "pick_and_place.yaml")
-
-
-@pytest.fixture(scope="module")
-def pick_local2(pick):
-    with LocalBackend(workers=2, timeout_s=120.0) as backend:
-        backend.start(SceneSpec.from_scene(pick))
-        yield backend
 
 
 def _refining(scene, backend, *, seed: int, **run):
