@@ -153,7 +153,8 @@ class _PlannedAction(PrimitiveAction):
         T_arm_tool = invert(self.world.T_world_arm(source)) @ T_world_tool
         check = self.world.checker(source, self.group)
         t0 = time.perf_counter()
-        ik = self.world.ik.solve(T_arm_tool, rng, q_seed=np.asarray(source["arm"]), accept=check)
+        ik = self.world.ik.solve(T_arm_tool, rng, q_seed=np.asarray(source["arm"]), accept=check,
+                                 conclusive=self.world.tool_pose_blocked)
         self.world.stats.ik_calls += 1
         self.world.stats.ik_seconds += time.perf_counter() - t0
         if ik.q is None:

@@ -60,7 +60,7 @@ class _LineAction(PrimitiveAction):
                         q_seed=np.asarray(source["arm"]),
                         position_tolerance_m=self.settings.position_tolerance_m,
                         rotation_tolerance_rad=self.settings.rotation_tolerance_rad,
-                        accept=w.checker(source, "arm"))
+                        accept=w.checker(source, "arm"), conclusive=w.tool_pose_blocked)
         w.stats.ik_calls += 1
         w.stats.ik_seconds += time.perf_counter() - t0
         if ik.q is None:

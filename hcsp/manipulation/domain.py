@@ -33,6 +33,7 @@ from hcsp.manipulation.assets import REPO_ROOT
 from hcsp.manipulation.kinematics import ArmIK
 from hcsp.manipulation.motion import JointSpace
 from hcsp.manipulation.robot import RobotModel
+from hcsp.manipulation.tool_contacts import blocked_at_tool_pose
 from hcsp.manipulation.transforms import invert, matrix_to_pose, pose_to_matrix, se2_to_matrix
 from hcsp.manipulation.world import GROUPS, BodySpec, PybulletWorld
 
@@ -247,6 +248,14 @@ class ManipulationWorld:
         one-line reason; it is what the motion planner calls.
         """
         return self.collision.group_checker(state, group)
+
+    def tool_pose_blocked(self, slack_m: float, slack_rad: float) -> bool:
+        """Does the last rejected check hold for every tool pose within the slack?
+
+        The ``conclusive`` test of IK (:func:`~hcsp.manipulation.tool_contacts.
+        blocked_at_tool_pose`): the hand or a held object deep in the environment.
+        """
+        return blocked_at_tool_pose(self.collision, slack_m=slack_m, slack_rad=slack_rad)
 
     def base_footprint_clear(
         self, x: float, y: float, theta: float, *, clearance: float = 0.0

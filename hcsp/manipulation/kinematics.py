@@ -166,6 +166,7 @@ class ArmIK:
         rotation_tolerance_rad: float = 2e-2,
         q_seed: np.ndarray | None = None,
         accept: Callable[[np.ndarray], str | None] | None = None,
+        conclusive: Callable[[float, float], bool] | None = None,
     ) -> IKResult:
         """A joint configuration putting the tool at ``T_arm_tool`` (4x4, arm base frame).
 
@@ -174,6 +175,14 @@ class ArmIK:
         pose of pybullet's null-space solver, so restarts find different
         solutions; a solution is refined by re-solving from itself
         ``refinements`` times and accepted when within tolerances and limits.
+
+        ``accept(q)`` returns None or why ``q`` is rejected. After a rejection
+        ``conclusive(slack_m, slack_rad)`` (when given) says whether it holds for
+        every solution of this target, whose tool poses differ from the rejected
+        one's by at most ``slack_m`` (m) and ``slack_rad`` (rad), twice the
+        tolerances (see :mod:`hcsp.manipulation.tool_contacts`); if so the
+        remaining restarts are skipped. Their random starts are still drawn, so
+        ``rng`` advances as it does when every restart runs and fails.
         """
         T_target_hand = np.asarray(T_arm_tool, dtype=float) @ self.T_tool_hand
         pose = matrix_to_pose(T_target_hand)
@@ -219,6 +228,13 @@ class ArmIK:
                 if why is None:
                     return IKResult(q, "", attempt, pe, re)
                 rejected = why
+                if conclusive is not None and conclusive(2 * position_tolerance_m,
+                                                         2 * rotation_tolerance_rad):
+                    rng.uniform(self.lower, self.upper, size=(restarts - attempt, self.lower.size))
+                    return IKResult(
+                        None, f"IK: every solution is invalid, the tool pose itself collides "
+                        f"(seen at restart {attempt} of {restarts}): {rejected}", attempt, pe, re,
+                    )
         if rejected:
             return IKResult(
                 None, f"IK solutions in {restarts} restarts all invalid, e.g. {rejected}",

@@ -94,6 +94,8 @@ class PybulletWorld:
         acm_reasons: pair -> why it is allowed ("adjacent", "default", "always (..)").
         checks: number of collision queries so far (:meth:`reset_counters`).
         check_seconds: wall time spent in them (s).
+        last_contact: pybullet's deepest contact point (``getContactPoints`` tuple)
+            of the last query that found a collision, None after any other query.
     """
 
     def __init__(
@@ -121,6 +123,7 @@ class PybulletWorld:
         self.tolerance = float(penetration_tolerance_m)
         self.checks = 0
         self.check_seconds = 0.0
+        self.last_contact: tuple | None = None
         acm = compute_allowed_collisions(robot, samples=acm_samples, seed=acm_seed)
         self.acm_reasons: dict[tuple[str, str], str] = dict(acm.reasons)
         self.allowed_pairs: frozenset[tuple[str, str]] = acm.pairs
@@ -233,6 +236,11 @@ class PybulletWorld:
     def robot_id(self) -> int:
         """The robot's pybullet body id."""
         return self._robot
+
+    @property
+    def attached(self) -> frozenset[str]:
+        """Names of the objects held in the world as last placed."""
+        return self._attached
 
     def reset_counters(self) -> None:
         """Zero :attr:`checks` and :attr:`check_seconds`."""
@@ -408,6 +416,7 @@ class PybulletWorld:
         for c in pb.getContactPoints(physicsClientId=cid):
             if c[8] < depth:
                 worst, depth = c, c[8]
+        self.last_contact = worst
         return None if worst is None else self._describe(worst)
 
     def _name(self, body: int, link: int) -> tuple[str, bool]:
@@ -430,6 +439,7 @@ class PybulletWorld:
     def collision(self, state: State) -> str | None:
         """None if ``state`` is valid, else a one-line reason (limits, then contacts)."""
         t0 = time.perf_counter()
+        self.last_contact = None
         try:
             reason = self.limit_violation(state)
             if reason is None:
@@ -457,6 +467,7 @@ class PybulletWorld:
 
         def check(q: np.ndarray) -> str | None:
             t0 = time.perf_counter()
+            self.last_contact = None
             try:
                 if fixed_reason is not None:
                     return fixed_reason
