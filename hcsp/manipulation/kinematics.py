@@ -101,8 +101,9 @@ class ArmIK:
             self._client = None  # type: ignore[assignment]
 
     def _set(self, q: np.ndarray) -> None:
-        for i, v in zip(self._arm_idx, q, strict=True):
-            self._pb.resetJointState(self._body, i, float(v), physicsClientId=self._client)
+        self._pb.resetJointStatesMultiDof(self._body, self._arm_idx,
+                                          targetValues=[[float(v)] for v in q],
+                                          physicsClientId=self._client)
 
     def fk(self, q: np.ndarray) -> np.ndarray:
         """4x4 tool pose in the arm's base frame for arm joints ``q`` (rad)."""
@@ -113,8 +114,11 @@ class ArmIK:
         T_arm_hand = pose_to_matrix([*st[4], *st[5]])
         return T_arm_hand @ self.T_hand_tool
 
-    def _errors(self, q: np.ndarray, T_target: np.ndarray) -> tuple[float, float]:
-        T = self.fk(q)
+    def _errors(self, q: np.ndarray, T_target: np.ndarray,
+                T_arm_hand: np.ndarray | None = None) -> tuple[float, float]:
+        """Position (m) and rotation (rad) error of the tool at ``q`` from ``T_target``
+        (``T_arm_hand``: the hand's pose at ``q`` when already known)."""
+        T = self.fk(q) if T_arm_hand is None else T_arm_hand @ self.T_hand_tool
         return (
             float(np.linalg.norm(T[:3, 3] - T_target[:3, 3])),
             rotation_angle(T[:3, :3], T_target[:3, :3]),
@@ -122,9 +126,12 @@ class ArmIK:
 
     def _newton(
         self, q: np.ndarray, T_target_hand: np.ndarray, *, steps: int = 8, damping: float = 1e-3
-    ) -> np.ndarray:
+    ) -> tuple[np.ndarray, np.ndarray | None]:
         """Damped least-squares refinement of ``q`` towards the hand pose (pybullet's
-        solver stalls a few millimetres short; this converges quadratically)."""
+        solver stalls a few millimetres short; this converges quadratically).
+
+        Returns the joints and, when it stopped converged, the hand's pose there
+        (None after the last step: that pose is not computed)."""
         pb, cid = self._pb, self._client
         zeros = [0.0] * len(self._movable)
         for _ in range(steps):
@@ -142,7 +149,7 @@ class ArmIK:
                                  R_err[1, 0] - R_err[0, 1]]) / (2 * np.sin(angle))
                 e_rot = axis * angle
             if np.linalg.norm(e_pos) < 1e-5 and angle < 1e-4:
-                break
+                return q, T
             joints = [0.0] * len(self._movable)
             for k, v in zip(self._arm_pos, q, strict=True):
                 joints[k] = float(v)
@@ -153,7 +160,7 @@ class ArmIK:
             e = np.concatenate([e_pos, e_rot])
             dq = J.T @ np.linalg.solve(J @ J.T + damping**2 * np.eye(6), e)
             q = np.clip(q + dq, self.lower, self.upper)  # projected onto the limits
-        return q
+        return q, None
 
     def solve(
         self,
@@ -185,6 +192,7 @@ class ArmIK:
         ``rng`` advances as it does when every restart runs and fails.
         """
         T_target_hand = np.asarray(T_arm_tool, dtype=float) @ self.T_tool_hand
+        T_target_tool = T_target_hand @ self.T_hand_tool
         pose = matrix_to_pose(T_target_hand)
         pos, orn = pose[:3].tolist(), pose[3:].tolist()
         best = (float("inf"), float("inf"))
@@ -215,8 +223,8 @@ class ArmIK:
                     physicsClientId=self._client,
                 )
                 q = np.array([sol[k] for k in self._arm_pos], dtype=float)
-                q = self._newton(q, T_target_hand)
-                pe, re = self._errors(q, T_target_hand @ self.T_hand_tool)
+                q, T_arm_hand = self._newton(q, T_target_hand)
+                pe, re = self._errors(q, T_target_tool, T_arm_hand)
                 if pe < position_tolerance_m and re < rotation_tolerance_rad:
                     break
             if (pe, re) < best:
