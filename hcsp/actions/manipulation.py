@@ -97,6 +97,7 @@ class ConfigurationPlanner:
             simplify_time_s=10.0,
             max_step=s.max_step,
             max_checks=s.max_checks,
+            planner_range=s.range,
             constraint=constraint,
             constraint_tol=constraint_tolerance,
             defer_shortening=defer_shortening and constraint is None,

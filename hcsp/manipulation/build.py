@@ -133,6 +133,7 @@ def build_world(params: Mapping[str, Any]) -> BuiltDomain:
         resolution=motion["resolution"],
         max_step=motion["max_step"],
         max_checks=motion["max_checks"],
+        range=motion["range"],
     )
     bodies: dict[str, BodySpec] = {}
     for i, entry in enumerate(params["bodies"]):

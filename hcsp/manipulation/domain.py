@@ -52,6 +52,11 @@ class MotionSettings:
         max_checks: validity checks one planner call may make: a budget that,
             unlike the time limit, does not depend on the machine's speed, so
             a failure is the same failure in every run (None: time only).
+        range: the longest motion RRT-Connect (and the other tree-growing
+            planners) adds at once, in the planned space's metric (rad for the
+            arm; None: OMPL's, a fifth of the space's extent: 2.7 rad for the
+            arm's 7 joints, whose long extensions in clutter mostly end in a
+            collision after many checks).
     """
 
     planner: str = "rrtconnect"
@@ -60,6 +65,7 @@ class MotionSettings:
     resolution: float = 0.02
     max_step: float = 0.05
     max_checks: int | None = 20000
+    range: float | None = 0.5
 
 
 @dataclass(frozen=True)

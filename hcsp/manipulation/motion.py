@@ -253,6 +253,7 @@ def plan_motion(
     constraint_mode: Literal["reject", "project"] = "reject",
     max_checks: int | None = None,
     defer_shortening: bool = False,
+    planner_range: float | None = None,
 ) -> MotionResult:
     """Plan a collision-free joint-space path from ``q_start`` to ``q_goal`` (both ``(dof,)``).
 
@@ -263,7 +264,9 @@ def plan_motion(
     deterministic OMPL steps within ``simplify_time_s`` (s); if the shortened
     path fails our re-check the unsimplified one is used. ``max_step``: output
     densification (rad or m per row). ``max_checks``: optional deterministic
-    budget of validity calls for planning.
+    budget of validity calls for planning. ``planner_range``: the longest
+    motion a tree-growing planner (RRT-Connect, ...) adds at once, in the
+    space's metric (None: OMPL's, a fifth of the space's extent).
 
     Shortening runs on its own seed (derived from ``seed``) from the planner's
     waypoints (:mod:`hcsp.manipulation.shortening`). ``defer_shortening``
@@ -330,6 +333,7 @@ def plan_motion(
         budget=budget,
         time_limit_s=time_limit_s,
         simplify_time_s=simplify_time_s if simplify and projected else None,
+        planner_range=planner_range,
     )
     if budget.error is not None:
         raise released(budget.error)

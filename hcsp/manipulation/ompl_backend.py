@@ -257,18 +257,23 @@ def _prm_solve(
 
 
 def solve(
-    problem: OmplProblem, planner_key: str, budget: Budget
+    problem: OmplProblem, planner_key: str, budget: Budget, *, planner_range: float | None = None
 ) -> tuple[og.PathGeometric | None, str]:
     """Run the planner ``PLANNER_CLASSES[planner_key]``; ``(path or None, status text)``.
 
     Only exact solutions count. Planners stop at the first solution except the
     anytime optimizing ones (rrtstar, bitstar, ...), which use the whole budget.
+    ``planner_range``: the longest motion a tree-growing planner adds at once
+    (``setRange``, in the space's metric; None: OMPL's, a fifth of the
+    space's extent); ignored by planners without one.
     """
     name = PLANNER_CLASSES[planner_key]
     si = problem.si
     pdef = ob.ProblemDefinition(si)
     pdef.setStartAndGoalStates(problem.start, problem.goal)
     planner = getattr(og, name)(si)
+    if planner_range is not None and hasattr(planner, "setRange"):
+        planner.setRange(float(planner_range))
     planner.setProblemDefinition(pdef)
     planner.setup()
     if name in _ROADMAP_PLANNERS:
@@ -373,6 +378,7 @@ def plan(
     budget: Budget,
     time_limit_s: float,
     simplify_time_s: float | None,
+    planner_range: float | None = None,
     **problem_args: object,
 ) -> Outcome:
     """Seed, build the problem (``problem_args`` go to :func:`build_problem`), solve, simplify.
@@ -387,7 +393,7 @@ def plan(
             problem = build_problem(**problem_args)  # type: ignore[arg-type]
             t0 = time.perf_counter()
             budget.deadline = t0 + time_limit_s
-            path, status = solve(problem, planner_key, budget)
+            path, status = solve(problem, planner_key, budget, planner_range=planner_range)
         except RuntimeError as exc:  # an OMPL exception (e.g. a planner/space mismatch)
             first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
             return Outcome([], "error", time.perf_counter() - t0, error=first)

@@ -50,6 +50,10 @@ _MOTION_FIELDS = (
               doc="seconds per planner call (a safety net; max_checks decides first)"),
     ParamSpec("max_checks", "int", default=20000, minimum=1, nullable=True,
               doc="validity checks per planner call: a machine-independent budget"),
+    ParamSpec("range", "float", default=0.5, minimum=0.0, exclusive_minimum=True,
+              nullable=True,
+              doc="longest motion RRT-Connect adds at once (rad or m; null: OMPL's, "
+                  "a fifth of the space's extent)"),
     ParamSpec("simplify", "bool", default=True, doc="shorten paths after planning"),
     ParamSpec("resolution", "float", default=0.02, minimum=0.0, exclusive_minimum=True,
               doc="edge collision-check step (rad or m)"),
