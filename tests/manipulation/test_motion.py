@@ -352,3 +352,40 @@ def test_quiet_import_and_no_leak_report_at_exit() -> None:
     )
     assert proc.returncode == 0 and proc.stdout.strip() == "done", proc.stderr
     assert "leaked" not in proc.stderr and "Info:" not in proc.stderr, proc.stderr
+
+
+# -- planner range ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("planner_range", [0.05, 0.2])
+def test_rrtconnect_extends_by_at_most_its_range(planner_range: float) -> None:
+    from hcsp.manipulation import ompl_backend as backend
+
+    def free(q: np.ndarray) -> bool:
+        return WALL_2D(q) is None
+
+    problem = backend.build_problem(kind="real", lower=PLANE.lower, upper=PLANE.upper,
+                                    q_start=S2, q_goal=G2, is_valid=free, resolution=0.01)
+    budget = backend.Budget(deadline=time.perf_counter() + 10.0, max_checks=None)
+    backend.seed_ompl(3)
+    path, status = backend.solve(problem, "rrtconnect", budget, planner_range=planner_range)
+    assert path is not None, status
+    rows = backend.waypoints(problem, path)
+    steps = np.linalg.norm(np.diff(rows, axis=0), axis=1)
+    assert steps.max() <= planner_range + 1e-9
+    assert steps.max() > planner_range / 2  # it does take steps near its range
+
+
+def test_a_long_range_takes_long_steps_in_free_space() -> None:
+    from hcsp.manipulation import ompl_backend as backend
+
+    problem = backend.build_problem(kind="real", lower=PLANE.lower, upper=PLANE.upper,
+                                    q_start=S2, q_goal=G2, is_valid=lambda q: True,
+                                    resolution=0.01)
+    budget = backend.Budget(deadline=time.perf_counter() + 10.0, max_checks=None)
+    backend.seed_ompl(3)
+    path, _ = backend.solve(problem, "rrtconnect", budget, planner_range=5.0)
+    assert path is not None
+    rows = backend.waypoints(problem, path)
+    assert len(rows) <= 3  # at most one tree state between start and goal
+    assert np.linalg.norm(np.diff(rows, axis=0), axis=1).max() > 0.4

@@ -110,6 +110,10 @@ def _unknown_planner(d):
     d["domain"]["params"]["motion"]["planner"] = "teleport"
 
 
+def _negative_range(d):
+    d["domain"]["params"]["motion"]["range"] = -0.5
+
+
 def _unknown_object(d):
     _children(d)[1]["children"][0]["params"]["args"]["object"] = "mug"
 
@@ -140,6 +144,7 @@ def _action_planner(d):
         (_unknown_sampler, "hierarchy.children[0].params.sampler",
          "unknown pose sampler 'levitate'"),
         (_unknown_planner, "domain.params.motion.planner", "unknown planner 'teleport'"),
+        (_negative_range, "domain.params.motion.range", "must be > 0"),
         (_action_planner, "hierarchy.children[0].params.planner", "unknown planner 'nope'"),
         (_unknown_object, "hierarchy.children[1].children[0].params.args.object",
          "unknown movable object 'mug'"),
@@ -149,7 +154,7 @@ def _action_planner(d):
         (_short_pose, "domain.params.bodies[0].pose", "6 (x y z roll pitch yaw) or 7"),
         (_start_in_collision, "domain.params.robot", "start configuration is in collision"),
     ],
-    ids=["sampler", "planner", "action planner", "object", "mesh", "sampler arg", "pose",
+    ids=["sampler", "planner", "range", "action planner", "object", "mesh", "sampler arg", "pose",
          "start"],
 )
 def test_bad_scene_is_one_line_with_the_key_path(tmp_path, edit, where, message) -> None:
