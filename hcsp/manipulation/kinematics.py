@@ -5,7 +5,8 @@ The solver runs in its own pybullet client holding only the fixed-base arm
 collision world. Targets are tool poses in the arm's base frame
 (``T_arm_tool``: the tool frame in ``panda_link0``); the caller converts from
 the world frame with the base pose. Every returned solution is verified by
-forward kinematics and lies within the joint limits; collision checking is the
+forward kinematics (:class:`~hcsp.manipulation.serial_chain.SerialChain`, from
+the same URDF) and lies within the joint limits; collision checking is the
 caller's job.
 """
 
@@ -16,7 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hcsp.manipulation.transforms import invert, matrix_to_pose, pose_to_matrix, rotation_angle
+from hcsp.manipulation.serial_chain import SerialChain
+from hcsp.manipulation.transforms import invert, matrix_to_pose, rotation_angle
 
 
 @dataclass(frozen=True)
@@ -94,6 +96,15 @@ class ArmIK:
         self._lo_all = lo
         self._hi_all = hi
         self._ranges = [h - lo_ for lo_, h in zip(lo, hi, strict=True)]
+        base = pb.getBodyInfo(self._body, physicsClientId=self._client)[0].decode()
+        self._chain = SerialChain(arm_urdf, base, hand_link, tuple(arm_joints))
+        # Newton's linear rows are those of the hand's centre of mass (4 cm along its z
+        # for the Panda): where pybullet's calculateJacobian, called with the link
+        # state's local inertial position, put them when the search was tuned and
+        # measured; the hand's origin converges to other solutions (other trees)
+        self._jacobian_point = np.asarray(
+            pb.getDynamicsInfo(self._body, self._hand, physicsClientId=self._client)[3],
+            dtype=float)
 
     def close(self) -> None:
         if self._client is not None:
@@ -107,12 +118,7 @@ class ArmIK:
 
     def fk(self, q: np.ndarray) -> np.ndarray:
         """4x4 tool pose in the arm's base frame for arm joints ``q`` (rad)."""
-        self._set(np.asarray(q, dtype=float))
-        st = self._pb.getLinkState(
-            self._body, self._hand, computeForwardKinematics=True, physicsClientId=self._client
-        )
-        T_arm_hand = pose_to_matrix([*st[4], *st[5]])
-        return T_arm_hand @ self.T_hand_tool
+        return self._chain.fk(np.asarray(q, dtype=float)) @ self.T_hand_tool
 
     def _errors(self, q: np.ndarray, T_target: np.ndarray,
                 T_arm_hand: np.ndarray | None = None) -> tuple[float, float]:
@@ -128,17 +134,14 @@ class ArmIK:
         self, q: np.ndarray, T_target_hand: np.ndarray, *, steps: int = 8, damping: float = 1e-3
     ) -> tuple[np.ndarray, np.ndarray | None]:
         """Damped least-squares refinement of ``q`` towards the hand pose (pybullet's
-        solver stalls a few millimetres short; this converges quadratically).
+        solver stalls a few millimetres short; this converges quadratically). The hand's
+        pose and Jacobian come from :class:`~hcsp.manipulation.serial_chain.SerialChain`.
 
         Returns the joints and, when it stopped converged, the hand's pose there
         (None after the last step: that pose is not computed)."""
-        pb, cid = self._pb, self._client
-        zeros = [0.0] * len(self._movable)
+        regularizer = damping**2 * np.eye(6)
         for _ in range(steps):
-            self._set(q)
-            st = pb.getLinkState(self._body, self._hand, computeForwardKinematics=True,
-                                 physicsClientId=cid)
-            T = pose_to_matrix([*st[4], *st[5]])
+            T, J = self._chain.fk_jacobian(q, self._jacobian_point)
             e_pos = T_target_hand[:3, 3] - T[:3, 3]
             R_err = T_target_hand[:3, :3] @ T[:3, :3].T
             angle = rotation_angle(np.eye(3), R_err)
@@ -150,15 +153,8 @@ class ArmIK:
                 e_rot = axis * angle
             if np.linalg.norm(e_pos) < 1e-5 and angle < 1e-4:
                 return q, T
-            joints = [0.0] * len(self._movable)
-            for k, v in zip(self._arm_pos, q, strict=True):
-                joints[k] = float(v)
-            # the Jacobian at the link frame's origin (st[2] is that origin in the COM frame)
-            jl, ja = pb.calculateJacobian(self._body, self._hand, list(st[2]), joints, zeros,
-                                          zeros, physicsClientId=cid)
-            J = np.vstack([np.asarray(jl)[:, self._arm_pos], np.asarray(ja)[:, self._arm_pos]])
             e = np.concatenate([e_pos, e_rot])
-            dq = J.T @ np.linalg.solve(J @ J.T + damping**2 * np.eye(6), e)
+            dq = J.T @ np.linalg.solve(J @ J.T + regularizer, e)
             q = np.clip(q + dq, self.lower, self.upper)  # projected onto the limits
         return q, None
 
