@@ -1,7 +1,8 @@
 """Table clearing end to end: ``hcsp plan`` per layout, the independent replay, determinism.
 
 One planner seed per layout, chosen among the seeds of ``hcsp bench
-table-clearing --seed 0`` that solve quickly (8, 31 and 160 iterations). The
+table-clearing --seed 0`` (blocked layouts) and ``hcsp bench parallel --seed 1``
+(the default scene) that solve quickly (8, 31 and 22 iterations). The
 search returns the first solution it finds, and MCTS does not know which
 glasses are in the way: a first solution may move glasses that block
 nothing (the benchmark counts how often, ``hcsp bench table-clearing``). The
@@ -33,7 +34,7 @@ GLASSES = ("glass_1", "glass_2", "glass_3", "glass_4")
 LAYOUTS = {
     0: ("table_clearing_blocked_0.yaml", 3171933138, []),
     1: ("table_clearing_blocked_1.yaml", 1951628595, ["glass_1"]),
-    2: ("table_clearing.yaml", 3831201730, ["glass_1", "glass_2"]),
+    2: ("table_clearing.yaml", 3192859538, ["glass_1", "glass_2"]),
 }
 
 
