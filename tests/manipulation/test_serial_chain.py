@@ -99,6 +99,8 @@ def test_newton_converges_to_a_reachable_pose(ik: ArmIK) -> None:
         q, T = ik._newton(q0, T_goal_hand, steps=30)
         assert T is not None  # stopped converged
         assert np.linalg.norm(T[:3, 3] - T_goal_hand[:3, 3]) < 1e-5
+        np.testing.assert_allclose(T, ik._chain.fk(q), atol=1e-12)  # the pose at q
+        assert np.all(q >= ik.lower) and np.all(q <= ik.upper)
 
 
 def test_a_chain_that_is_not_the_named_joints_is_refused(robot: RobotModel) -> None:
