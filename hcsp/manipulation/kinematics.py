@@ -118,7 +118,7 @@ class ArmIK:
 
     def fk(self, q: np.ndarray) -> np.ndarray:
         """4x4 tool pose in the arm's base frame for arm joints ``q`` (rad)."""
-        return self._chain.fk(np.asarray(q, dtype=float)) @ self.T_hand_tool
+        return self._chain.fk(q) @ self.T_hand_tool
 
     def _errors(self, q: np.ndarray, T_target: np.ndarray,
                 T_arm_hand: np.ndarray | None = None) -> tuple[float, float]:

@@ -9,8 +9,8 @@ same in a few tens of microseconds, from the same URDF.
 
 Frames: every transform is a 4×4 homogeneous matrix in the chain's base link
 (``panda_link0`` for the arm); joint values are radians; the Jacobian is
-``(6, n)``: linear velocity of the tip link's origin (m/rad) over angular
-velocity (rad/rad), both in the base frame.
+``(6, n)``: linear velocity of a point fixed in the tip link (its origin
+unless given; m/rad) over angular velocity (rad/rad), both in the base frame.
 """
 
 from __future__ import annotations
