@@ -39,6 +39,7 @@ import numpy as np
 
 from hcsp.bench.gates import planner_seed
 from hcsp.bench.stats import median_ratio_ci
+from hcsp.parallel.idle import DEFAULT_IDLE_SPIN_S
 from hcsp.policies import make_policy
 
 BACKENDS: tuple[str, ...] = ("local", "ray")
@@ -77,6 +78,8 @@ class ParallelConfig:
             worker and path shortening on the others
             (:class:`~hcsp.parallel.refine.RefiningPlanner`: the sequential tree
             and trajectories; a trial ends when every edge is shortened).
+        idle_spin_s: how long (s) an idle worker polls for its next job before
+            it blocks (:mod:`hcsp.parallel.idle`; 0: at once).
     """
 
     scene: str = DEFAULT_SCENE
@@ -94,6 +97,7 @@ class ParallelConfig:
     pipeline: bool = False
     trees: bool = False
     defer_shortening: bool = False
+    idle_spin_s: float = DEFAULT_IDLE_SPIN_S
 
     def validate(self) -> None:
         """Raise ValueError with a one-line message on a bad setting."""
@@ -111,6 +115,9 @@ class ParallelConfig:
             raise ValueError(f"--time-limit must be > 0 (got {self.time_limit_s})")
         if self.seed < 0:
             raise ValueError(f"--seed must be >= 0 (got {self.seed})")
+        if not (0.0 <= self.idle_spin_s < float("inf")):
+            raise ValueError(f"--idle-spin must be a number of seconds >= 0 "
+                             f"(got {self.idle_spin_s})")
         if not Path(self.scene).is_file():
             raise ValueError(f"--scene {self.scene}: no such file")
         policy = make_policy(self.strategy)
@@ -175,10 +182,12 @@ def _make_backend(name: str, workers: int, config: ParallelConfig):
     if name == "local":
         from hcsp.parallel import LocalBackend
 
-        return LocalBackend(workers=workers, timeout_s=config.expansion_timeout_s)
+        return LocalBackend(workers=workers, timeout_s=config.expansion_timeout_s,
+                            idle_spin_s=config.idle_spin_s)
     from hcsp.parallel.ray_backend import RayBackend
 
-    return RayBackend(workers=workers, timeout_s=config.expansion_timeout_s)
+    return RayBackend(workers=workers, timeout_s=config.expansion_timeout_s,
+                      idle_spin_s=config.idle_spin_s)
 
 
 def _inprocess_trial(scene: Any, index: int, config: ParallelConfig) -> Trial:
@@ -238,43 +247,51 @@ def run_parallel_bench(config: ParallelConfig, *, progress: ProgressFn | None = 
     from hcsp.scene import load_scene
 
     config.validate()
+    if "ray" in config.backends:  # fail before any trial, not after the local ones
+        from hcsp.parallel.ray_backend import import_ray
+
+        import_ray()
     load_before = os.getloadavg()
     t_start = time.perf_counter()
     scene = load_scene(config.scene)
     spec = SceneSpec.from_scene(scene)
-    owns_ray = False
-    if "ray" in config.backends:
-        from hcsp.parallel.ray_backend import connect
+    baseline = ConfigResult("inprocess", 0)
+    results: list[ConfigResult] = []
+    # one backend after another, each with only its own processes alive (an idle
+    # Ray instance takes ~7 % of a core here); its worker counts interleave by trial
+    for phase, name in enumerate(config.backends):
+        owns_ray = False
+        if name == "ray":
+            from hcsp.parallel.ray_backend import connect
 
-        owns_ray = connect(None, num_cpus=sum(config.workers))
-    configs: list[tuple[ConfigResult, Any]] = []
-    try:
-        for name in config.backends:
+            owns_ray = connect(None, num_cpus=sum(config.workers))
+        configs: list[tuple[ConfigResult, Any]] = []
+        try:
             for n in config.workers:
                 backend = _make_backend(name, n, config)
                 configs.append((ConfigResult(name, n), backend))
                 t0 = time.perf_counter()
                 backend.start(spec)
                 configs[-1][0].setup_s = time.perf_counter() - t0
-        baseline = ConfigResult("inprocess", 0)
-        for i in range(config.trials):
-            for res, backend in configs:
-                res.trials.append(_parallel_trial(scene, backend, res.workers, i, config))
-                if progress:
-                    progress(f"{res.backend}/{res.workers}", 1)
-            if config.inprocess:
-                baseline.trials.append(_inprocess_trial(scene, i, config))
-                if progress:
-                    progress("inprocess", 1)
-    finally:
-        for _, backend in configs:
-            backend.close()
-        if owns_ray:
-            import ray
+            for i in range(config.trials):
+                for res, backend in configs:
+                    res.trials.append(_parallel_trial(scene, backend, res.workers, i, config))
+                    if progress:
+                        progress(f"{res.backend}/{res.workers}", 1)
+                if config.inprocess and phase == 0:
+                    baseline.trials.append(_inprocess_trial(scene, i, config))
+                    if progress:
+                        progress("inprocess", 1)
+        finally:
+            for _, backend in configs:
+                backend.close()
+            if owns_ray:
+                import ray
 
-            ray.shutdown()
+                ray.shutdown()
+        results.extend(res for res, _ in configs)
     backends: dict[str, dict[str, Any]] = {}
-    for res, _ in configs:
+    for res in results:
         backends.setdefault(res.backend, {})[str(res.workers)] = res.summary()
     base = baseline.summary() if config.inprocess else None
     for per in backends.values():

@@ -28,8 +28,12 @@ what is measured:
   instance) and each worker count N, trial i plans the scene from planner seed
   SeedSequence([seed, i, 1]) with N expansions in flight until the first
   solution, the budget or the time limit; the in-process planner (no worker
-  processes) runs the same seeds as the baseline. Trials are interleaved over
-  the configurations, workers are started before timing (setup reported apart).
+  processes) runs the same seeds as the baseline. The backends run one after
+  the other (Ray is up only for its own trials); within a backend, trials are
+  interleaved over the worker counts; workers are started before timing (setup
+  reported apart). Idle workers poll for their next job for --idle-spin
+  seconds before they block: on a VM a vCPU that halts comes back at about
+  half speed for a second (see hcsp.parallel.idle).
 
   median wall s     median over trials of the wall time to a solution (s)
   expansions/s      expansions folded into trees / total wall time
@@ -93,6 +97,9 @@ def _register_parallel(sub: argparse._SubParsersAction) -> None:
                    help="with 2+ workers, the sequential search on one worker and its path "
                    "shortening on the others (the sequential tree and trajectories; a trial "
                    "ends when every edge is shortened)")
+    p.add_argument("--idle-spin", type=float, default=None, metavar="S",
+                   help="seconds an idle worker polls for its next job before it blocks "
+                   "(default 1; 0: block at once)")
     p.add_argument("--no-inprocess", action="store_true",
                    help="skip the in-process baseline")
     p.add_argument("--json", default=None, metavar="FILE", help="write the results as JSON")
@@ -113,6 +120,7 @@ def _run_parallel(args: argparse.Namespace) -> int:
         time_limit_s=args.time_limit, deterministic=args.deterministic,
         inprocess=not args.no_inprocess, pending=args.pending, pipeline=args.pipeline,
         trees=args.trees, defer_shortening=args.defer_shortening,
+        **({} if args.idle_spin is None else {"idle_spin_s": args.idle_spin}),
     ))
     json_path = _check_output(args.json)
     plot_path = _check_output(args.plot, ".png")

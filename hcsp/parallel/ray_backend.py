@@ -11,6 +11,8 @@ names relative to itself, e.g. PDDL, must exist at the same path).
 A dead actor (its process crashed, its machine left) surfaces as a Ray actor
 error on its pending task; a hung one is killed after the per-expansion
 timeout; either way the expansion is lost and a new actor takes the slot.
+Between tasks a thread keeps the actor's CPU from halting for a while
+(:class:`~hcsp.parallel.idle.KeepWarm`).
 
 ``ray`` is imported only here and only when a :class:`RayBackend` is made.
 """
@@ -23,6 +25,7 @@ import socket
 from typing import Any
 
 from hcsp.parallel.backend import Backend, BackendError, Died, Done, Ready, WorkerEvent
+from hcsp.parallel.idle import KeepWarm
 from hcsp.parallel.jobs import FAULT_ENV, ExpansionJob, SceneSpec, run_job_safely, worker_scene
 
 RAY_VERSION = "2.61.0"
@@ -89,19 +92,25 @@ def connect(address: str | None = None, *, num_cpus: int | None = None) -> bool:
 class _ExpansionWorker:
     """The body of one Ray actor: builds the scene once, then expands jobs."""
 
-    def __init__(self, spec: SceneSpec, slot: int, fault: str) -> None:
+    def __init__(self, spec: SceneSpec, slot: int, fault: str, idle_spin_s: float) -> None:
         if fault:  # test-only fault injection, forwarded from the driver's environment
             os.environ[FAULT_ENV] = fault
         else:
             os.environ.pop(FAULT_ENV, None)
         self.name = f"ray-{slot}@{socket.gethostname()}"
         self.ws = worker_scene(spec)
+        self.warm = KeepWarm(idle_spin_s)  # Ray's own wait for the next task would halt the CPU
 
     def ready(self) -> int:
+        self.warm.idle()
         return os.getpid()
 
     def expand(self, job: ExpansionJob) -> Any:
-        return run_job_safely(job, self.ws, worker=self.name)
+        self.warm.busy()
+        try:
+            return run_job_safely(job, self.ws, worker=self.name)
+        finally:
+            self.warm.idle()
 
 
 def _reason(exc: BaseException) -> str:
@@ -147,7 +156,8 @@ class RayBackend(Backend):
         self._refs: dict[Any, tuple[int, str]] = {}  # object ref -> (slot, "ready" | "done")
 
     def _launch(self, slot: int) -> None:
-        actor = self._actor_cls.remote(self.spec, slot, os.environ.get(FAULT_ENV, ""))
+        actor = self._actor_cls.remote(self.spec, slot, os.environ.get(FAULT_ENV, ""),
+                                       self.idle_spin_s)
         self._actors[slot] = actor
         self._refs[actor.ready.remote()] = (slot, "ready")
 

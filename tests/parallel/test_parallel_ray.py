@@ -5,6 +5,8 @@ Few and quick: one Ray instance for the module (``num_cpus=2``), two workers.
 
 from __future__ import annotations
 
+import time
+
 import pytest
 
 from hcsp.core.tree import EdgeStatus
@@ -76,3 +78,18 @@ def test_independent_trees_on_ray_pick_the_local_winner(ray_session, gates8,
     (a, ra), (b, rb) = runs
     assert ra.solved and rb.solved and ra.winner == rb.winner
     assert a.tree.signature() == b.tree.signature()
+
+
+def test_an_idle_ray_actor_spins_then_sleeps(ray_session, gates8, gates8_spec) -> None:
+    """Between tasks the actor's keep-warm thread spins for idle_spin_s, then sleeps."""
+    from tests.parallel.test_idle import cpu_during
+
+    with RayBackend(workers=1, timeout_s=60.0, idle_spin_s=0.5) as backend:
+        backend.start(gates8_spec)
+        pid = ray_session.get(backend._actors[0].ready.remote())  # ready() starts a spin too
+        time.sleep(0.8)
+        assert cpu_during(pid, 0.3) < 0.1
+        _, result = _tree(gates8, backend, seed=2, k=1, budget=20)
+        assert result.expansions == 20
+        assert 0.15 < cpu_during(pid, 0.9) < 0.8
+        assert cpu_during(pid, 0.4) < 0.1
