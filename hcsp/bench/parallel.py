@@ -79,7 +79,7 @@ class ParallelConfig:
             (:class:`~hcsp.parallel.refine.RefiningPlanner`: the sequential tree
             and trajectories; a trial ends when every edge is shortened).
         idle_spin_s: how long (s) an idle worker polls for its next job before
-            it blocks (:mod:`hcsp.parallel.idle`; 0: at once).
+            it blocks (:mod:`hcsp.parallel.idle`; 0, the default: at once).
     """
 
     scene: str = DEFAULT_SCENE

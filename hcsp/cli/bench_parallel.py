@@ -31,9 +31,8 @@ what is measured:
   processes) runs the same seeds as the baseline. The backends run one after
   the other (Ray is up only for its own trials); within a backend, trials are
   interleaved over the worker counts; workers are started before timing (setup
-  reported apart). Idle workers poll for their next job for --idle-spin
-  seconds before they block: on a VM a vCPU that halts comes back at about
-  half speed for a second (see hcsp.parallel.idle).
+  reported apart). --idle-spin S has idle workers poll for their next job for
+  S seconds before they block (see hcsp.parallel.idle).
 
   median wall s     median over trials of the wall time to a solution (s)
   expansions/s      expansions folded into trees / total wall time
@@ -99,7 +98,7 @@ def _register_parallel(sub: argparse._SubParsersAction) -> None:
                    "ends when every edge is shortened)")
     p.add_argument("--idle-spin", type=float, default=None, metavar="S",
                    help="seconds an idle worker polls for its next job before it blocks "
-                   "(default 1; 0: block at once)")
+                   "(default 0: at once)")
     p.add_argument("--no-inprocess", action="store_true",
                    help="skip the in-process baseline")
     p.add_argument("--json", default=None, metavar="FILE", help="write the results as JSON")

@@ -42,6 +42,11 @@ def add_parallel_arguments(parser: argparse.ArgumentParser, *,
                      help="the sequential search one iteration at a time, each arm path's "
                      "shortening on an idle worker (the sequential tree and trajectories; "
                      "the run ends when every edge is shortened)")
+    par.add_argument("--idle-spin", type=float, default=0.0, metavar="SECONDS",
+                     help="an idle worker polls for its next job this long before it blocks "
+                     "(default 0: at once); on a VM whose idle vCPUs come back slowly this "
+                     "makes a worker with short gaps between jobs faster, at the cost of "
+                     "CPU while idle")
     par.add_argument("--expansion-timeout", type=seconds, default=300.0, metavar="SECONDS",
                      help="a worker taking longer over one expansion is replaced and the "
                      "expansion counts as failed (default 300)")
@@ -53,14 +58,17 @@ def run_parallel(args: argparse.Namespace, scene, strategy: str, seed: int, budg
     from hcsp.parallel import BackendError, LocalBackend, SceneSpec, parallel_planner
 
     spec = SceneSpec.from_scene(scene)
+    if not (0.0 <= args.idle_spin < float("inf")):
+        raise UserError(f"--idle-spin must be a number of seconds >= 0, got {args.idle_spin}")
     try:
         if args.ray is not None:
             from hcsp.parallel.ray_backend import RayBackend
 
             backend = RayBackend(workers=args.workers, address=args.ray or None,
-                                 timeout_s=args.expansion_timeout)
+                                 timeout_s=args.expansion_timeout, idle_spin_s=args.idle_spin)
         else:
-            backend = LocalBackend(workers=args.workers, timeout_s=args.expansion_timeout)
+            backend = LocalBackend(workers=args.workers, timeout_s=args.expansion_timeout,
+                                   idle_spin_s=args.idle_spin)
         if args.pipeline and (args.deterministic or args.pending is not None):
             raise UserError("--pipeline keeps the sequential tree by itself: drop "
                             "--deterministic / --pending")
@@ -119,6 +127,7 @@ def run_parallel(args: argparse.Namespace, scene, strategy: str, seed: int, budg
         "lost": result.lost,
         "wall_s": result.wall_s,
         "restarts": backend.stats.restarts,
+        "idle_spin_s": backend.idle_spin_s,
         **({"speculated": result.speculated, "hits": result.hits} if pipelined else {}),
         **({"search_wall_s": result.search_wall_s, "shortened": result.refined,
             "kept_unshortened": result.kept, "unshortened": result.unrefined,

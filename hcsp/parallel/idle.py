@@ -1,21 +1,24 @@
-"""Keeping a worker's CPU awake between jobs: spin, then block.
+"""Keeping a worker's CPU awake between jobs: spin, then block (off by default).
 
-On this project's 2-core KVM guest a vCPU that halts — even for half a
-millisecond, e.g. a worker blocked on its pipe while the driver folds an
-outcome — comes back at about half speed and needs about a second of
-continuous work to recover (measured: 20 ms chunks of pure Python take
-20 ms back to back, 35 ms with a 0.5 ms sleep between them; after any idle
-spell the first 0.7-1.3 s run at half speed). A worker that blocks between
-jobs therefore runs much of its next job slowly, and a shortening worker that
-waits often for work hardly ever runs at full speed.
+On this project's 2-core KVM guest a vCPU that halts can come back slowly:
+20 ms chunks of pure Python took 20 ms back to back and, in one run, 35 ms
+with a 0.5 ms sleep between them; after an idle spell of 0.2-3 s the first
+0.7-1.3 s of work ran at half speed (not every time: the host decides). A
+worker that blocks on its pipe between jobs can therefore run its next job
+slowly.
 
-So a worker *polls* for its next job for up to ``spin_s`` seconds after
-finishing one, yielding the CPU (``sched_yield``) to anything else runnable
-between polls, and blocks only after that: the spin-wait of OpenMP runtimes
-(``KMP_BLOCKTIME``, 200 ms by default). It costs CPU only while the worker
-has nothing to do, never changes a result, and a worker left idle (between
-runs, after a search) blocks again after ``spin_s``. ``spin_s = 0`` blocks at
-once (the plain behaviour).
+With ``idle_spin_s > 0`` a worker *polls* for its next job for up to that
+long after finishing one, yielding the CPU (``sched_yield``) to anything
+runnable between polls, and blocks only after that: the spin-wait of OpenMP
+runtimes (``KMP_BLOCKTIME``). It never changes a result; it costs CPU while
+the worker has nothing to do. Measured on table clearing with deferred
+shortening (``hcsp bench parallel --defer-shortening --backends local
+--trials 20 --seed 0``, ``--idle-spin 0`` then ``1``): one worker, whose jobs
+are separated by the driver's ~2 ms, ran a median 9 % faster per trial; two
+workers on the two cores, where the driver and the other worker fill the
+gaps, gained nothing (median per-trial ratio 1.00). So it is off by default
+(``DEFAULT_IDLE_SPIN_S = 0``): ``hcsp plan --idle-spin S`` and ``hcsp bench
+parallel --idle-spin S`` turn it on.
 """
 
 from __future__ import annotations
@@ -25,8 +28,8 @@ import threading
 import time
 from collections.abc import Callable
 
-DEFAULT_IDLE_SPIN_S = 1.0
-"""How long (s) an idle worker polls for its next job before it blocks."""
+DEFAULT_IDLE_SPIN_S = 0.0
+"""How long (s) an idle worker polls for its next job before it blocks (0: at once)."""
 
 
 def check_idle_spin(spin_s: float) -> float:

@@ -3,9 +3,9 @@
 Workers are *spawned*, never forked: pybullet and OMPL keep native state that
 must not be copied into a child. Each worker builds the scene once
 (:func:`~hcsp.parallel.jobs.worker_scene`) and then runs jobs one at a time,
-talking to the driver over its own pipe; between jobs it polls the pipe for
-a while before blocking (:mod:`hcsp.parallel.idle`). A worker that crashes or hangs past
-the per-expansion timeout is killed and replaced
+talking to the driver over its own pipe (with ``idle_spin_s`` it polls the
+pipe that long before blocking: :mod:`hcsp.parallel.idle`). A worker that
+crashes or hangs past the per-expansion timeout is killed and replaced
 (:class:`~hcsp.parallel.backend.Backend` does the bookkeeping); the others
 keep working meanwhile.
 """

@@ -11,8 +11,8 @@ names relative to itself, e.g. PDDL, must exist at the same path).
 A dead actor (its process crashed, its machine left) surfaces as a Ray actor
 error on its pending task; a hung one is killed after the per-expansion
 timeout; either way the expansion is lost and a new actor takes the slot.
-Between tasks a thread keeps the actor's CPU from halting for a while
-(:class:`~hcsp.parallel.idle.KeepWarm`).
+With ``idle_spin_s`` a thread keeps the actor's CPU from halting that long
+after each task (:class:`~hcsp.parallel.idle.KeepWarm`).
 
 ``ray`` is imported only here and only when a :class:`RayBackend` is made.
 """

@@ -26,15 +26,17 @@ def _one_line_error(proc: subprocess.CompletedProcess[str], words: str) -> None:
 
 
 def test_plan_with_workers_is_reproducible(tmp_path: Path) -> None:
+    """The same tree whether idle workers block at once or spin first."""
     outs = []
-    for name in ("a", "b"):
+    for name, spin in (("a", "0"), ("b", "0.3")):
         res = hcsp("plan", GATES_8, "--workers", "2", "--deterministic", "--seed", "4",
-                   "--json", tmp_path / name)
+                   "--idle-spin", spin, "--json", tmp_path / name)
         assert res.returncode == 0, res.stdout + res.stderr
         assert "parallel    local, 2 workers, 2 in flight, folded in dispatch order" in res.stdout
         outs.append(json.loads((tmp_path / name).read_text()))
     a, b = outs
     assert a["parallel"]["backend"] == "local" and a["parallel"]["deterministic"] is True
+    assert (a["parallel"]["idle_spin_s"], b["parallel"]["idle_spin_s"]) == (0.0, 0.3)
     assert a["solved"] and a["parallel"]["lost"] == 0
     assert [s["node"] for s in a["solution"]] == [s["node"] for s in b["solution"]]
     assert (a["nodes"], a["failed"]) == (b["nodes"], b["failed"])
@@ -54,6 +56,7 @@ def test_plan_with_workers_is_reproducible(tmp_path: Path) -> None:
     (["--workers", "2", "--trees", "3"], "3 trees need at least 3 expansions in flight, got 2"),
     (["--workers", "2", "--trees", "2", "--pipeline"], "--trees grows independent trees"),
     (["--workers", "2", "--trees", "2", "--keep-going"], "drop --keep-going"),
+    (["--workers", "1", "--idle-spin", "-1"], "--idle-spin must be a number of seconds >= 0"),
 ])
 def test_bad_parallel_flags_are_one_line(args, words, tmp_path: Path) -> None:
     _one_line_error(hcsp("plan", GATES_8, *args, cwd=tmp_path), words)
@@ -131,3 +134,5 @@ def test_bench_parallel_bad_flags(tmp_path: Path) -> None:
                     "--backends: any of local, ray")
     _one_line_error(hcsp("bench", "parallel", "--scene", "nope.yaml", cwd=tmp_path),
                     "--scene nope.yaml: no such file")
+    _one_line_error(hcsp("bench", "parallel", "--idle-spin", "-0.5", cwd=tmp_path),
+                    "--idle-spin must be a number of seconds >= 0")
