@@ -39,7 +39,7 @@ import numpy as np
 
 from hcsp.bench.gates import planner_seed
 from hcsp.bench.stats import median_ratio_ci
-from hcsp.parallel.idle import DEFAULT_IDLE_SPIN_S
+from hcsp.parallel.idle import DEFAULT_IDLE_SPIN_S, check_idle_spin
 from hcsp.policies import make_policy
 
 BACKENDS: tuple[str, ...] = ("local", "ray")
@@ -115,9 +115,7 @@ class ParallelConfig:
             raise ValueError(f"--time-limit must be > 0 (got {self.time_limit_s})")
         if self.seed < 0:
             raise ValueError(f"--seed must be >= 0 (got {self.seed})")
-        if not (0.0 <= self.idle_spin_s < float("inf")):
-            raise ValueError(f"--idle-spin must be a number of seconds >= 0 "
-                             f"(got {self.idle_spin_s})")
+        check_idle_spin(self.idle_spin_s, what="--idle-spin")
         if not Path(self.scene).is_file():
             raise ValueError(f"--scene {self.scene}: no such file")
         policy = make_policy(self.strategy)

@@ -56,11 +56,11 @@ def run_parallel(args: argparse.Namespace, scene, strategy: str, seed: int, budg
                   time_limit: float | None):
     """Plan with expansions on local processes or Ray actors (thesis §7.1.1)."""
     from hcsp.parallel import BackendError, LocalBackend, SceneSpec, parallel_planner
+    from hcsp.parallel.idle import check_idle_spin
 
     spec = SceneSpec.from_scene(scene)
-    if not (0.0 <= args.idle_spin < float("inf")):
-        raise UserError(f"--idle-spin must be a number of seconds >= 0, got {args.idle_spin}")
     try:
+        check_idle_spin(args.idle_spin, what="--idle-spin")
         if args.ray is not None:
             from hcsp.parallel.ray_backend import RayBackend
 

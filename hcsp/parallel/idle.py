@@ -23,6 +23,7 @@ parallel --idle-spin S`` turn it on.
 
 from __future__ import annotations
 
+import math
 import os
 import threading
 import time
@@ -32,11 +33,12 @@ DEFAULT_IDLE_SPIN_S = 0.0
 """How long (s) an idle worker polls for its next job before it blocks (0: at once)."""
 
 
-def check_idle_spin(spin_s: float) -> float:
-    """``spin_s`` as a float; ValueError unless it is >= 0 and finite."""
+def check_idle_spin(spin_s: float, *, what: str = "idle_spin_s") -> float:
+    """``spin_s`` as a float; ValueError (naming ``what``, e.g. a CLI flag) unless it
+    is finite and >= 0."""
     value = float(spin_s)
-    if not (value >= 0 and value != float("inf")):
-        raise ValueError(f"idle_spin_s must be a finite number >= 0, got {spin_s!r}")
+    if not (math.isfinite(value) and value >= 0):
+        raise ValueError(f"{what} must be a number of seconds >= 0, got {spin_s!r}")
     return value
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import time
 from pathlib import Path
 
 import pytest
@@ -11,6 +13,21 @@ from hcsp.scene import load_scene
 
 REPO = Path(__file__).resolve().parents[2]
 SCENES = REPO / "scenes"
+_TICK = os.sysconf("SC_CLK_TCK")
+
+
+def cpu_s(pid: int) -> float:
+    """User + system CPU seconds of process ``pid`` (all its threads)."""
+    with open(f"/proc/{pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / _TICK
+
+
+def cpu_during(pid: int, seconds: float) -> float:
+    """CPU seconds process ``pid`` uses while this one sleeps ``seconds``."""
+    before = cpu_s(pid)
+    time.sleep(seconds)
+    return cpu_s(pid) - before
 
 
 @pytest.fixture(scope="session")

@@ -15,21 +15,7 @@ import pytest
 
 from hcsp.parallel import LocalBackend, parallel_planner
 from hcsp.parallel.idle import KeepWarm, check_idle_spin, spin_until
-
-TICK = os.sysconf("SC_CLK_TCK")
-
-
-def cpu_s(pid: int) -> float:
-    """User + system CPU seconds of process ``pid`` (all its threads)."""
-    with open(f"/proc/{pid}/stat") as f:
-        fields = f.read().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / TICK
-
-
-def cpu_during(pid: int, seconds: float) -> float:
-    before = cpu_s(pid)
-    time.sleep(seconds)
-    return cpu_s(pid) - before
+from tests.parallel.conftest import cpu_during
 
 
 def test_spin_until_returns_when_ready_or_after_the_spin() -> None:

@@ -12,6 +12,7 @@ import pytest
 from hcsp.core.tree import EdgeStatus
 from hcsp.parallel import FAULT_ENV, LocalBackend, parallel_planner
 from hcsp.parallel.ray_backend import RayBackend
+from tests.parallel.conftest import cpu_during
 
 
 @pytest.fixture(scope="module")
@@ -82,8 +83,6 @@ def test_independent_trees_on_ray_pick_the_local_winner(ray_session, gates8,
 
 def test_an_idle_ray_actor_spins_then_sleeps(ray_session, gates8, gates8_spec) -> None:
     """Between tasks the actor's keep-warm thread spins for idle_spin_s, then sleeps."""
-    from tests.parallel.test_idle import cpu_during
-
     with RayBackend(workers=1, timeout_s=60.0, idle_spin_s=0.5) as backend:
         backend.start(gates8_spec)
         pid = ray_session.get(backend._actors[0].ready.remote())  # ready() starts a spin too
