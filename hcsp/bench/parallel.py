@@ -40,6 +40,7 @@ import numpy as np
 from hcsp.bench.gates import planner_seed
 from hcsp.bench.stats import median_ratio_ci
 from hcsp.parallel.idle import DEFAULT_IDLE_SPIN_S, check_idle_spin
+from hcsp.parallel.speculation import DEFAULT_SPECULATE_AFTER_S, check_speculate_after
 from hcsp.policies import make_policy
 
 BACKENDS: tuple[str, ...] = ("local", "ray")
@@ -80,6 +81,9 @@ class ParallelConfig:
             and trajectories; a trial ends when every edge is shortened).
         idle_spin_s: how long (s) an idle worker polls for its next job before
             it blocks (:mod:`hcsp.parallel.idle`; 0, the default: at once).
+        speculate_after_s: with ``defer_shortening``, how long (s) an iteration
+            runs before it is speculated to fail (:mod:`hcsp.parallel.speculation`;
+            None: never).
     """
 
     scene: str = DEFAULT_SCENE
@@ -98,6 +102,7 @@ class ParallelConfig:
     trees: bool = False
     defer_shortening: bool = False
     idle_spin_s: float = DEFAULT_IDLE_SPIN_S
+    speculate_after_s: float | None = DEFAULT_SPECULATE_AFTER_S
 
     def validate(self) -> None:
         """Raise ValueError with a one-line message on a bad setting."""
@@ -116,6 +121,7 @@ class ParallelConfig:
         if self.seed < 0:
             raise ValueError(f"--seed must be >= 0 (got {self.seed})")
         check_idle_spin(self.idle_spin_s, what="--idle-spin")
+        check_speculate_after(self.speculate_after_s, what="--speculate-after")
         if not Path(self.scene).is_file():
             raise ValueError(f"--scene {self.scene}: no such file")
         policy = make_policy(self.strategy)
@@ -212,7 +218,8 @@ def _parallel_trial(scene: Any, backend: Any, workers: int, index: int,
         from hcsp.parallel.refine import RefiningPlanner
 
         driver = RefiningPlanner(scene.planner(strategy=config.strategy, seed=seed),
-                                 backend, SceneSpec.from_scene(scene))
+                                 backend, SceneSpec.from_scene(scene),
+                                 speculate_after_s=config.speculate_after_s)
     elif config.pipeline and workers > 1:
         from hcsp.parallel import SceneSpec
         from hcsp.parallel.pipeline import PipelinedPlanner

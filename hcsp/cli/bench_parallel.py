@@ -99,6 +99,10 @@ def _register_parallel(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--idle-spin", type=float, default=None, metavar="S",
                    help="seconds an idle worker polls for its next job before it blocks "
                    "(default 0: at once)")
+    p.add_argument("--speculate-after", default=None, metavar="SECONDS|off",
+                   help="with --defer-shortening: an iteration still running after this long "
+                   "is taken to fail and the search goes on past it on an idle worker "
+                   "(taken back if it succeeds; default 0.15, off: never)")
     p.add_argument("--no-inprocess", action="store_true",
                    help="skip the in-process baseline")
     p.add_argument("--json", default=None, metavar="FILE", help="write the results as JSON")
@@ -106,6 +110,15 @@ def _register_parallel(sub: argparse._SubParsersAction) -> None:
                    help="write a PNG: wall times per trial and the speed-ups")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_run_parallel)
+
+
+def _speculate_after(text: str) -> float | None:
+    from hcsp.parallel.speculation import parse_speculate_after
+
+    try:
+        return parse_speculate_after(text)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
 
 
 def _run_parallel(args: argparse.Namespace) -> int:
@@ -120,6 +133,8 @@ def _run_parallel(args: argparse.Namespace) -> int:
         inprocess=not args.no_inprocess, pending=args.pending, pipeline=args.pipeline,
         trees=args.trees, defer_shortening=args.defer_shortening,
         **({} if args.idle_spin is None else {"idle_spin_s": args.idle_spin}),
+        **({} if args.speculate_after is None
+           else {"speculate_after_s": _speculate_after(args.speculate_after)}),
     ))
     json_path = _check_output(args.json)
     plot_path = _check_output(args.plot, ".png")

@@ -306,6 +306,11 @@ def _parallel_line(info: dict[str, Any] | None) -> list[str]:
                      f"failed the re-check), {info['unshortened']} not done by the time limit, "
                      f"{info['shortening_lost']} lost; search {info['search_wall_s']:.2f} s "
                      f"of the wall time")
+        if info["speculate_after_s"] is not None:
+            lines.append(f"speculation {info['speculated_failures']} iterations running over "
+                         f"{info['speculate_after_s']:g} s taken to fail, "
+                         f"{info['speculations_held']} did; {info['speculative_dropped']} "
+                         f"expansions grown past the others taken back")
     return lines
 
 

@@ -42,6 +42,11 @@ def add_parallel_arguments(parser: argparse.ArgumentParser, *,
                      help="the sequential search one iteration at a time, each arm path's "
                      "shortening on an idle worker (the sequential tree and trajectories; "
                      "the run ends when every edge is shortened)")
+    par.add_argument("--speculate-after", default=None, metavar="SECONDS|off",
+                     help="with --defer-shortening: an iteration still running after this "
+                     "long, with a worker idle, is taken to fail and the search goes on past "
+                     "it there; if it succeeds after all, that work is taken back (the "
+                     "sequential tree either way; default 0.15, off: never)")
     par.add_argument("--idle-spin", type=float, default=0.0, metavar="SECONDS",
                      help="an idle worker polls for its next job this long before it blocks "
                      "(default 0: at once); on a VM whose idle vCPUs come back slowly this "
@@ -57,10 +62,15 @@ def run_parallel(args: argparse.Namespace, scene, strategy: str, seed: int, budg
     """Plan with expansions on local processes or Ray actors (thesis §7.1.1)."""
     from hcsp.parallel import BackendError, LocalBackend, SceneSpec, parallel_planner
     from hcsp.parallel.idle import check_idle_spin
+    from hcsp.parallel.speculation import DEFAULT_SPECULATE_AFTER_S, parse_speculate_after
 
     spec = SceneSpec.from_scene(scene)
     try:
         check_idle_spin(args.idle_spin, what="--idle-spin")
+        if args.speculate_after is not None and not args.defer_shortening:
+            raise UserError("--speculate-after needs --defer-shortening")
+        speculate_after = (DEFAULT_SPECULATE_AFTER_S if args.speculate_after is None
+                           else parse_speculate_after(args.speculate_after))
         if args.ray is not None:
             from hcsp.parallel.ray_backend import RayBackend
 
@@ -95,7 +105,7 @@ def run_parallel(args: argparse.Namespace, scene, strategy: str, seed: int, budg
                 from hcsp.parallel.refine import RefiningPlanner
 
                 driver = RefiningPlanner(scene.planner(strategy=strategy, seed=seed),
-                                         backend, spec)
+                                         backend, spec, speculate_after_s=speculate_after)
             elif args.pipeline:
                 from hcsp.parallel.pipeline import PipelinedPlanner
 
@@ -131,7 +141,10 @@ def run_parallel(args: argparse.Namespace, scene, strategy: str, seed: int, budg
         **({"speculated": result.speculated, "hits": result.hits} if pipelined else {}),
         **({"search_wall_s": result.search_wall_s, "shortened": result.refined,
             "kept_unshortened": result.kept, "unshortened": result.unrefined,
-            "shortening_lost": result.refine_lost} if refining else {}),
+            "shortening_lost": result.refine_lost, "speculate_after_s": speculate_after,
+            "speculated_failures": result.speculated,
+            "speculations_held": result.speculation_held,
+            "speculative_dropped": result.speculative_dropped} if refining else {}),
         **({"trees": len(result.tree_seeds), "winner": result.winner,
             "tree_seeds": list(result.tree_seeds),
             "tree_iterations": list(result.tree_iterations),

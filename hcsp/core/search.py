@@ -24,6 +24,7 @@ another machine (:mod:`hcsp.parallel`, thesis §7.1.1).
 
 from __future__ import annotations
 
+import copy
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -54,7 +55,7 @@ from hcsp.core.events import (
 )
 from hcsp.core.policy import Policy, Selection
 from hcsp.core.state import State
-from hcsp.core.tree import EdgeStatus, Node, TrajectoryTree
+from hcsp.core.tree import EdgeStatus, Node, TrajectoryTree, TreeMark
 
 
 @dataclass(frozen=True)
@@ -96,6 +97,25 @@ class Expansion:
     selection: Selection
     option: Option
     rng: np.random.Generator
+
+
+@dataclass(frozen=True, eq=False)
+class PlannerMark:
+    """A planner's search state at one moment (:meth:`Planner.mark`), to rewind to once.
+
+    Attributes:
+        tree: the tree's mark.
+        policy: a copy of the policy then (it becomes the planner's on rewind).
+        iteration, planning_time_s, exhausted, solution_announced: the planner's
+            counters then.
+    """
+
+    tree: TreeMark
+    policy: Policy
+    iteration: int
+    planning_time_s: float
+    exhausted: bool
+    solution_announced: bool
 
 
 def expansion_rng(seed: int, iteration: int) -> np.random.Generator:
@@ -259,6 +279,42 @@ class Planner:
             self._emit(SolutionFound(it, node.id, tuple(self.tree.path_to(node.id))))
         return node
 
+    # -- speculation --------------------------------------------------------
+    def mark(self) -> PlannerMark:
+        """Everything :meth:`rewind` needs to undo the iterations proposed and committed
+        from now on: the tree's mark, a copy of the policy (sharing the tree and the
+        action hierarchy, copying its statistics and generator) and the counters."""
+        memo = {id(self.tree): self.tree, id(self.root_action): self.root_action}
+        return PlannerMark(self.tree.mark(), copy.deepcopy(self.policy, memo), self.iteration,
+                           self.planning_time_s, self._exhausted, self._solution_announced)
+
+    def rewind(self, mark: PlannerMark) -> None:
+        """Return to ``mark`` (once: its policy copy becomes the planner's). Events
+        emitted since are not taken back; a driver that speculates holds them."""
+        self.tree.rewind(mark.tree)
+        self.policy = mark.policy
+        self.iteration, self.planning_time_s = mark.iteration, mark.planning_time_s
+        self._exhausted, self._solution_announced = mark.exhausted, mark.solution_announced
+
+    def settle_failure(self, node_id: int, sample: Sample, result: PlanResult,
+                       plan_time_s: float) -> Node:
+        """Give failed node ``node_id``, committed before its outcome was known (as a
+        failure with no sample: a speculation), the failed ``result``'s state, reason and
+        planning time, as :meth:`commit` would have. No policy reads these fields of a
+        failed node, so the tree grown since is the one the real outcome gives."""
+        node = self.tree[node_id]
+        if not node.failed or result.ok:
+            raise ValueError(f"node {node_id}: only a failed edge settles with a failure")
+        assert node.parent is not None
+        node.state, node.reason = self._failure(node.parent, sample, result)
+        node.planning_time_s = plan_time_s
+        return node
+
+    def _failure(self, parent_id: int, sample: Sample, result: PlanResult) -> tuple[State, str]:
+        """A failed edge's node state (the sample, else the parent's) and its reason."""
+        state = sample.target if sample.target is not None else self.tree[parent_id].state
+        return state, result.reason or sample.reason or "failed"
+
     def step(self) -> StepResult:
         """Perform exactly one SEARCHCONFIGURATIONSPACE iteration."""
         if not self._started:
@@ -295,13 +351,9 @@ class Planner:
         """Add the edge's outcome as a child; return it and the checkpoints it completes."""
         common = dict(action_path=option.path, planning_time_s=plan_time, iteration=ctx.iteration)
         if not result.ok:
-            state = sample.target if sample.target is not None else self.tree[parent_id].state
+            state, reason = self._failure(parent_id, sample, result)
             return self.tree.add_child(
-                parent_id,
-                state=state,
-                status=EdgeStatus.FAILED,
-                reason=result.reason or sample.reason or "failed",
-                **common,
+                parent_id, state=state, status=EdgeStatus.FAILED, reason=reason, **common
             ), ()
         reached = result.reached if result.reached is not None else sample.target
         try:

@@ -96,6 +96,23 @@ class Node:
         )
 
 
+@dataclass(frozen=True)
+class TreeMark:
+    """A point in a tree's growth (:meth:`TrajectoryTree.mark`) it can be rewound to.
+
+    Attributes:
+        size: how many nodes the tree had.
+        node_fields: per node then present, ``(len(children), times_selected, locked)``.
+        goals: how many goal ids were recorded.
+        failed_count: how many failed edges there were.
+    """
+
+    size: int
+    node_fields: tuple[tuple[int, int, bool], ...]
+    goals: int
+    failed_count: int
+
+
 class TrajectoryTree:
     """A tree of intermediate states rooted at the start state."""
 
@@ -137,6 +154,25 @@ class TrajectoryTree:
         if node.failed:
             self.failed_count += 1
         return node
+
+    def mark(self) -> TreeMark:
+        """Where the tree stands now, for :meth:`rewind` (a speculative search grows
+        the tree ahead of an outcome and may have to take it back)."""
+        return TreeMark(len(self.nodes),
+                        tuple((len(n.children), n.times_selected, n.locked) for n in self.nodes),
+                        len(self.goal_ids), self.failed_count)
+
+    def rewind(self, mark: TreeMark) -> None:
+        """Remove every node added since ``mark`` and restore the children, selection
+        counts and locks of the nodes before it. Their trajectories stay as they are
+        (a deferred shortening may have replaced one since: it holds either way)."""
+        del self.nodes[mark.size:]
+        for node, (n_children, times_selected, locked) in zip(self.nodes, mark.node_fields,
+                                                              strict=True):
+            del node.children[n_children:]
+            node.times_selected, node.locked = times_selected, locked
+        del self.goal_ids[mark.goals:]
+        self.failed_count = mark.failed_count
 
     def path_to(self, node_id: int) -> list[int]:
         """Node ids from the root to ``node_id`` inclusive."""

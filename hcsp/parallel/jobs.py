@@ -26,7 +26,8 @@ cache): the pybullet world and OMPL are set up once per worker, not per job.
 Fault injection, for tests only: the environment variable
 :data:`FAULT_ENV` (read by the worker at each job) holds comma-separated
 ``crash@N`` (the worker exits abruptly on iteration N's expansion),
-``hang@N`` (it sleeps for an hour) or ``raise@N`` (an error outside the
+``hang@N`` (it sleeps for an hour), ``slow@N`` (it sleeps
+:data:`SLOW_FAULT_S` first, then expands as usual) or ``raise@N`` (an error outside the
 primitive); ``crash-refine@N``, ``hang-refine@N`` and ``raise-refine@N`` do the
 same to the refinement of iteration N's edge instead. Nothing in a scene file
 can name it.
@@ -50,8 +51,11 @@ from hcsp.core.state import Attachment, State
 from hcsp.core.trajectory import Trajectory
 
 FAULT_ENV = "HCSP_PARALLEL_FAULT"
-"""Test-only fault injection read by workers: ``crash@N``, ``hang@N``, ``raise@N``
-(``...-refine@N``: on iteration N's refinement job)."""
+"""Test-only fault injection read by workers: ``crash@N``, ``hang@N``, ``slow@N``,
+``raise@N`` (``...-refine@N``: on iteration N's refinement job)."""
+
+SLOW_FAULT_S = 0.5
+"""How long (s) ``slow@N`` holds up iteration N's expansion before it runs."""
 
 PlainState = dict[str, Any]
 """A state as plain data (:func:`encode_state`)."""
@@ -259,6 +263,8 @@ def _inject_fault(iteration: int, phase: str) -> None:
             os._exit(70)
         if kind == "hang":
             time.sleep(3600.0)
+        if kind == "slow":
+            time.sleep(SLOW_FAULT_S)
         if kind == "raise":
             raise RuntimeError(f"injected fault at iteration {iteration}")
 

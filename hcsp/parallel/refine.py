@@ -23,6 +23,12 @@ unshortened too, with the reason, and the search goes on.
 
 With one worker nothing is refined until the search stops, which is the
 sequential planner's work in another order. Times are wall-clock seconds.
+
+With ``speculate_after_s`` (default 0.15 s), an iteration that has run that
+long while a worker is idle is speculated to fail and the search goes on
+past it on that worker (:mod:`hcsp.parallel.speculation`): the tree is still
+the sequential planner's, and a search whose long expansions fail (most do)
+no longer waits for them.
 """
 
 from __future__ import annotations
@@ -41,6 +47,12 @@ from hcsp.parallel.jobs import (
     ExpansionOutcome,
     SceneSpec,
     decode_trajectory,
+)
+from hcsp.parallel.speculation import (
+    DEFAULT_SPECULATE_AFTER_S,
+    Flight,
+    Speculation,
+    check_speculate_after,
 )
 
 
@@ -70,6 +82,10 @@ class RefiningRunResult(ParallelRunResult):
         unrefined: refinements not done when a time limit stopped the run.
         refine_lost: refinements lost with their worker or failed
             (their edges keep the unshortened trajectory).
+        speculated: iterations speculated to fail while they ran.
+        speculation_held: of those, speculations their outcome confirmed.
+        speculative_dropped: expansions grown past a speculation that was refuted
+            (done, or running, and thrown away).
     """
 
     search_wall_s: float = 0.0
@@ -77,6 +93,9 @@ class RefiningRunResult(ParallelRunResult):
     kept: int = 0
     unrefined: int = 0
     refine_lost: int = 0
+    speculated: int = 0
+    speculation_held: int = 0
+    speculative_dropped: int = 0
     reasons: tuple[str, ...] = field(default=())
 
 
@@ -174,15 +193,23 @@ class RefiningPlanner:
         planner: a fresh planner (e.g. ``scene.planner(seed=...)``).
         backend: a started backend (or one this driver starts on ``spec``).
         spec: the scene the workers built.
+        speculate_after_s: after this long (s) in flight, with a worker idle, an
+            iteration is speculated to fail (:mod:`hcsp.parallel.speculation`);
+            None: never.
     """
 
-    def __init__(self, planner: Planner, backend: Backend, spec: SceneSpec) -> None:
+    def __init__(self, planner: Planner, backend: Backend, spec: SceneSpec, *,
+                 speculate_after_s: float | None = DEFAULT_SPECULATE_AFTER_S) -> None:
         self.planner, self.backend, self.spec = planner, backend, spec
+        self.speculate_after_s = check_speculate_after(speculate_after_s)
         self._index = {id(a): i for i, a in enumerate(planner.root_action.walk())}
-        self._iteration: tuple[int, Expansion] | None = None  # ticket, expansion in flight
+        self._iteration: Flight | None = None  # the (real) iteration in flight
+        self._spec: Speculation | None = None
         self.refinements = Refinements(planner, backend, spec)
         self._last_fold = time.perf_counter()
         self.lost = 0
+        self.folded = 0
+        self.speculated = self.speculation_held = self.speculative_dropped = 0
         self.exhausted = False
         backend.ensure_started(spec)
 
@@ -192,46 +219,113 @@ class RefiningPlanner:
 
     @property
     def in_flight(self) -> dict[int, int]:
-        """Iteration -> source node of the expansion in flight."""
-        if self._iteration is None:
-            return {}
-        exp = self._iteration[1]
-        return {exp.iteration: exp.selection.node_id}
+        """Iteration -> source node of the expansions in flight (a speculative one too)."""
+        flights = [self._iteration, None if self._spec is None else self._spec.flight]
+        return {f[1].iteration: f[1].selection.node_id for f in flights if f is not None}
 
     # -- jobs -------------------------------------------------------------------------------
-    def _dispatch(self, exp: Expansion) -> None:
+    def _dispatch(self, exp: Expansion) -> Flight:
         tree = self.planner.tree
         job = ExpansionJob.of(exp, tree[exp.selection.node_id].state, node_id=len(tree),
                               action_index=self._index[id(exp.option.primitive)],
                               scene_key=self.spec.key, defer_refinement=True)
-        self._iteration = (self.backend.submit(job), exp)
+        return self.backend.submit(job), exp, time.perf_counter()
 
-    def _fold(self, out: ExpansionOutcome) -> None:
-        assert self._iteration is not None
-        _, exp = self._iteration
-        self._iteration = None
-        if out.lost:
-            self.lost += 1
+    def _commit(self, exp: Expansion, out: ExpansionOutcome,
+                refinements: list[tuple[Expansion, int, object]]) -> None:
+        """Fold ``out`` into the planner's tree; note its deferred shortening."""
         sample, result = out.results()
         node, self._last_fold = commit_timed(self.planner, exp, sample, result,
                                              out.plan_time_s, self._last_fold)
         if out.refinement is not None and not out.lost and node.trajectory is not None:
-            self.refinements.add(exp, node.id, out.refinement)
+            refinements.append((exp, node.id, out.refinement))
+
+    def _fold(self, out: ExpansionOutcome) -> None:
+        """The real iteration's outcome: settle a speculation on it, or commit it."""
+        assert self._iteration is not None
+        _, exp, _ = self._iteration
+        self._iteration = None
+        self.lost += out.lost
+        spec, self._spec = self._spec, None
+        sample, result = out.results()
+        if spec is not None and not result.ok:  # it failed, as speculated
+            spec.confirm(self.planner, sample, result, out.plan_time_s)
+            self.speculation_held += 1
+            self.lost += spec.lost
+            self.folded += 1 + spec.folded
+            for args in spec.refinements:
+                self.refinements.add(*args)
+            self._iteration = spec.flight
+            return
+        if spec is not None:
+            spec.refute(self.planner, keep=lambda e: isinstance(e, EdgeRefined))
+            self.speculative_dropped += spec.folded + (spec.flight is not None)
+            if spec.flight is not None:
+                self.backend.discard([spec.flight[0]])
+        waiting: list[tuple[Expansion, int, object]] = []
+        self._commit(exp, out, waiting)
+        self.folded += 1
+        for args in waiting:
+            self.refinements.add(*args)
+
+    def _fold_speculative(self, out: ExpansionOutcome) -> None:
+        spec = self._spec
+        assert spec is not None and spec.flight is not None
+        _, exp, _ = spec.flight
+        spec.flight = None
+        spec.lost += out.lost
+        spec.folded += 1
+        self._commit(exp, out, spec.refinements)
 
     def _collect(self, timeout: float | None) -> None:
         for ticket, out in self.backend.wait(timeout):
             if self._iteration is not None and ticket == self._iteration[0]:
                 self._fold(out)
+            elif (self._spec is not None and self._spec.flight is not None
+                  and ticket == self._spec.flight[0]):
+                self._fold_speculative(out)
             else:
                 self.refinements.accept(ticket, out)
+
+    # -- speculation ------------------------------------------------------------------------
+    def _speculate_at(self) -> float | None:
+        """When (perf_counter, s) the iteration in flight may be speculated on; None:
+        not (no speculation, one already running, or nothing in flight)."""
+        if self.speculate_after_s is None or self._spec is not None or self._iteration is None:
+            return None
+        return self._iteration[2] + self.speculate_after_s
+
+    def _grow_speculation(self, *, until_solved: bool, stop_at: int | None) -> None:
+        """Send the speculative search's next expansion, unless it has stopped."""
+        spec = self._spec
+        assert spec is not None
+        if spec.flight is not None or spec.stopped:
+            return
+        planner = self.planner
+        if (until_solved and planner.tree.solved) or (
+                stop_at is not None and planner.iteration >= stop_at):
+            spec.stopped = True
+            return
+        exp = planner.propose(announce=False)
+        if exp is None:
+            spec.stopped = True  # decided again (and announced) once confirmed
+            return
+        spec.flight = self._dispatch(exp)
 
     def restart_clock(self) -> None:
         self._last_fold = time.perf_counter()
 
     def abandon(self) -> int:
         """Drop the iteration in flight (1 if there was one) and every refinement
-        left (counted unrefined); their edges keep the unshortened trajectory."""
+        left (counted unrefined); their edges keep the unshortened trajectory. A
+        speculation still open is taken back."""
         self.refinements.abandon()
+        if self._spec is not None:
+            spec, self._spec = self._spec, None
+            spec.refute(self.planner, keep=lambda e: isinstance(e, EdgeRefined))
+            self.speculative_dropped += spec.folded + (spec.flight is not None)
+            if spec.flight is not None:
+                self.backend.discard([spec.flight[0]])
         if self._iteration is None:
             return 0
         self.backend.discard([self._iteration[0]])
@@ -248,31 +342,39 @@ class RefiningPlanner:
             raise ValueError("run() needs a budget, a time limit or until_solved=True")
         planner = self.planner
         planner.start()
-        start_it, lost0 = planner.iteration, self.lost
+        lost0, folded0 = self.lost, self.folded
+        spec0 = (self.speculated, self.speculation_held, self.speculative_dropped)
         counts0 = self.refinements.counts()
-        stop_at = None if budget is None else start_it + budget
-        folded = 0
+        stop_at = None if budget is None else planner.iteration + budget
         t0 = self._last_fold = time.perf_counter()
         search_wall = None
         stopped_by = "budget"
         while True:
-            over = time_limit is not None and time.perf_counter() - t0 >= time_limit
-            if over:
+            now = time.perf_counter()
+            if time_limit is not None and now - t0 >= time_limit:
                 stopped_by = "time_limit"
                 break
             if search_wall is None and self._iteration is None:
                 if until_solved and planner.tree.solved:
-                    stopped_by, search_wall = "solved", time.perf_counter() - t0
+                    stopped_by, search_wall = "solved", now - t0
                 elif stop_at is not None and planner.iteration >= stop_at:
-                    search_wall = time.perf_counter() - t0
+                    search_wall = now - t0
                 else:
                     exp = planner.propose(announce=False)
                     if exp is None:
                         self.exhausted = True
                         planner.emit(SearchExhausted(planner.iteration))
-                        stopped_by, search_wall = "exhausted", time.perf_counter() - t0
+                        stopped_by, search_wall = "exhausted", now - t0
                     else:
-                        self._dispatch(exp)
+                        self._iteration = self._dispatch(exp)
+            spec_at = self._speculate_at() if search_wall is None else None
+            if spec_at is not None and now >= spec_at and self.backend.idle_workers > 0:
+                assert self._iteration is not None
+                self._spec, self._last_fold = Speculation.begin(planner, self._iteration[1],
+                                                                self._last_fold)
+                self.speculated += 1
+            if self._spec is not None:
+                self._grow_speculation(until_solved=until_solved, stop_at=stop_at)
             # a refinement never holds up the next iteration: it only takes a worker
             # the search leaves idle (the iteration in flight has its own)
             if search_wall is not None or self._iteration is not None:
@@ -281,16 +383,21 @@ class RefiningPlanner:
                 break
             left = None if time_limit is None else max(
                 time_limit - (time.perf_counter() - t0), 0.0)
-            had = self._iteration is not None
+            spec_at = self._speculate_at() if search_wall is None else None
+            if spec_at is not None and self.backend.idle_workers > 0:
+                wake = max(spec_at - time.perf_counter(), 0.0)
+                left = wake if left is None else min(left, wake)
             self._collect(left)
-            folded += had and self._iteration is None
         unrefined = len(self.refinements)
         abandoned = self.abandon()
         wall = time.perf_counter() - t0
         return RefiningRunResult(
             solved=planner.tree.solved, iterations=planner.iteration,
             planning_time_s=planner.planning_time_s, stopped_by=stopped_by,
-            solution=tuple(planner.tree.solution()), expansions=folded, abandoned=abandoned,
-            lost=self.lost - lost0, wall_s=wall,
+            solution=tuple(planner.tree.solution()), expansions=self.folded - folded0,
+            abandoned=abandoned, lost=self.lost - lost0, wall_s=wall,
             search_wall_s=wall if search_wall is None else search_wall,
+            speculated=self.speculated - spec0[0],
+            speculation_held=self.speculation_held - spec0[1],
+            speculative_dropped=self.speculative_dropped - spec0[2],
             **self.refinements.since(counts0, unrefined=unrefined))  # type: ignore[arg-type]
