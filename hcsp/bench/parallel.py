@@ -151,6 +151,8 @@ class Trial:
     expansions: int
     lost: int = 0
     winner: int | None = None  # independent trees: the tree that solved first (-1: none)
+    speculated: int | None = None  # deferred shortening: iterations speculated to fail
+    speculation_held: int | None = None  # ... and of those, the ones that did
 
 
 @dataclass
@@ -167,6 +169,8 @@ class ConfigResult:
         keys = ["seed", "solved", "wall_s", "iterations", "expansions"]
         if any(t.winner is not None for t in self.trials):  # independent trees
             keys.append("winner")
+        if any(t.speculated is not None for t in self.trials):  # deferred shortening
+            keys += ["speculated", "speculation_held"]
         total = sum(walls)
         return {
             "workers": self.workers,
@@ -206,6 +210,7 @@ def _inprocess_trial(scene: Any, index: int, config: ParallelConfig) -> Trial:
 def _parallel_trial(scene: Any, backend: Any, workers: int, index: int,
                     config: ParallelConfig) -> Trial:
     from hcsp.parallel import parallel_planner
+    from hcsp.parallel.refine import RefiningPlanner
 
     seed = planner_seed(config.seed, index)
     if config.trees and workers > 1:
@@ -215,7 +220,6 @@ def _parallel_trial(scene: Any, backend: Any, workers: int, index: int,
                                         seed=seed, deterministic=config.deterministic)
     elif config.defer_shortening and not config.pipeline and workers > 1:
         from hcsp.parallel import SceneSpec
-        from hcsp.parallel.refine import RefiningPlanner
 
         driver = RefiningPlanner(scene.planner(strategy=config.strategy, seed=seed),
                                  backend, SceneSpec.from_scene(scene),
@@ -234,7 +238,9 @@ def _parallel_trial(scene: Any, backend: Any, workers: int, index: int,
     result = driver.run(budget=config.budget, time_limit=config.time_limit_s)
     backend.drain()  # abandoned expansions finish before the next trial starts
     return Trial(index, seed, result.solved, result.wall_s, result.iterations,
-                 result.expansions, result.lost, getattr(result, "winner", None))
+                 result.expansions, result.lost, getattr(result, "winner", None),
+                 *((result.speculated, result.speculation_held)
+                   if isinstance(driver, RefiningPlanner) else ()))
 
 
 def run_parallel_bench(config: ParallelConfig, *, progress: ProgressFn | None = None

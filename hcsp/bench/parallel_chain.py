@@ -37,7 +37,10 @@ and everything when it does. This analysis runs the plain sequential planner
   whichever worker is idle (:func:`deferred_refine_wall`): the sequential tree
   and trajectories, so the bound of deferring path shortening;
   ``background_exact_2_speedup``: the same with the iterations started as
-  ``"exact"`` allows (deferred shortening together with ``--pipeline``).
+  ``"exact"`` allows (deferred shortening together with ``--pipeline``);
+  ``speculative_2_speedup``: ``background_2_speedup`` with iterations that run
+  longer than :data:`~hcsp.parallel.speculation.DEFAULT_SPECULATE_AFTER_S`
+  speculated to fail (what ``--defer-shortening`` does by default).
 
 All times are wall seconds on this machine.
 """
@@ -57,6 +60,7 @@ import numpy as np
 from hcsp.bench.gates import planner_seed
 from hcsp.core.search import ExpansionContext, plan_sample, sample_option
 from hcsp.core.tree import EdgeStatus
+from hcsp.parallel.speculation import DEFAULT_SPECULATE_AFTER_S
 
 
 @dataclass(frozen=True)
@@ -142,7 +146,9 @@ def pipelined_wall(steps: Sequence[StepTiming], *, workers: int = 2,
 
 
 def deferred_refine_wall(steps: Sequence[StepTiming], *, rule: str = "serial",
-                         workers: int = 2, overhead_s: float = 0.002) -> float:
+                         workers: int = 2, overhead_s: float = 0.002,
+                         speculate_after_s: float | None = None,
+                         dropped_s: float = 0.03) -> float:
     """Wall time (s) of the sequential iterations ``steps`` on ``workers`` workers when
     path shortening is deferred: each iteration runs without its shortening
     (``sample_s + plan_s - refine_s``) — the next choice needs only the edge's
@@ -158,19 +164,40 @@ def deferred_refine_wall(steps: Sequence[StepTiming], *, rule: str = "serial",
     previous one ends; ``"exact"``, ``"dive"``: as in :func:`pipelined_wall`
     (a diving iteration from its parent's sample on).
 
+    With ``speculate_after_s`` (rule ``"serial"`` only), an iteration that runs
+    longer than that is speculated to fail (:mod:`hcsp.parallel.speculation`): the
+    next one may start on another worker ``speculate_after_s`` (plus
+    ``overhead_s``) after it started, or when that worker frees before it ends.
+    If it did fail the next iteration keeps that start; if it succeeded, the
+    speculating worker stays busy until ``dropped_s`` after it ended (the
+    speculative expansion it was running is thrown away) and the next
+    iteration starts as usual.
+
     (Assumes the unshortened path passes the re-check whenever the shortened one
     does, and counts the re-check of the shortened path in the iteration:
     checking the longer unshortened path instead would cost somewhat more.)
     """
     if rule not in ("serial", "exact", "dive"):
         raise ValueError(f"rule must be serial, exact or dive, got {rule!r}")
+    if speculate_after_s is not None and rule != "serial":
+        raise ValueError("speculation is simulated with rule 'serial' only")
     free = [0.0] * workers
     refines: deque[tuple[float, float]] = deque()  # (ready, duration), oldest first
     prev: StepTiming | None = None
     prev_start = prev_end = end_all = 0.0
+    prev_worker = 0
     for step in steps:
         ready = _may_start(step, prev, prev_start, prev_end, end_all, rule=rule,
                            overhead_s=overhead_s)
+        others = [j for j in range(workers) if j != prev_worker]
+        if (speculate_after_s is not None and prev is not None and others
+                and prev_end - prev_start > speculate_after_s):
+            spare = min(others, key=lambda j: free[j])
+            spec_start = max(prev_start + speculate_after_s, free[spare]) + overhead_s
+            if spec_start < ready and not prev.ok:
+                ready = spec_start  # speculated past, and rightly
+            elif spec_start < ready:
+                free[spare] = max(free[spare], prev_end + dropped_s)
         while refines:  # idle workers shorten until this iteration may start
             w = int(np.argmin(free))
             start = max(free[w], refines[0][0])
@@ -185,7 +212,7 @@ def deferred_refine_wall(steps: Sequence[StepTiming], *, rule: str = "serial",
         end = free[w] = start + step.sample_s + step.plan_s - step.refine_s
         if step.refine_s > 0.0:
             refines.append((end + overhead_s, step.refine_s))
-        prev, prev_start, prev_end = step, start, end
+        prev, prev_start, prev_end, prev_worker = step, start, end, w
         end_all = max(end_all, end)
     for ready, duration in refines:
         w = int(np.argmin(free))
@@ -240,6 +267,8 @@ def chain_stats(steps: Sequence[StepTiming], *, overhead_s: float = 0.002) -> di
     oracle2 = pipelined_wall(steps, workers=2, overhead_s=overhead_s, rule="oracle")
     background2 = deferred_refine_wall(steps, overhead_s=overhead_s)
     background_exact2 = deferred_refine_wall(steps, rule="exact", overhead_s=overhead_s)
+    speculative2 = deferred_refine_wall(steps, overhead_s=overhead_s,
+                                        speculate_after_s=DEFAULT_SPECULATE_AFTER_S)
     return {
         "iterations": len(steps),
         "successes": int(sum(s.ok for s in steps)),
@@ -255,6 +284,7 @@ def chain_stats(steps: Sequence[StepTiming], *, overhead_s: float = 0.002) -> di
         "background_2_speedup": seq / background2 if background2 > 0 else None,
         "background_exact_2_speedup": (seq / background_exact2 if background_exact2 > 0
                                        else None),
+        "speculative_2_speedup": seq / speculative2 if speculative2 > 0 else None,
     }
 
 
@@ -278,7 +308,7 @@ def run_chain_analysis(scene_path: str, *, trials: int, seed: int, strategy: str
     keys = ("iterations", "dive_after_success", "retry_after_failure", "sample_share",
             "expansion_s", "pipelined_2_s", "pipelined_2_speedup", "exact_2_speedup",
             "oracle_2_speedup", "refine_share", "background_2_speedup",
-            "background_exact_2_speedup")
+            "background_exact_2_speedup", "speculative_2_speedup")
     median = {k: float(np.median([r[k] for r in rows if r[k] is not None]))
               for k in keys if any(r[k] is not None for r in rows)}
     return {"benchmark": "parallel-chain", "scene": scene_path, "trials": trials,

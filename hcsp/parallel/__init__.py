@@ -20,7 +20,10 @@ policy and the observers stay in one driver:
   started from samples, kept when the policy chooses them);
 * :mod:`hcsp.parallel.refine`: :class:`RefiningPlanner`, the sequential
   search on one worker and the path shortenings it defers on the idle ones
-  (the sequential tree and trajectories);
+  (the sequential tree and trajectories), speculating past long iterations;
+* :mod:`hcsp.parallel.speculation`: :class:`Speculation`, the search grown
+  past an iteration still running as if it failed — settled when it does,
+  rewound when it does not;
 * :mod:`hcsp.parallel.roots`: :class:`IndependentTrees`, T independent
   trees on the shared workers, the first to solve reported (root
   parallelization, ``--trees T``).
@@ -50,6 +53,7 @@ from hcsp.parallel.local import LocalBackend
 from hcsp.parallel.pipeline import PipelinedPlanner, PipelinedRunResult
 from hcsp.parallel.refine import EdgeRefined, RefiningPlanner, RefiningRunResult
 from hcsp.parallel.roots import IndependentTrees, IndependentTreesResult, independent_trees
+from hcsp.parallel.speculation import Speculation
 
 __all__ = [
     "FAULT_ENV",
@@ -70,6 +74,7 @@ __all__ = [
     "RefiningPlanner",
     "RefiningRunResult",
     "SceneSpec",
+    "Speculation",
     "decode_state",
     "encode_state",
     "independent_trees",

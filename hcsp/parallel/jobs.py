@@ -54,7 +54,7 @@ FAULT_ENV = "HCSP_PARALLEL_FAULT"
 """Test-only fault injection read by workers: ``crash@N``, ``hang@N``, ``slow@N``,
 ``raise@N`` (``...-refine@N``: on iteration N's refinement job)."""
 
-SLOW_FAULT_S = 0.5
+SLOW_FAULT_S = 1.0
 """How long (s) ``slow@N`` holds up iteration N's expansion before it runs."""
 
 PlainState = dict[str, Any]

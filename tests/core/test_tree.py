@@ -152,3 +152,21 @@ def test_add_child_to_unknown_parent_raises():
     t = TrajectoryTree(s(0), options=OPT, is_goal=False)
     with pytest.raises(IndexError):
         t.add_child(5, state=s(1), status=OK)
+
+
+def test_rewind_takes_back_nodes_but_keeps_a_replaced_trajectory() -> None:
+    t = build()
+    before = t.signature()
+    mark = t.mark()
+    t[1].times_selected += 2
+    t[4].locked = True
+    t.add_child(1, state=s(7), status=FAIL, reason="late")
+    t.add_child(6, state=s(8), status=OK, is_goal=True)
+    shorter = Trajectory("x", [0.0, 0.5])
+    t[1].trajectory = shorter  # a deferred shortening landing meanwhile
+    t.rewind(mark)
+    assert t.signature() == before and len(t) == 7
+    assert t[1].children == [3, 4] and t[6].children == []
+    assert t[1].times_selected == 0 and not t[4].locked
+    assert t.goal_ids == [6] and t.failed_count == 2
+    assert t[1].trajectory is shorter
