@@ -152,3 +152,21 @@ def test_the_cli_writes_its_figures(tmp_path: Path) -> None:
     bad = subprocess.run([sys.executable, "-m", "hcsp", "bench", "parallel-chain", "--trials",
                           "0"], capture_output=True, text=True, timeout=120, cwd=REPO)
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
+
+
+def test_the_speculative_schedule_by_hand() -> None:
+    # 1 runs [0, 3] on w0; with speculation after 0.5 s the other worker starts 2 at 0.5
+    failing = [StepTiming(0, 1, 0.0, 3.0, False, True), StepTiming(0, 2, 0.0, 1.0, True, True)]
+    assert deferred_refine_wall(failing, overhead_s=0.0) == pytest.approx(4.0)
+    # it failed, as speculated: 2 keeps its start, [0.5, 1.5] on w1; the run ends with 1
+    assert deferred_refine_wall(failing, overhead_s=0.0,
+                                speculate_after_s=0.5) == pytest.approx(3.0)
+    # it succeeded: w1 threw its speculative expansion away at 3.03, 2 runs [3, 4] on w0
+    moving = [StepTiming(0, 1, 0.0, 3.0, True, True), failing[1]]
+    assert deferred_refine_wall(moving, overhead_s=0.0, speculate_after_s=0.5,
+                                dropped_s=0.03) == pytest.approx(4.0)
+    # an iteration shorter than the threshold is not speculated on
+    assert deferred_refine_wall(failing, overhead_s=0.0,
+                                speculate_after_s=5.0) == pytest.approx(4.0)
+    with pytest.raises(ValueError, match="serial"):
+        deferred_refine_wall(failing, rule="exact", speculate_after_s=0.5)
