@@ -38,7 +38,6 @@ class Expansion:
     rng: np.random.Generator
 
 
-
 def expansion_rng(seed: int, iteration: int) -> np.random.Generator:
     """The generator iteration ``iteration`` expands with."""
     return np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed, 1, iteration])))
@@ -92,4 +91,3 @@ def choose_option(options: tuple[Option, ...], rng: np.random.Generator) -> Opti
         return options[int(rng.integers(len(options)))]
     p = np.asarray(weights, dtype=float)
     return options[int(rng.choice(len(options), p=p / p.sum()))]
-

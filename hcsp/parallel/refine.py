@@ -258,15 +258,20 @@ class RefiningPlanner:
             self._iteration = spec.flight
             return
         if spec is not None:
-            spec.refute(self.planner, keep=lambda e: isinstance(e, EdgeRefined))
-            self.speculative_dropped += spec.folded + (spec.flight is not None)
-            if spec.flight is not None:
-                self.backend.discard([spec.flight[0]])
+            self._take_back(spec)
         waiting: list[tuple[Expansion, int, object]] = []
         self._commit(exp, out, waiting)
         self.folded += 1
         for args in waiting:
             self.refinements.add(*args)
+
+    def _take_back(self, spec: Speculation) -> None:
+        """Refute ``spec``: rewind the planner (keeping the shortenings folded
+        meanwhile) and discard its expansion still in flight."""
+        spec.refute(self.planner, keep=lambda e: isinstance(e, EdgeRefined))
+        self.speculative_dropped += spec.folded + (spec.flight is not None)
+        if spec.flight is not None:
+            self.backend.discard([spec.flight[0]])
 
     def _fold_speculative(self, out: ExpansionOutcome) -> None:
         spec = self._spec
@@ -322,10 +327,7 @@ class RefiningPlanner:
         self.refinements.abandon()
         if self._spec is not None:
             spec, self._spec = self._spec, None
-            spec.refute(self.planner, keep=lambda e: isinstance(e, EdgeRefined))
-            self.speculative_dropped += spec.folded + (spec.flight is not None)
-            if spec.flight is not None:
-                self.backend.discard([spec.flight[0]])
+            self._take_back(spec)
         if self._iteration is None:
             return 0
         self.backend.discard([self._iteration[0]])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import time
 from pathlib import Path
@@ -10,6 +11,7 @@ import pytest
 
 from hcsp.parallel import FAULT_ENV, SceneSpec
 from hcsp.scene import load_scene
+from tests.cli_runner import run_hcsp
 
 REPO = Path(__file__).resolve().parents[2]
 SCENES = REPO / "scenes"
@@ -28,6 +30,32 @@ def cpu_during(pid: int, seconds: float) -> float:
     before = cpu_s(pid)
     time.sleep(seconds)
     return cpu_s(pid) - before
+
+
+PICK_SCENE = SCENES / "pick_and_place.yaml"
+
+
+def plan_pick(tmp: Path, *extra: str) -> dict:
+    """``hcsp plan`` of the pick-and-place scene, seed 2, with ``extra`` flags (it must
+    exit 0): the JSON report."""
+    out = tmp / f"plan{''.join(extra)}.json"
+    res = run_hcsp("plan", PICK_SCENE, "--seed", "2", "--json", out, *extra, cwd=tmp)
+    assert res.returncode == 0, res.stdout + res.stderr
+    return json.loads(out.read_text())
+
+
+def assert_plan_usage_error(tmp: Path, extra: list[str], words: str) -> None:
+    """``hcsp plan`` of the pick-and-place scene with ``extra`` exits 2 with one line
+    holding ``words``, no traceback."""
+    res = run_hcsp("plan", PICK_SCENE, *extra, cwd=tmp)
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1 and words in res.stderr
+
+
+@pytest.fixture(scope="session")
+def pick_serial_plan(tmp_path_factory) -> dict:
+    """The sequential ``hcsp plan`` report of :func:`plan_pick`, run once."""
+    return plan_pick(tmp_path_factory.mktemp("serial-plan"))
 
 
 @pytest.fixture(scope="session")

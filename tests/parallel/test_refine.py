@@ -13,7 +13,7 @@ from hcsp.core.tree import EdgeStatus, TrajectoryTree
 from hcsp.parallel import FAULT_ENV, LocalBackend, SceneSpec
 from hcsp.parallel.refine import EdgeRefined, RefiningPlanner
 from tests.cli_runner import run_hcsp
-from tests.parallel.conftest import SCENES
+from tests.parallel.conftest import SCENES, assert_plan_usage_error, plan_pick
 
 
 def _refining(scene, backend, *, seed: int, **run):
@@ -120,16 +120,9 @@ def test_a_hung_refinement_leaves_its_edge_unshortened(pick, monkeypatch) -> Non
     assert len(kept.waypoints) > len(moved[0].trajectory.waypoints)  # the unshortened path
 
 
-def test_plan_cli_defer_shortening_matches_the_serial_plan(tmp_path) -> None:
-    scene = SCENES / "pick_and_place.yaml"
-
-    def plan(*extra: str) -> dict:
-        out = tmp_path / f"{len(extra)}.json"
-        res = run_hcsp("plan", scene, "--seed", "2", "--json", out, *extra, cwd=tmp_path)
-        assert res.returncode == 0, res.stdout + res.stderr
-        return json.loads(out.read_text())
-
-    serial, deferred = plan(), plan("--workers", "2", "--defer-shortening")
+def test_plan_cli_defer_shortening_matches_the_serial_plan(tmp_path, pick_serial_plan) -> None:
+    serial, deferred = pick_serial_plan, plan_pick(tmp_path, "--workers", "2",
+                                                   "--defer-shortening")
     par = deferred["parallel"]
     assert par["mode"] == "in order, shortening deferred" and par["in_flight"] == 1
     assert par["shortened"] + par["kept_unshortened"] > 0 and par["unshortened"] == 0
@@ -139,9 +132,7 @@ def test_plan_cli_defer_shortening_matches_the_serial_plan(tmp_path) -> None:
     for extra, words in ((["--defer-shortening"], "--defer-shortening needs --workers"),
                          (["--workers", "2", "--defer-shortening", "--pipeline"],
                           "--defer-shortening runs the sequential search as it is")):
-        res = run_hcsp("plan", scene, *extra, cwd=tmp_path)
-        assert res.returncode == 2 and "Traceback" not in res.stderr
-        assert len(res.stderr.strip().splitlines()) == 1 and words in res.stderr
+        assert_plan_usage_error(tmp_path, extra, words)
 
 
 def test_bench_parallel_defer_shortening(tmp_path) -> None:

@@ -5,8 +5,6 @@ Ray — and observers only ever see the sequential planner's events."""
 
 from __future__ import annotations
 
-import json
-
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -18,8 +16,7 @@ from hcsp.parallel import FAULT_ENV, LocalBackend, SceneSpec
 from hcsp.parallel.driver import commit_timed
 from hcsp.parallel.refine import RefiningPlanner
 from hcsp.parallel.speculation import SPECULATIVE_REASON, Speculation, parse_speculate_after
-from tests.cli_runner import run_hcsp
-from tests.parallel.conftest import SCENES
+from tests.parallel.conftest import assert_plan_usage_error, plan_pick
 from tests.parallel.test_refine import _same_trajectories
 
 POLICIES = ("random", "normalized", "backtracking", "mcts")
@@ -249,17 +246,10 @@ def test_parse_speculate_after() -> None:
             parse_speculate_after(bad)
 
 
-def test_plan_cli_reports_speculation_and_keeps_the_serial_plan(tmp_path) -> None:
-    scene = SCENES / "pick_and_place.yaml"
-
-    def plan(*extra: str) -> dict:
-        out = tmp_path / f"{len(extra)}.json"
-        res = run_hcsp("plan", scene, "--seed", "2", "--json", out, *extra, cwd=tmp_path)
-        assert res.returncode == 0, res.stdout + res.stderr
-        return json.loads(out.read_text())
-
-    serial = plan()
-    eager = plan("--workers", "2", "--defer-shortening", "--speculate-after", "0")
+def test_plan_cli_reports_speculation_and_keeps_the_serial_plan(tmp_path,
+                                                                pick_serial_plan) -> None:
+    serial = pick_serial_plan
+    eager = plan_pick(tmp_path, "--workers", "2", "--defer-shortening", "--speculate-after", "0")
     par = eager["parallel"]
     assert par["speculate_after_s"] == 0.0 and par["speculated_failures"] > 0
     assert eager["solution"] == serial["solution"]
@@ -268,6 +258,4 @@ def test_plan_cli_reports_speculation_and_keeps_the_serial_plan(tmp_path) -> Non
                           "--speculate-after needs --defer-shortening"),
                          (["--workers", "2", "--defer-shortening", "--speculate-after", "x"],
                           "--speculate-after takes seconds >= 0 or off")):
-        res = run_hcsp("plan", scene, *extra, cwd=tmp_path)
-        assert res.returncode == 2 and "Traceback" not in res.stderr
-        assert len(res.stderr.strip().splitlines()) == 1 and words in res.stderr
+        assert_plan_usage_error(tmp_path, extra, words)
