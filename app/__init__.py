@@ -3,7 +3,7 @@
 Public surface (imported lazily, so ``hcsp`` commands that never open the
 workbench do not pay for viser)::
 
-    from app import Workbench
+    from hcsp_app import Workbench
     with Workbench("scenes/gates_3.yaml", port=0) as bench:
         print(bench.url)
 
@@ -11,7 +11,7 @@ workbench do not pay for viser)::
   :class:`PlanningSession`; :func:`serve` is ``hcsp app``.
 * :class:`PlanningSession` — a scene's planner stepped on a worker thread.
 
-See ``app/README.md`` for the modules and the GUI's parts.
+See ``docs/workbench.md`` for the modules and the GUI's parts.
 """
 
 from __future__ import annotations
@@ -19,12 +19,13 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from app.session import PlanningSession
-    from app.workbench import Workbench, serve
+    from hcsp_app.session import PlanningSession
+    from hcsp_app.workbench import Workbench, serve
 
 __all__ = ["PlanningSession", "Workbench", "serve"]
 
-_HOMES = {"PlanningSession": "app.session", "Workbench": "app.workbench", "serve": "app.workbench"}
+_HOMES = {"PlanningSession": "hcsp_app.session", "Workbench": "hcsp_app.workbench",
+          "serve": "hcsp_app.workbench"}
 
 
 def __getattr__(name: str) -> Any:

@@ -1,6 +1,6 @@
 """uPlot charts of a planning session's history.
 
-Two charts, fed from :attr:`app.session.PlanningSession.history` (one point per
+Two charts, fed from :attr:`hcsp_app.session.PlanningSession.history` (one point per
 iteration):
 
 * **Tree growth**: nodes and failed edges vs iteration;
@@ -20,8 +20,7 @@ from collections.abc import Sequence
 
 import numpy as np
 import viser
-
-from app.session_settings import HistoryPoint
+from hcsp_app.session_settings import HistoryPoint
 
 
 def downsample(n: int, max_points: int) -> np.ndarray:

@@ -9,7 +9,7 @@ many GUI updates the render loop has pushed, to measure the update rate);
 with worker processes (``hcsp app --workers N``) also ``In flight: <k> on <N>
 workers`` (``on <N> Ray actors`` with ``--ray``).
 
-:class:`Controls` only builds the widgets; :class:`app.workbench.Workbench`
+:class:`Controls` only builds the widgets; :class:`hcsp_app.workbench.Workbench`
 wires their callbacks to the session.
 """
 
@@ -19,8 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import viser
-
-from app.session_settings import STRATEGIES, SessionSettings
+from hcsp_app.session_settings import STRATEGIES, SessionSettings
 
 
 @dataclass(frozen=True)
@@ -38,6 +37,7 @@ class StatusLine:
     in_flight: int = 0
     workers: int = 0
     backend: str = "local"
+    schedule: str = ""
 
     def markdown(self) -> str:
         """The status text; each ``Name: value`` pair is plain text (no markup inside)."""
@@ -52,7 +52,8 @@ class StatusLine:
                 f"Failed: {self.failed}",
                 f"Solved: {'yes' if self.solved else 'no'} · Updates: {self.updates}",
                 *([f"In flight: {self.in_flight} on {self.workers} "
-                   f"{'Ray actors' if self.backend == 'ray' else 'workers'}"]
+                   f"{'Ray actors' if self.backend == 'ray' else 'workers'}"
+                   + (f" · Schedule: {self.schedule}" if self.schedule else "")]
                   if self.workers else []),
             ]
         )

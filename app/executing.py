@@ -1,6 +1,6 @@
 """Execute while planning (thesis ch. 6) in the workbench: the session-side driver.
 
-:class:`ExecutionDriver` rides along a :class:`app.session.PlanningSession`
+:class:`ExecutionDriver` rides along a :class:`hcsp_app.session.PlanningSession`
 with an :class:`hcsp.execution.Executor` — the robot walking the trajectory
 tree while the planner grows it. It watches the planner's events (the
 session's ``watchers``) and follows the rules of
@@ -52,7 +52,8 @@ from hcsp.execution.traversal import TreeShape
 from hcsp.scene.frames import Frame, path_frames
 
 if TYPE_CHECKING:
-    from app.session import PlanningSession
+    from hcsp_app.session import PlanningSession
+
     from hcsp.scene import Scene
 
 #: The traversal policies of §6.1, as the workbench's dropdown names them.

@@ -1,7 +1,7 @@
 """The Execution folder: the robot executing while the planner plans, on the tree and in 3-D.
 
 **Execute while planning** (a checkbox) attaches an
-:class:`app.executing.ExecutionDriver` to the session; **Traversal policy**
+:class:`hcsp_app.executing.ExecutionDriver` to the session; **Traversal policy**
 picks where the robot heads while no solution is known (conservative, greedy,
 minimum expected edge traversals with dynamic b, or with **Fixed b**);
 **Execution speed** scales the shared clock (1 = the planner's measured
@@ -35,12 +35,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import viser
+from hcsp_app.executing import POLICIES, ExecutionDriver, RobotPosition, make_policy
 
-from app.executing import POLICIES, ExecutionDriver, RobotPosition, make_policy
 from hcsp.core.state import State
 
 if TYPE_CHECKING:
-    from app.workbench import Workbench
+    from hcsp_app.workbench import Workbench
+
     from hcsp.scene import Scene
 
 log = logging.getLogger(__name__)
@@ -89,7 +90,7 @@ class _Ghost:
         if scene.domain == "manipulation":
             from viser.extras import ViserUrdf
 
-            from hcsp.manipulation.urdf_models import load_urdf
+            from hcsp.domains.manipulation.urdf_models import load_urdf
 
             r, g, b = (c / 255 for c in ROBOT_RGB)
             self._urdf = ViserUrdf(server, load_urdf(scene.world.robot.urdf_path),
@@ -103,7 +104,7 @@ class _Ghost:
 
     def show(self, state: State) -> None:
         if self._urdf is not None:
-            from hcsp.manipulation.solution import joint_values
+            from hcsp.domains.manipulation.solution import joint_values
 
             values = joint_values(self.scene.world, state)
             cfg = np.array([values.get(n, 0.0) for n in self._joints])
@@ -111,7 +112,7 @@ class _Ghost:
                 self._urdf.update_cfg(cfg)
                 self._cfg = cfg
         elif self._point is not None:
-            from hcsp.domains.gate_geometry import gate_point, gate_xyz
+            from hcsp.domains.gates.geometry import gate_point, gate_xyz
 
             xy = gate_point(state)
             if xy is not None:

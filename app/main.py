@@ -5,8 +5,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
-DEFAULT_SCENE = REPO / "scenes" / "pick_and_place.yaml"
+from hcsp_app.paths import DEFAULT_SCENE, REPO
+
+from hcsp.cli.parallel_flags import add_schedule_arguments, add_worker_arguments
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -43,23 +44,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="RUN.rrd",
         help="open a recorded run (hcsp plan SCENE --record RUN.rrd) and scrub its iterations",
     )
-    parser.add_argument(
-        "--workers",
-        type=int,
-        default=0,
-        metavar="N",
-        help="plan expansions on N worker processes, N in flight at once (thesis §7.1.1; "
-        "the tree shows them as dashed orange edges); default 0: in the workbench itself",
-    )
-    parser.add_argument(
-        "--ray",
-        nargs="?",
-        const="",
-        default=None,
-        metavar="ADDRESS",
-        help="run the workers as Ray actors: on a new local Ray instance, or on the cluster "
-        "at ADDRESS (HOST:PORT, ray://HOST:PORT or auto); without --workers one per CPU",
-    )
+    par = parser.add_argument_group(
+        "parallel search (thesis §7.1.1; the tree shows expansions on workers as dashed "
+        "orange edges)")
+    add_worker_arguments(par, ray_workers_help="default: plan in the workbench itself; "
+                         "with --ray, one per CPU")
+    add_schedule_arguments(par)
     parser.add_argument(
         "--allow-save-anywhere",
         action="store_true",
@@ -69,6 +59,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Start the workbench and serve until interrupted."""
-    from app.workbench import serve
+    from hcsp_app.workbench import serve
 
+    from hcsp.cli.parallel_flags import refuse_schedule_without_workers, schedule_of
+
+    if args.workers is None and args.ray is None:
+        refuse_schedule_without_workers(args)
+    args.schedule = schedule_of(args)
     return serve(args)

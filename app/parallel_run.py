@@ -1,16 +1,17 @@
 """The workbench's parallel search: expansions on worker processes (thesis §7.1.1).
 
-With ``hcsp app --workers N`` the session's planner keeps ``N`` expansions in
-flight on a :class:`hcsp.parallel.LocalBackend` (spawned processes that
-built the scene once), with ``--ray [ADDRESS]`` on Ray actors
+With ``hcsp app --workers N`` the session's planner grows its tree on a
+:class:`hcsp.parallel.LocalBackend` (spawned processes that built the scene
+once), with ``--ray [ADDRESS]`` on Ray actors
 (:class:`hcsp.parallel.ray_backend.RayBackend`, a local Ray instance or a
-cluster), through a :class:`hcsp.parallel.ParallelPlanner`. The
-tree, the policy and the observers stay in the workbench, as with the
-in-process planner; outcomes are folded as they arrive. The tree view draws
-every expansion in flight as an orange edge to a placeholder child of its
-source (:meth:`ParallelRun.in_flight_sources`).
+cluster), through the driver :func:`hcsp.parallel.make_driver` makes for the
+schedule (``--parallel MODE``; by default the scene's, as ``hcsp plan``
+picks it). The tree, the policy and the observers stay in the workbench, as
+with the in-process planner. The tree view draws every expansion in flight
+as an orange edge to a placeholder child of its source
+(:meth:`ParallelRun.in_flight_sources`).
 
-:class:`ParallelRun` is owned by :class:`app.session.PlanningSession` and
+:class:`ParallelRun` is owned by :class:`hcsp_app.session.PlanningSession` and
 called from its planner thread; it keeps the workers of the scene it last
 planned (a reset of the same scene reuses them, another scene starts new
 ones before the old are stopped; on a Ray cluster without the CPUs for both
@@ -27,7 +28,16 @@ import time
 from typing import Any
 
 from hcsp.core.search import Planner
-from hcsp.parallel import Backend, BackendError, LocalBackend, ParallelPlanner, SceneSpec
+from hcsp.parallel import (
+    Backend,
+    BackendError,
+    Driver,
+    LocalBackend,
+    SceneSpec,
+    Schedule,
+    Stop,
+    make_driver,
+)
 
 
 class ParallelRun:
@@ -42,6 +52,7 @@ class ParallelRun:
             a new local Ray instance (given twice the workers' CPUs, so a scene
             switch can start the new actors before the old stop); an address
             (``HOST:PORT``, ``ray://HOST:PORT``, ``auto``) on that cluster.
+        schedule: the parallel schedule (None, or mode None: each scene's default).
         expansion_timeout_s: a worker taking longer over one expansion is
             replaced and the expansion counts as failed.
 
@@ -50,14 +61,15 @@ class ParallelRun:
     """
 
     def __init__(self, workers: int, *, ray: str | None = None,
-                 expansion_timeout_s: float = 300.0) -> None:
+                 schedule: Schedule | None = None, expansion_timeout_s: float = 300.0) -> None:
         if workers < (0 if ray is not None else 1):
             raise ValueError(f"workers must be >= 1, got {workers}")
         self.ray_address = ray
+        self.schedule = Schedule() if schedule is None else schedule
         self.expansion_timeout_s = float(expansion_timeout_s)
         self.io_lock = threading.Lock()
         self.backend: Backend | None = None
-        self.driver: ParallelPlanner | None = None
+        self.driver: Driver | None = None
         self._ray: Any = None
         self._owns_ray = False
         if ray is not None:
@@ -135,6 +147,9 @@ class ParallelRun:
 
         ``backend`` is :meth:`prepare`'s (None keeps the current one); the old
         driver's expansions are abandoned and a replaced backend is closed.
+
+        Raises:
+            ValueError: the schedule does not fit the scene (one line).
         """
         with self.io_lock:
             self._detach()
@@ -144,7 +159,7 @@ class ParallelRun:
                 self.backend = backend
             assert self.backend is not None
             planner.start()
-            self.driver = ParallelPlanner(planner, self.backend, spec, in_flight=self.workers)
+            self.driver = make_driver(planner, self.backend, spec, schedule=self.schedule)
 
     def release(self) -> None:
         """Abandon the expansions in flight and forget the driver (the workers stay)."""
@@ -173,18 +188,14 @@ class ParallelRun:
 
     # -- the planner thread -------------------------------------------------------------
 
-    def dispatch(self, *, wanted: int, budget: int) -> int:
-        """Send expansions until ``min(wanted, k)`` are in flight or the planner's
-        iteration count reaches ``budget`` (session lock held); how many went out."""
-        driver = self.driver
-        if driver is None:
-            return 0
-        more = max(0, min(wanted, driver.k) - len(driver.in_flight))
-        limit = min(budget, driver.planner.iteration + more)
-        sent = driver.fill(until_iteration=limit)
-        if not driver.in_flight and driver.planner.iteration < limit:
-            driver.exhausted = True  # nothing expandable, nothing to come back
-        return sent
+    @property
+    def mode(self) -> str:
+        """The schedule of the driver growing the tree ("" without one)."""
+        return "" if self.driver is None else self.driver.mode
+
+    def dispatch(self, stop: Stop) -> int:
+        """Send what may start under ``stop`` (session lock held); how many jobs went out."""
+        return 0 if self.driver is None else self.driver.dispatch(stop)
 
     def restart_clock(self) -> None:
         """Planning time counts from now (after a pause: paused time is not planning)."""
@@ -192,13 +203,26 @@ class ParallelRun:
             self.driver.restart_clock()
 
     def collect(self, timeout_s: float) -> int:
-        """Wait up to ``timeout_s`` for outcomes (without the session lock)."""
+        """Wait up to ``timeout_s`` for outcomes (without the session lock); sooner
+        when the driver has something due (a speculation)."""
         with self.io_lock:
             driver = self.driver
             if driver is not None:
+                wake = driver.wake_at()
+                if wake is not None:
+                    timeout_s = min(timeout_s, max(wake - time.perf_counter(), 0.0))
                 return driver.collect(timeout_s)
         time.sleep(min(timeout_s, 0.05))  # no workers to wait on (stopped, or a replay)
         return 0
+
+    def fold(self, stop: Stop, *, limit: int | None) -> int:
+        """Fold what came back, at most ``limit`` expansions (session lock held)."""
+        return 0 if self.driver is None else self.driver.fold(stop, limit=limit)
+
+    def abandon(self) -> None:
+        """Drop whatever is still in flight (session lock held)."""
+        if self.driver is not None and (self.driver.in_flight or self.driver.background):
+            self.driver.abandon()
 
     def in_flight_sources(self) -> tuple[int, ...]:
         """Source node of each expansion in flight, in dispatch order (session lock held)."""
@@ -207,7 +231,10 @@ class ParallelRun:
         return tuple(self.driver.in_flight.values())
 
     @property
-    def exhausted(self) -> bool:
-        """Nothing expandable and nothing in flight (or no workers: nothing can be)."""
-        driver = self.driver
-        return driver is None or (not driver.in_flight and driver.exhausted)
+    def background(self) -> int:
+        """Shortenings still out or waiting (they need the loop while paused)."""
+        return 0 if self.driver is None else self.driver.background
+
+    def finished(self, stop: Stop) -> bool:
+        """Nothing left to do under ``stop`` (or no workers: nothing can be done)."""
+        return self.driver is None or self.driver.finished(stop)

@@ -1,9 +1,9 @@
 """The workbench's render loop: snapshot the session under its lock, draw outside it.
 
 One thread redraws the page when woken — by the session after every change
-(:attr:`app.session.PlanningSession.on_change`) or by a GUI callback — at
+(:attr:`hcsp_app.session.PlanningSession.on_change`) or by a GUI callback — at
 most ``fps`` times a second. A frame copies what it needs under
-``session.lock`` (the tree's new nodes into :class:`app.tree_view.TreeArrays`,
+``session.lock`` (the tree's new nodes into :class:`hcsp_app.tree_view.TreeArrays`,
 markdown text, the state to show, the history's length) and then sends to
 viser with the lock released, so the planner never waits on the browser.
 
@@ -24,21 +24,21 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-
-from app.controls import StatusLine
-from app.inspector import node_markdown, selection_markdown
-from app.tree_layout import VIEW_DIRECTION, TreeArrays, TreeSnapshot, screen_axes
-from app.tree_view import policy_shading
+from hcsp_app.controls import StatusLine
+from hcsp_app.inspector import node_markdown, selection_markdown
+from hcsp_app.tree_layout import VIEW_DIRECTION, TreeArrays, TreeSnapshot, screen_axes
+from hcsp_app.tree_view import policy_shading
 
 if TYPE_CHECKING:
-    from app.workbench import Workbench
+    from hcsp_app.workbench import Workbench
+
     from hcsp.core.state import State
     from hcsp.scene import Scene
 
 log = logging.getLogger(__name__)
 
 try:  # a colleague's modules; without them the page has no 3-D world and no Scrub frames
-    from app.scene_view import SceneView
+    from hcsp_app.scene_view import SceneView
 except ImportError:  # pragma: no cover
     SceneView = None  # type: ignore[assignment,misc]
 try:
@@ -267,7 +267,7 @@ class RenderLoop:
         status = StatusLine(s.running, planner.iteration, n, tree.failed_count, s.solved,
                             s.done, self.updates + 1, s.settings.budget,
                             in_flight=len(in_flight), workers=s.workers,
-                            backend=s.backend_name)
+                            backend=s.backend_name, schedule=s.schedule)
         tree_key = (tree, version, shown, mode, b.tree_view.panel)
         tree_snap = None
         if self._changed("tree", tree_key, every=every_3d):
@@ -285,7 +285,7 @@ class RenderLoop:
         if (view is not None and view.scene is s.scene
                 and self._changed("samples", (tree, version), every=every_3d)):
             view.set_samples(tree)  # reads the tree: under the lock (it sends little)
-        b.execution.prepare()  # the executing robot (app.execution_view)
+        b.execution.prepare()  # the executing robot (hcsp_app.execution_view)
         view_node = n - 1 if s.running else shown
         view_state = None
         if not self.scrubbing and self._changed("view", (tree, view_node), every=every_3d):

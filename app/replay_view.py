@@ -32,7 +32,7 @@ from hcsp.scene import Scene, SceneError, scene_from_dict
 from hcsp.scene.files import parse_scene_text
 
 if TYPE_CHECKING:
-    from app.workbench import Workbench
+    from hcsp_app.workbench import Workbench
 
 
 class ReplayPolicy:

@@ -28,12 +28,12 @@ import threading
 import numpy as np
 import trimesh
 import viser
+from hcsp_app.layers import Layer
 from viser.extras import ViserUrdf
 
-from app.layers import Layer
 from hcsp.core.state import State
 from hcsp.core.tree import EdgeStatus, Node, TrajectoryTree
-from hcsp.domains.gate_geometry import (
+from hcsp.domains.gates.geometry import (
     WALL_HEIGHT,
     WALL_LENGTH,
     blocked_boxes,
@@ -42,9 +42,9 @@ from hcsp.domains.gate_geometry import (
     opening_segments,
     start_segment,
 )
-from hcsp.manipulation.solution import joint_values
-from hcsp.manipulation.transforms import pose_to_matrix
-from hcsp.manipulation.urdf_models import load_urdf
+from hcsp.domains.manipulation.solution import joint_values
+from hcsp.domains.manipulation.transforms import pose_to_matrix
+from hcsp.domains.manipulation.urdf_models import load_urdf
 from hcsp.scene import Scene
 from hcsp.scene.frames import Frame
 

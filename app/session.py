@@ -17,11 +17,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from app.parallel_run import ParallelRun
-from app.session_settings import HistoryPoint, SessionSettings, check_settings
-from hcsp.core.events import Event, NodeSelected
+from hcsp_app.parallel_run import ParallelRun
+from hcsp_app.session_settings import HistoryPoint, SessionSettings, check_settings
+
+from hcsp.core.events import Event, NodeSelected, StepFinished
 from hcsp.core.policy import Selection
 from hcsp.core.search import Planner
+from hcsp.parallel import EdgeShortened, Schedule, Stop
 from hcsp.scene import Scene, load_scene
 
 
@@ -44,15 +46,19 @@ class PlanningSession:
         on_change: called (with :attr:`lock` held, from whichever thread made
             the change) each time :attr:`version` grows; keep it short, e.g.
             set an event that wakes a render loop.
-        workers: 0 plans in the worker thread itself; N >= 1 keeps N expansions
-            in flight on N worker processes (:mod:`app.parallel_run`), folded
-            as they arrive; a step then folds that many expansions.
+        workers: 0 plans in the worker thread itself; N >= 1 grows the tree on N
+            worker processes (:mod:`hcsp_app.parallel_run`) with ``schedule``;
+            a step then folds that many iterations.
         ray: run the workers as Ray actors: ``""`` on a new local Ray instance,
             else the cluster at that address (``workers`` 0: one per CPU).
+        schedule: the parallel schedule (None: each scene's default, as
+            ``hcsp plan --workers N`` picks it).
+        expansion_timeout_s: a worker taking longer over one expansion is
+            replaced and the expansion counts as failed.
 
     :attr:`watchers` are called with every planner event (on the planner's
     thread, :attr:`lock` held), whichever planner a reset makes; e.g.
-    :class:`app.executing.ExecutionDriver`.
+    :class:`hcsp_app.executing.ExecutionDriver`.
     """
 
     def __init__(
@@ -66,11 +72,16 @@ class PlanningSession:
         on_change: Callable[[], None] | None = None,
         workers: int = 0,
         ray: str | None = None,
+        schedule: Schedule | None = None,
+        expansion_timeout_s: float = 300.0,
     ) -> None:
         if isinstance(workers, bool) or int(workers) != workers or workers < 0:
             raise ValueError(f"workers must be an integer >= 0, got {workers}")
-        self._parallel = (ParallelRun(int(workers), ray=ray)
+        self._parallel = (ParallelRun(int(workers), ray=ray, schedule=schedule,
+                                      expansion_timeout_s=expansion_timeout_s)
                           if workers or ray is not None else None)
+        #: iterations folded into the tree and announced (StepFinished) since the reset
+        self._confirmed = 0
         self.lock = threading.RLock()
         self.version = 0
         self.on_error = on_error
@@ -219,6 +230,11 @@ class PlanningSession:
         return "" if self._parallel is None else self._parallel.backend_name
 
     @property
+    def schedule(self) -> str:
+        """The parallel schedule growing the tree ("" without workers)."""
+        return "" if self._parallel is None or self.replaying else self._parallel.mode
+
+    @property
     def in_flight(self) -> tuple[int, ...]:
         """Source node of each expansion on a worker, in dispatch order (empty without
         workers)."""
@@ -229,12 +245,9 @@ class PlanningSession:
         """Nothing more to plan: solved, budget spent (and nothing in flight), or
         nothing expandable."""
         p, par = self.planner, self._parallel
-        if p.tree.solved or p.exhausted:
-            return True
-        if par is None:
-            return p.iteration >= self.settings.budget
-        return par.exhausted or (p.iteration >= self.settings.budget
-                                 and not par.in_flight_sources())
+        if par is None or self.replaying:
+            return p.tree.solved or p.exhausted or p.iteration >= self.settings.budget
+        return par.finished(Stop(True, self.settings.budget))
 
     # -- internals ------------------------------------------------------------------
 
@@ -266,6 +279,7 @@ class PlanningSession:
             if self._parallel is not None and spec_backend is not None:
                 self._parallel.attach(planner, *spec_backend)
             self.scene, self.planner, self.settings = scene, planner, settings
+            self._confirmed = planner.iteration
             self.replaying = False
             self._status.running = False
             self._status.steps_wanted = 0
@@ -288,6 +302,10 @@ class PlanningSession:
     def _observe(self, event: Event) -> None:
         if isinstance(event, NodeSelected):
             self.last_selection = event.selection
+        elif isinstance(event, StepFinished):
+            self._iterated(self.planner)
+        elif isinstance(event, EdgeShortened):
+            self._changed()  # an edge's trajectory was replaced
         for watcher in self.watchers:
             watcher(event)
 
@@ -298,7 +316,7 @@ class PlanningSession:
                 waited = False
                 while not self._closed and not (
                     (self._status.running or self._status.steps_wanted > 0) and not self.done
-                ):
+                ) and not self._background():
                     if self.done and self.running:
                         self._status.running = False
                         self._status.steps_wanted = 0
@@ -341,34 +359,39 @@ class PlanningSession:
             self._stop_with(exc)
 
     def _step(self, planner: Planner) -> None:
-        """One in-process iteration (lock held)."""
+        """One in-process iteration (lock held; its StepFinished counts it)."""
         planner.step()
-        self._iterated(planner)
+
+    def _background(self) -> bool:
+        """Shortenings are out while paused: the loop keeps folding them (lock held)."""
+        par = self._parallel
+        return par is not None and not self.replaying and par.background > 0
+
+    def _stop(self) -> Stop:
+        """How far the workers may take the search now (lock held): the budget while
+        running, the steps wanted while stepping, no further while paused."""
+        budget = self.settings.budget
+        if self._status.running:
+            return Stop(True, budget)
+        return Stop(True, min(budget, self._confirmed + self._status.steps_wanted))
 
     def _dispatch(self, parallel: ParallelRun, *, restart: bool) -> None:
-        """Keep the wanted expansions in flight (lock held)."""
+        """Send what the wanted iterations need (lock held)."""
         if restart:
             parallel.restart_clock()
-        wanted = parallel.workers if self._status.running else self._status.steps_wanted
-        if parallel.dispatch(wanted=wanted, budget=self.settings.budget):
+        if parallel.dispatch(self._stop()):
             self._changed()
 
     def _fold(self, parallel: ParallelRun) -> None:
-        """Fold the outcomes that came back, while they are wanted (lock held)."""
-        driver = parallel.driver
-        if driver is None:
-            return
-        for it in driver.ready():
-            if not (self._status.running or self._status.steps_wanted > 0):
-                return
-            driver.fold(it)
-            self._iterated(self.planner)
-            if self.planner.tree.solved:
-                driver.abandon()
-                return
+        """Fold the outcomes that came back, as many iterations as are wanted (lock held)."""
+        limit = None if self._status.running else self._status.steps_wanted
+        parallel.fold(self._stop(), limit=limit)
+        if self.planner.tree.solved and parallel.finished(Stop(True, self.settings.budget)):
+            parallel.abandon()  # what is still out once solved will not be wanted
 
     def _iterated(self, planner: Planner) -> None:
         """Count a wanted step, add a history point, tell readers (lock held)."""
+        self._confirmed += 1
         if self._status.steps_wanted > 0:
             self._status.steps_wanted -= 1
         tree, stats = planner.tree, planner.policy.node_stats(0)

@@ -2,7 +2,7 @@
 
 :class:`SessionSettings` (scene file, strategy, seed, budget), checked by
 :func:`check_settings`, and the per-iteration :class:`HistoryPoint` the
-charts draw. Plain data, no threads: :mod:`app.session` owns the session.
+charts draw. Plain data, no threads: :mod:`hcsp_app.session` owns the session.
 """
 
 from __future__ import annotations

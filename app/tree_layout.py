@@ -46,11 +46,13 @@ class TreeArrays:
     """Append-only numpy mirror of a :class:`TrajectoryTree`'s structure.
 
     Call :meth:`sync` with the session lock held; it copies only new nodes
-    (and starts over when handed a different tree, e.g. after a reset).
+    (and starts over when handed a different tree, e.g. after a reset, or the
+    tree was rewound: a refuted speculation of the shortening schedule).
     """
 
     def __init__(self, *, capacity: int = 1024) -> None:
         self._tree: TrajectoryTree | None = None
+        self._rewinds = 0
         self.n = 0
         self._parent = np.zeros(capacity, dtype=np.int64)
         self._depth = np.zeros(capacity, dtype=np.int64)
@@ -59,8 +61,8 @@ class TreeArrays:
 
     def sync(self, tree: TrajectoryTree) -> bool:
         """Catch up with ``tree``; True when anything changed."""
-        if tree is not self._tree:
-            self._tree, self.n = tree, 0
+        if tree is not self._tree or tree.rewinds != self._rewinds:
+            self._tree, self.n, self._rewinds = tree, 0, tree.rewinds
         nodes = tree.nodes
         new = len(nodes) - self.n
         if new <= 0:

@@ -8,7 +8,7 @@ or, with **Shading** on, one of :data:`SHADE_BINS` bins of the policy's μ or
 σ. Each layer is one point cloud of one colour, each edge status one line
 segments node of one colour, plus a thicker line for the solution path and a
 ring on the node inspected — about a dozen scene nodes whatever the tree's
-size. Edges are drawn orthogonally (:class:`app.tree_layout.Edges`: a bar
+size. Edges are drawn orthogonally (:class:`hcsp_app.tree_layout.Edges`: a bar
 per parent, one vertical connector per node), and failed samples lose their
 connectors beyond ``failed_edges`` of them: a software renderer (headless
 chromium) pays per segment. A redraw sends only new point
@@ -16,7 +16,7 @@ arrays: layer colours never change, so the browser never rebuilds a material
 (viser's client makes a new one when a point cloud's colours change, which
 costs more than the points in a software renderer).
 
-The geometry (layout, panel, picking, projection) is :mod:`app.tree_layout`.
+The geometry (layout, panel, picking, projection) is :mod:`hcsp_app.tree_layout`.
 """
 
 from __future__ import annotations
@@ -27,9 +27,8 @@ from typing import Literal
 
 import numpy as np
 import viser
-
-from app.layers import Layer
-from app.tree_layout import (
+from hcsp_app.layers import Layer
+from hcsp_app.tree_layout import (
     FAILED,
     IN_FLIGHT,
     PENDING,
@@ -41,6 +40,7 @@ from app.tree_layout import (
     pick_nearest,
     tidy_layout,
 )
+
 from hcsp.core.policy import Policy
 
 SHADINGS: tuple[str, ...] = ("none", "MCTS mean", "MCTS uncertainty")

@@ -1,7 +1,7 @@
 """The viser workbench: one planning session, every browser tab watching it.
 
 :class:`Workbench` starts a :class:`viser.ViserServer`, builds the GUI
-(:mod:`app.controls`, :mod:`app.charts`, :mod:`app.playback`, the inspector)
+(:mod:`hcsp_app.controls`, :mod:`hcsp_app.charts`, :mod:`hcsp_app.playback`, the inspector)
 and runs a render loop thread that redraws the page whenever the session
 changed, at most ``fps`` times a second. The loop takes a snapshot of what it
 needs under ``session.lock`` and sends to viser outside it, so the planner
@@ -26,16 +26,17 @@ from typing import Any
 
 import numpy as np
 import viser
+from hcsp_app.charts import Charts
+from hcsp_app.controls import Controls, scene_choices
+from hcsp_app.execution_view import ExecutionView
+from hcsp_app.inspector import selection_markdown
+from hcsp_app.playback import Scrubber
+from hcsp_app.render import RenderLoop
+from hcsp_app.session import PlanningSession
+from hcsp_app.tree_layout import project_to_screen
+from hcsp_app.tree_view import SHADINGS, TreeView
 
-from app.charts import Charts
-from app.controls import Controls, scene_choices
-from app.execution_view import ExecutionView
-from app.inspector import selection_markdown
-from app.playback import Scrubber
-from app.render import RenderLoop
-from app.session import PlanningSession
-from app.tree_layout import project_to_screen
-from app.tree_view import SHADINGS, TreeView
+from hcsp.parallel import Schedule
 from hcsp.scene import SceneError
 
 log = logging.getLogger(__name__)
@@ -75,7 +76,7 @@ class Workbench:
     **Scene**, **Strategy**, **Shading**; slider **Scrub**; the status text
     (``State:``, ``Iteration:``, ``Nodes:``, ``Failed:``, ``Solved:``,
     ``Updates:``) and the inspector's ``### Node <id>``; the Execution folder
-    (:mod:`app.execution_view`): checkbox **Execute while planning**, dropdown
+    (:mod:`hcsp_app.execution_view`): checkbox **Execute while planning**, dropdown
     **Traversal policy**, numbers **Fixed b**, **Execution speed**, text ``Robot:``.
 
     Args:
@@ -90,11 +91,15 @@ class Workbench:
         fps: most redraws per second.
         project_dir: the folder the builder saves and loads scene files in
             (default: the repository); ``allow_save_anywhere`` lifts that limit.
-        replay: a recorded run (``.rrd``) to show at once (see :mod:`app.replay_view`).
+        replay: a recorded run (``.rrd``) to show at once (see :mod:`hcsp_app.replay_view`).
         workers: worker processes for parallel search (0: plan in the session's
-            thread; see :mod:`app.parallel_run`).
+            thread; see :mod:`hcsp_app.parallel_run`).
         ray: run those workers as Ray actors (``""``: a local Ray instance, else
             a cluster address; ``workers`` 0 then means one per CPU).
+        schedule: the parallel schedule (None: each scene's default, as
+            ``hcsp plan --workers N`` picks it).
+        expansion_timeout_s: a worker taking longer over one expansion is
+            replaced and the expansion counts as failed.
 
     Raises:
         hcsp.scene.SceneError: the scene file has errors.
@@ -117,6 +122,8 @@ class Workbench:
         replay: str | Path | None = None,
         workers: int = 0,
         ray: str | None = None,
+        schedule: Schedule | None = None,
+        expansion_timeout_s: float = 300.0,
     ) -> None:
         scene_path = Path(scene_path)
         self.notices: list[str] = []
@@ -126,7 +133,8 @@ class Workbench:
         wake = threading.Event()
         self.session = PlanningSession(
             scene_path, strategy=strategy, seed=seed, on_error=self.notify, on_change=wake.set,
-            workers=workers, ray=ray,
+            workers=workers, ray=ray, schedule=schedule,
+            expansion_timeout_s=expansion_timeout_s,
         )
         try:
             _check_listen(host, port)
@@ -181,7 +189,7 @@ class Workbench:
             gui.add_markdown(LEGEND)
         self.shading.on_update(lambda _: self.render.wake())
         self.select_input.on_update(self._on_select_input)
-        self.execution = ExecutionView(self)  # the Execution folder (app.execution_view)
+        self.execution = ExecutionView(self)  # the Execution folder (hcsp_app.execution_view)
         with gui.add_folder("Inspector"):
             self.inspector = gui.add_markdown("No node selected.")
         with gui.add_folder("Last selection", expand_by_default=True):
@@ -193,10 +201,10 @@ class Workbench:
 
     def _build_extensions(self, project_dir: str | Path | None, anywhere: bool) -> None:
         """The builder and replay folders (issue 8)."""
-        from app.builder.files import FilePolicy
-        from app.builder.panel import BuilderPanel
-        from app.main import REPO
-        from app.replay_view import ReplayPanel
+        from hcsp_app.builder.files import FilePolicy
+        from hcsp_app.builder.panel import BuilderPanel
+        from hcsp_app.paths import REPO
+        from hcsp_app.replay_view import ReplayPanel
 
         root = Path(project_dir) if project_dir is not None else REPO
         self.builder = BuilderPanel(self, files=FilePolicy(root, anywhere=anywhere))
@@ -388,7 +396,8 @@ class Workbench:
 
 def serve(args: argparse.Namespace) -> int:
     """``hcsp app``: serve the workbench until Ctrl-C (one line with the URL on stdout)."""
-    from app.main import DEFAULT_SCENE
+    from hcsp_app.paths import DEFAULT_SCENE
+
     from hcsp.cli import UserError
 
     scene = args.scene if args.scene is not None else DEFAULT_SCENE
@@ -397,8 +406,10 @@ def serve(args: argparse.Namespace) -> int:
                           strategy=args.strategy, scenes_dir=args.scenes,
                           allow_save_anywhere=getattr(args, "allow_save_anywhere", False),
                           replay=getattr(args, "replay", None),
-                          workers=getattr(args, "workers", 0),
-                          ray=getattr(args, "ray", None))
+                          workers=getattr(args, "workers", None) or 0,
+                          ray=getattr(args, "ray", None),
+                          schedule=getattr(args, "schedule", None),
+                          expansion_timeout_s=getattr(args, "expansion_timeout", 300.0))
     except (SceneError, ValueError, OSError) as exc:
         raise UserError(str(exc).splitlines()[0] if str(exc) else type(exc).__name__) from None
     print(f"hcsp workbench: {bench.url}", flush=True)

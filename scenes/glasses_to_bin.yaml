@@ -5,7 +5,7 @@
 # side, lifts it to a carrying configuration, holds it over a free spot of the
 # bin's opening, opens its hand and lets it drop: the glass lands upright on
 # the bin's floor straight below (the `drop_into` action; the bin is deeper
-# than the hand can reach into, see hcsp/actions/containers.py). Grasps and
+# than the hand can reach into, see hcsp/domains/manipulation/drop_into.py). Grasps and
 # spots over the bin are sampled during search, so the later glasses depend
 # on where the earlier ones went. Plan it with
 #

@@ -12,7 +12,7 @@ expanded into the fields of the sampler its sibling ``<param>`` names
 (vectors, records, templates) are edited as one line of YAML (flow style),
 read with :func:`yaml.safe_load`, so only plain data gets in.
 
-Nothing here imports viser: :mod:`app.builder.panel` renders the fields.
+Nothing here imports viser: :mod:`hcsp_app.builder.panel` renders the fields.
 """
 
 from __future__ import annotations
@@ -23,8 +23,8 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 import yaml
+from hcsp_app.builder.model import ActionNode, EditError, plain_specs
 
-from app.builder.model import ActionNode, EditError, plain_specs
 from hcsp.scene import PREDICATES, ParamSpec, Scene
 
 Widget = Literal["int", "float", "bool", "choice", "text", "number_text", "yaml"]
@@ -52,9 +52,9 @@ class FieldContext:
         samplers: dict[str, tuple[ParamSpec, ...]] = {}
         planners: tuple[str, ...] = ()
         if scene.domain == "manipulation":
-            from hcsp.manipulation import samplers_blocks  # noqa: F401 (registers samplers)
-            from hcsp.manipulation.motion import planner_table
-            from hcsp.manipulation.samplers import SAMPLERS
+            from hcsp.domains.manipulation import samplers_blocks  # noqa: F401 (registers samplers)
+            from hcsp.domains.manipulation.motion import planner_table
+            from hcsp.domains.manipulation.samplers import SAMPLERS
 
             samplers = {n: SAMPLERS[n].params for n in sorted(SAMPLERS)}
             planners = tuple(sorted(planner_table()))

@@ -22,11 +22,12 @@ from typing import TYPE_CHECKING, Any
 
 import yaml
 
+from hcsp.core.params import names_file
 from hcsp.scene import ACTIONS, dump_scene
-from hcsp.scene.files import names_file, parse_scene_text
+from hcsp.scene.files import parse_scene_text
 
 if TYPE_CHECKING:
-    from app.builder.model import Hierarchy
+    from hcsp_app.builder.model import Hierarchy
 
 
 class PathError(ValueError):

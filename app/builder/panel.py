@@ -3,10 +3,10 @@
 Its parts (labels are the public surface; browser tests use them):
 
 * status text — ``Hierarchy: valid ...`` or ``✖ <action>: <key path>: <problem>``;
-* **Hierarchy** — the tree (:class:`app.builder.tree_gui.TreeWidget`): click an
+* **Hierarchy** — the tree (:class:`hcsp_app.builder.tree_gui.TreeWidget`): click an
   action to select it;
 * **Selected action** — its **Name** and one input per parameter, generated from
-  the registry's schemas (:mod:`app.builder.fields`);
+  the registry's schemas (:mod:`hcsp_app.builder.fields`);
 * **Edit** — dropdown **Action type** (every registered type of the scene's
   domain) with buttons **Add child** and **Wrap in**; **Move up**, **Move down**,
   **Delete**; **New hierarchy** (the same world, an empty hierarchy);
@@ -28,18 +28,18 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import viser
+from hcsp_app.builder.fields import Field, FieldContext, apply_field, starter_params
+from hcsp_app.builder.files import FilePolicy, PathError, rebase_file_refs, save_scene_data
+from hcsp_app.builder.model import EditError, SceneDraft
+from hcsp_app.builder.prompts import DiscardPrompt
+from hcsp_app.builder.sections import SectionsWidget, parse_section
+from hcsp_app.builder.tree_gui import FormWidget, TreeWidget
+from hcsp_app.builder.validate import Validator, Verdict
 
-from app.builder.fields import Field, FieldContext, apply_field, starter_params
-from app.builder.files import FilePolicy, PathError, rebase_file_refs, save_scene_data
-from app.builder.model import EditError, SceneDraft
-from app.builder.prompts import DiscardPrompt
-from app.builder.sections import SectionsWidget, parse_section
-from app.builder.tree_gui import FormWidget, TreeWidget
-from app.builder.validate import Validator, Verdict
 from hcsp.scene import ACTIONS, Scene, SceneError, load_scene
 
 if TYPE_CHECKING:
-    from app.workbench import Workbench
+    from hcsp_app.workbench import Workbench
 
 
 def palette(domain: str) -> tuple[str, ...]:
@@ -316,7 +316,7 @@ class BuilderPanel:
     def confirm_discard(self, what: str, proceed: Callable[[], None],
                         keep: Callable[[], None]) -> None:
         """Run ``proceed`` now if nothing is unsaved, else ask first
-        (:class:`app.builder.prompts.DiscardPrompt`; **Keep editing** runs ``keep``)."""
+        (:class:`hcsp_app.builder.prompts.DiscardPrompt`; **Keep editing** runs ``keep``)."""
         if self.unsaved:
             self.discard.ask(what, proceed, keep)
         else:

@@ -2,7 +2,7 @@
 
 :class:`DiscardPrompt` asks **Discard edits** / **Keep editing** when a file
 load or a Scene dropdown switch would replace a hierarchy with edits not yet
-saved; :class:`app.builder.panel.BuilderPanel` owns one and says whether
+saved; :class:`hcsp_app.builder.panel.BuilderPanel` owns one and says whether
 anything is unsaved.
 """
 

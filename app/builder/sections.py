@@ -3,7 +3,7 @@
 The hierarchy has a form per action; the world (the domain's type and
 parameters: bodies, poses, gates, ...) and the planner defaults are edited as
 one YAML text each in the Builder's **Domain and defaults** folder and applied
-together (:meth:`app.builder.panel.BuilderPanel.apply_sections`): the scene
+together (:meth:`hcsp_app.builder.panel.BuilderPanel.apply_sections`): the scene
 loader validates the result — a changed domain builds a new world — and a bad
 value is one line naming the key path; nothing changes. Text is read with
 ``yaml.safe_load`` only.

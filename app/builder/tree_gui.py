@@ -5,7 +5,7 @@ selected one, red with ``✖`` the one a validation error is in), and the
 sub-actions of a container sit in an unlabelled folder beneath it, which
 indents them. :class:`TreeWidget` rebuilds the buttons only when the tree's
 shape changes and otherwise relabels and recolours them in place.
-:class:`FormWidget` renders :func:`app.builder.fields.fields_for`'s fields
+:class:`FormWidget` renders :func:`hcsp_app.builder.fields.fields_for`'s fields
 and rebuilds only when the set of fields changes, so typing into an input
 never loses its focus.
 """
@@ -16,9 +16,9 @@ from collections.abc import Callable
 from typing import Any
 
 import viser
+from hcsp_app.builder.fields import Field, FieldContext, choice_text, fields_for
+from hcsp_app.builder.model import ActionNode, Hierarchy
 
-from app.builder.fields import Field, FieldContext, choice_text, fields_for
-from app.builder.model import ActionNode, Hierarchy
 from hcsp.scene import ACTIONS
 
 

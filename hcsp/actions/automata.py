@@ -24,8 +24,8 @@ from __future__ import annotations
 from collections.abc import Hashable, Mapping, Sequence
 from dataclasses import dataclass
 
-from hcsp.actions.general import Predicate
 from hcsp.core.action import Action, Call, Done, ExpansionContext, MetaAction, Step
+from hcsp.core.predicate import Predicate
 from hcsp.core.state import State
 
 #: the pseudo node a configuration is at when it enters the automaton.

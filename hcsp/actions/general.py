@@ -11,9 +11,8 @@ comes next from a state. Program counters (the ``data`` of a frame):
 
 from __future__ import annotations
 
-from collections.abc import Callable, Hashable
+from collections.abc import Hashable
 from collections.abc import Sequence as Seq
-from dataclasses import dataclass
 
 from hcsp.core.action import (
     Action,
@@ -24,18 +23,8 @@ from hcsp.core.action import (
     MetaAction,
     Step,
 )
+from hcsp.core.predicate import Predicate
 from hcsp.core.state import State
-
-
-@dataclass(frozen=True)
-class Predicate:
-    """A named test on a state (a goal set, a transition rule)."""
-
-    name: str
-    test: Callable[[State], bool]
-
-    def __call__(self, state: State) -> bool:
-        return bool(self.test(state))
 
 
 class SequenceAction(MetaAction):

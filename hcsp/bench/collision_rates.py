@@ -1,6 +1,6 @@
 """Collision-query rates: our checker against a raw pybullet loop (for ``hcsp bench``).
 
-Both run on the same :class:`~hcsp.manipulation.world.PybulletWorld` client
+Both run on the same :class:`~hcsp.domains.manipulation.world.PybulletWorld` client
 and the same configurations, so their ratio says what our filtering and
 bookkeeping cost.
 """
@@ -13,8 +13,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from hcsp.core.state import State
-from hcsp.manipulation.quiet_pybullet import pb
-from hcsp.manipulation.world import GROUPS, PybulletWorld
+from hcsp.domains.manipulation.quiet_pybullet import pb
+from hcsp.domains.manipulation.world import GROUPS, PybulletWorld
 
 
 def raw_query_rate(world: PybulletWorld, configs: np.ndarray, *, batched: bool = False) -> float:

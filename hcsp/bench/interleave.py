@@ -35,8 +35,8 @@ from typing import Any
 
 import numpy as np
 
+from hcsp.bench.common import cached_scene, display_path
 from hcsp.bench.gates import default_workers, planner_seed
-from hcsp.bench.pick_place import _display_path, _scene
 from hcsp.bench.pool import run_jobs
 from hcsp.execution import Conservative, Greedy, MinExpectedTraversals, TraversalPolicy
 from hcsp.execution.trace import record_trace, replay
@@ -151,7 +151,7 @@ class InterleaveConfig:
 
 def run_trial(index: int, config: InterleaveConfig) -> dict[str, Any]:
     """Plan trial ``index`` once and replay every traversal policy over it (plain data)."""
-    scene = _scene(config.scene)
+    scene = cached_scene(config.scene)
     seed = planner_seed(config.seed, index)
     trace = record_trace(scene, seed=seed, strategy=config.strategy, budget=config.budget,
                          time_limit=config.time_limit_s)
@@ -247,11 +247,11 @@ def run_interleave(config: InterleaveConfig, *,
     workers = min(workers, config.trials)
     t0 = time.perf_counter()
     trials = run_jobs(run_trial, [(i, config) for i in range(config.trials)], workers=workers,
-                      initializer=_scene, initargs=(config.scene,),
+                      initializer=cached_scene, initargs=(config.scene,),
                       done=(lambda job, r: progress(1)) if progress else None)
     wall = time.perf_counter() - t0
     settings = asdict(config)
-    settings.update(scene=_display_path(config.scene), workers=workers, bs=list(config.bs))
+    settings.update(scene=display_path(config.scene), workers=workers, bs=list(config.bs))
     solved = [t for t in trials if t["solved"]]
     return {
         "domain": "glasses_to_bin",

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from hcsp.bench.plot import _COLORS, _label, plt
+from hcsp.bench.plot import COLORS, bar_label, plt
 
 
 def plot_interleave(data: dict[str, Any], path: str | Path, *, dpi: int = 120) -> Path:
@@ -30,7 +30,7 @@ def plot_interleave(data: dict[str, Any], path: str | Path, *, dpi: int = 120) -
     ax = axes[0][0]
     for k, name in enumerate(names):
         s = data["strategies"][name]
-        color = _COLORS[k % len(_COLORS)]
+        color = COLORS[k % len(COLORS)]
         values = np.asarray(s["samples"], dtype=float)
         if len(values) == 0:
             continue
@@ -45,7 +45,7 @@ def plot_interleave(data: dict[str, Any], path: str | Path, *, dpi: int = 120) -
         ax.plot([k - 0.25, k + 0.25], [s["median"]] * 2, color="black", lw=1.2,
                 label="median" if k == 0 else None)
         ax.plot(k + 0.33, s["mean"], "D", color=color, label="mean" if k == 0 else None)
-        _label(ax, k + 0.33, s["mean"])
+        bar_label(ax, k + 0.33, s["mean"])
     ax.set_xticks(range(len(names)),
                   [f"{n}\n(b = {data['strategies'][n]['b']})" for n in names])
     ax.set_xlim(-0.7, len(names) - 0.3)
@@ -60,7 +60,7 @@ def plot_interleave(data: dict[str, Any], path: str | Path, *, dpi: int = 120) -
         counts = dynamic["b_observed"]["counts"]
         keys = list(counts)
         total = max(sum(counts.values()), 1)
-        ax_b.bar(range(len(keys)), [counts[k] / total for k in keys], color=_COLORS[2])
+        ax_b.bar(range(len(keys)), [counts[k] / total for k in keys], color=COLORS[2])
         ax_b.set_xticks(range(len(keys)), keys)
         ax_b.set_xlabel("dynamic b (average branching factor, rounded to 0.1)")
         ax_b.set_ylabel("share of decisions")

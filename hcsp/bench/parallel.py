@@ -2,9 +2,10 @@
 
 For each backend (``local``: spawned processes; ``ray``: Ray actors) and each
 worker count N, the scene is planned ``trials`` times from the seeds
-:func:`~hcsp.bench.gates.planner_seed` ``(seed, i)`` with N expansions in
-flight (``k = N``), until the first solution, the iteration budget or the
-time limit; the same seeds run once more with the plain in-process planner
+:func:`~hcsp.bench.gates.planner_seed` ``(seed, i)`` by the driver
+:func:`~hcsp.parallel.factory.make_driver` makes for the schedule (``mode``;
+None: the scene's default), until the first solution, the iteration budget or
+the time limit; the same seeds run once more with the plain in-process planner
 (:meth:`Planner.run`, no worker processes) as the baseline. Measured per
 configuration:
 
@@ -19,11 +20,12 @@ configuration:
   percentile-bootstrap interval of the wall-time speed-up
   (:func:`~hcsp.bench.stats.median_ratio_ci`), wide when times are heavy-tailed.
 
-Trials are interleaved — trial i runs in every configuration before trial
-i + 1 — so a change in the machine's load during the benchmark falls on
-every configuration alike. Every backend's workers stay up (idle) all along;
-for Ray a local instance is started with as many logical CPUs as its actors
-need. The machine's load averages before and after are part of the result.
+The backends run one after the other, each with only its own processes alive
+(an idle Ray instance takes ~7 % of a core here); within a backend, trials are
+interleaved — trial i runs with every worker count before trial i + 1 — so a
+change in the machine's load falls on every configuration alike. For Ray a
+local instance is started with as many logical CPUs as its actors need. The
+machine's load averages before and after are part of the result.
 """
 
 from __future__ import annotations
@@ -39,7 +41,7 @@ import numpy as np
 
 from hcsp.bench.gates import planner_seed
 from hcsp.bench.stats import median_ratio_ci
-from hcsp.parallel.idle import DEFAULT_IDLE_SPIN_S, check_idle_spin
+from hcsp.parallel.factory import check_mode
 from hcsp.parallel.speculation import DEFAULT_SPECULATE_AFTER_S, check_speculate_after
 from hcsp.policies import make_policy
 
@@ -61,29 +63,14 @@ class ParallelConfig:
         strategy: the search strategy.
         budget: maximum iterations per trial.
         time_limit_s: maximum wall seconds per trial (unsolved when reached).
-        deterministic: fold outcomes in dispatch order (else as they arrive).
+        mode: the schedule (:data:`~hcsp.parallel.factory.MODES`; None: the
+            scene's default, :func:`~hcsp.parallel.factory.default_mode`). With
+            one worker ``shortening`` shortens inline (the same tree).
+        in_flight: the tree schedules' expansions in flight (None: the workers).
         inprocess: also run the plain in-process planner.
         expansion_timeout_s: the backends' per-expansion timeout.
-        pending: MCTS's pending scheme (``"visit"``, ``"loss"``; None: default).
-        pipeline: with N >= 2 workers, the pipelined driver
-            (:class:`~hcsp.parallel.pipeline.PipelinedPlanner`: the sequential
-            tree, the dive overlapped) instead of N expansions in flight; with 1
-            worker the usual driver (also the sequential tree).
-        trees: with N >= 2 workers, N independent trees, one expansion in flight
-            each, the first to solve ending the trial
-            (:class:`~hcsp.parallel.roots.IndependentTrees`, root parallelization;
-            tree 0 has the trial's seed); a trial's ``iterations`` are then the
-            winner's (tree 0's when none solved), its ``expansions`` all trees' and
-            its ``winner`` the winning tree's index (-1: none solved).
-        defer_shortening: with N >= 2 workers, the sequential search on one
-            worker and path shortening on the others
-            (:class:`~hcsp.parallel.refine.RefiningPlanner`: the sequential tree
-            and trajectories; a trial ends when every edge is shortened).
-        idle_spin_s: how long (s) an idle worker polls for its next job before
-            it blocks (:mod:`hcsp.parallel.idle`; 0, the default: at once).
-        speculate_after_s: with ``defer_shortening``, how long (s) an iteration
-            runs before it is speculated to fail (:mod:`hcsp.parallel.speculation`;
-            None: never).
+        speculate_after_s: the shortening schedule's speculation delay (s; None:
+            never, :mod:`hcsp.parallel.speculation`).
     """
 
     scene: str = DEFAULT_SCENE
@@ -94,14 +81,10 @@ class ParallelConfig:
     strategy: str = "mcts"
     budget: int = 3000
     time_limit_s: float = 120.0
-    deterministic: bool = False
+    mode: str | None = None
+    in_flight: int | None = None
     inprocess: bool = True
     expansion_timeout_s: float = 300.0
-    pending: str | None = None
-    pipeline: bool = False
-    trees: bool = False
-    defer_shortening: bool = False
-    idle_spin_s: float = DEFAULT_IDLE_SPIN_S
     speculate_after_s: float | None = DEFAULT_SPECULATE_AFTER_S
 
     def validate(self) -> None:
@@ -120,23 +103,11 @@ class ParallelConfig:
             raise ValueError(f"--time-limit must be > 0 (got {self.time_limit_s})")
         if self.seed < 0:
             raise ValueError(f"--seed must be >= 0 (got {self.seed})")
-        check_idle_spin(self.idle_spin_s, what="--idle-spin")
         check_speculate_after(self.speculate_after_s, what="--speculate-after")
+        check_mode(self.mode, in_flight=self.in_flight)
         if not Path(self.scene).is_file():
             raise ValueError(f"--scene {self.scene}: no such file")
-        policy = make_policy(self.strategy)
-        if self.pending is not None and not hasattr(policy, "pending"):
-            raise ValueError(f"--pending: strategy {self.strategy!r} has none (only mcts)")
-        if self.pipeline and (self.deterministic or self.pending is not None):
-            raise ValueError("--pipeline folds in order by itself and has nothing pending: "
-                             "drop --deterministic / --pending")
-        if self.trees and (self.pipeline or self.pending is not None):
-            raise ValueError("--trees runs one expansion per tree, nothing pending, no "
-                             "pipeline: drop --pipeline / --pending")
-        if self.defer_shortening and (self.trees or self.deterministic
-                                      or self.pending is not None):
-            raise ValueError("--defer-shortening runs the sequential search (alone or with "
-                             "--pipeline): drop --trees / --deterministic / --pending")
+        make_policy(self.strategy)
 
 
 @dataclass
@@ -150,8 +121,7 @@ class Trial:
     iterations: int
     expansions: int
     lost: int = 0
-    winner: int | None = None  # independent trees: the tree that solved first (-1: none)
-    speculated: int | None = None  # deferred shortening: iterations speculated to fail
+    speculated: int | None = None  # shortening schedule: iterations speculated to fail
     speculation_held: int | None = None  # ... and of those, the ones that did
 
 
@@ -167,9 +137,7 @@ class ConfigResult:
     def summary(self) -> dict[str, Any]:
         walls = [t.wall_s for t in self.trials]
         keys = ["seed", "solved", "wall_s", "iterations", "expansions"]
-        if any(t.winner is not None for t in self.trials):  # independent trees
-            keys.append("winner")
-        if any(t.speculated is not None for t in self.trials):  # deferred shortening
+        if any(t.speculated is not None for t in self.trials):  # shortening schedule
             keys += ["speculated", "speculation_held"]
         total = sum(walls)
         return {
@@ -190,12 +158,10 @@ def _make_backend(name: str, workers: int, config: ParallelConfig):
     if name == "local":
         from hcsp.parallel import LocalBackend
 
-        return LocalBackend(workers=workers, timeout_s=config.expansion_timeout_s,
-                            idle_spin_s=config.idle_spin_s)
+        return LocalBackend(workers=workers, timeout_s=config.expansion_timeout_s)
     from hcsp.parallel.ray_backend import RayBackend
 
-    return RayBackend(workers=workers, timeout_s=config.expansion_timeout_s,
-                      idle_spin_s=config.idle_spin_s)
+    return RayBackend(workers=workers, timeout_s=config.expansion_timeout_s)
 
 
 def _inprocess_trial(scene: Any, index: int, config: ParallelConfig) -> Trial:
@@ -207,40 +173,20 @@ def _inprocess_trial(scene: Any, index: int, config: ParallelConfig) -> Trial:
     return Trial(index, seed, result.solved, wall, result.iterations, result.iterations)
 
 
-def _parallel_trial(scene: Any, backend: Any, workers: int, index: int,
-                    config: ParallelConfig) -> Trial:
-    from hcsp.parallel import parallel_planner
-    from hcsp.parallel.refine import RefiningPlanner
+def _parallel_trial(scene: Any, spec: Any, backend: Any, index: int,
+                    config: ParallelConfig, mode: str) -> Trial:
+    from hcsp.parallel import Schedule, make_driver
 
     seed = planner_seed(config.seed, index)
-    if config.trees and workers > 1:
-        from hcsp.parallel.roots import independent_trees
-
-        driver: Any = independent_trees(scene, backend, trees=workers, strategy=config.strategy,
-                                        seed=seed, deterministic=config.deterministic)
-    elif config.defer_shortening and not config.pipeline and workers > 1:
-        from hcsp.parallel import SceneSpec
-
-        driver = RefiningPlanner(scene.planner(strategy=config.strategy, seed=seed),
-                                 backend, SceneSpec.from_scene(scene),
-                                 speculate_after_s=config.speculate_after_s)
-    elif config.pipeline and workers > 1:
-        from hcsp.parallel import SceneSpec
-        from hcsp.parallel.pipeline import PipelinedPlanner
-
-        driver = PipelinedPlanner(scene.planner(strategy=config.strategy, seed=seed),
-                                  backend, SceneSpec.from_scene(scene),
-                                  defer_shortening=config.defer_shortening)
-    else:
-        driver = parallel_planner(scene, backend, strategy=config.strategy, seed=seed,
-                                  in_flight=workers, deterministic=config.deterministic,
-                                  pending=config.pending)
+    schedule = Schedule(mode, config.in_flight, config.speculate_after_s)
+    driver = make_driver(scene.planner(strategy=config.strategy, seed=seed), backend, spec,
+                         schedule=schedule)
     result = driver.run(budget=config.budget, time_limit=config.time_limit_s)
     backend.drain()  # abandoned expansions finish before the next trial starts
     return Trial(index, seed, result.solved, result.wall_s, result.iterations,
-                 result.expansions, result.lost, getattr(result, "winner", None),
+                 result.expansions, result.lost,
                  *((result.speculated, result.speculation_held)
-                   if isinstance(driver, RefiningPlanner) else ()))
+                   if result.mode == "shortening" else ()))
 
 
 def run_parallel_bench(config: ParallelConfig, *, progress: ProgressFn | None = None
@@ -254,7 +200,7 @@ def run_parallel_bench(config: ParallelConfig, *, progress: ProgressFn | None = 
     Raises:
         BackendError: a backend cannot start.
     """
-    from hcsp.parallel import SceneSpec
+    from hcsp.parallel import SceneSpec, default_mode
     from hcsp.scene import load_scene
 
     config.validate()
@@ -266,6 +212,7 @@ def run_parallel_bench(config: ParallelConfig, *, progress: ProgressFn | None = 
     t_start = time.perf_counter()
     scene = load_scene(config.scene)
     spec = SceneSpec.from_scene(scene)
+    mode = config.mode or default_mode(scene.planner(strategy=config.strategy))
     baseline = ConfigResult("inprocess", 0)
     results: list[ConfigResult] = []
     # one backend after another, each with only its own processes alive (an idle
@@ -286,7 +233,7 @@ def run_parallel_bench(config: ParallelConfig, *, progress: ProgressFn | None = 
                 configs[-1][0].setup_s = time.perf_counter() - t0
             for i in range(config.trials):
                 for res, backend in configs:
-                    res.trials.append(_parallel_trial(scene, backend, res.workers, i, config))
+                    res.trials.append(_parallel_trial(scene, spec, backend, i, config, mode))
                     if progress:
                         progress(f"{res.backend}/{res.workers}", 1)
                 if config.inprocess and phase == 0:
@@ -316,7 +263,7 @@ def run_parallel_bench(config: ParallelConfig, *, progress: ProgressFn | None = 
             if base is not None:
                 s["speedup_wall_vs_inprocess"] = base["median_wall_s"] / s["median_wall_s"]
     settings = asdict(config)
-    settings.update(workers=list(config.workers), backends=list(config.backends))
+    settings.update(workers=list(config.workers), backends=list(config.backends), mode=mode)
     return {
         "benchmark": "parallel",
         **settings,

@@ -23,21 +23,21 @@ and everything when it does. This analysis runs the plain sequential planner
   failure were also guessed right (no transfer costs, no wasted
   speculation, ``overhead_s`` per dispatch);
 * ``exact_2_speedup``: the same with a choice after a failure waiting for
-  every earlier iteration (rule ``"exact"``): the bound of
-  :class:`~hcsp.parallel.PipelinedPlanner`, which does not guess;
+  every earlier iteration (rule ``"exact"``): the bound of a pipelined
+  schedule that does not guess;
 * ``oracle_2_speedup``: each iteration started as soon as the state it grows
   exists (rule ``"oracle"``): the bound of any schedule of these expansions;
-* ``refine_share``: the share of expansion time spent by OMPL shortening found
+* ``shortening_share``: the share of expansion time spent by OMPL shortening found
   paths (manipulation scenes; :attr:`BackendStats.simplify_seconds
-  <hcsp.manipulation.domain.BackendStats>`), work that decides neither an
+  <hcsp.domains.manipulation.domain.BackendStats>`), work that decides neither an
   edge's success nor its end state;
 * ``background_2_speedup``: the sequential expansion time over a simulated
   two-worker schedule that runs the sequential iterations one after another
   without their shortening and the shortenings as jobs of their own on
-  whichever worker is idle (:func:`deferred_refine_wall`): the sequential tree
+  whichever worker is idle (:func:`deferred_shortening_wall`): the sequential tree
   and trajectories, so the bound of deferring path shortening;
   ``background_exact_2_speedup``: the same with the iterations started as
-  ``"exact"`` allows (deferred shortening together with ``--pipeline``);
+  ``"exact"`` allows (deferred shortening together with a pipelined dive);
   ``speculative_2_speedup``: ``background_2_speedup`` with iterations that run
   longer than :data:`~hcsp.parallel.speculation.DEFAULT_SPECULATE_AFTER_S`
   speculated to fail (what ``--defer-shortening`` does by default).
@@ -75,7 +75,7 @@ class StepTiming:
         ok: the edge succeeded.
         reached_is_sample: the child's state is the sample's target (so a
             child expansion could start from the sample alone).
-        refine_s: the part of ``plan_s`` spent shortening the found path (s).
+        shorten_s: the part of ``plan_s`` spent shortening the found path (s).
     """
 
     source: int
@@ -84,7 +84,7 @@ class StepTiming:
     plan_s: float
     ok: bool
     reached_is_sample: bool
-    refine_s: float = 0.0
+    shorten_s: float = 0.0
 
 
 SCHEDULE_RULES: tuple[str, ...] = ("dive", "exact", "oracle")
@@ -114,8 +114,8 @@ def pipelined_wall(steps: Sequence[StepTiming], *, workers: int = 2,
       i is done (a choice after a failure guessed right without waiting for older
       iterations still being planned);
     * ``"exact"``: as ``"dive"``, but a choice that is not a dive waits for *every*
-      earlier iteration (the policy needs the whole tree: what
-      :class:`~hcsp.parallel.PipelinedPlanner` does);
+      earlier iteration (the policy needs the whole tree: what a pipelined
+      schedule that keeps the sequential tree must do);
     * ``"oracle"``: each iteration may start once the state it grows exists (the
       sample of the iteration that made its source, when that is the child's
       state, else that iteration's end): the same expansions in the best order
@@ -145,13 +145,13 @@ def pipelined_wall(steps: Sequence[StepTiming], *, workers: int = 2,
     return end_all
 
 
-def deferred_refine_wall(steps: Sequence[StepTiming], *, rule: str = "serial",
+def deferred_shortening_wall(steps: Sequence[StepTiming], *, rule: str = "serial",
                          workers: int = 2, overhead_s: float = 0.002,
                          speculate_after_s: float | None = None,
                          dropped_s: float = 0.03) -> float:
     """Wall time (s) of the sequential iterations ``steps`` on ``workers`` workers when
     path shortening is deferred: each iteration runs without its shortening
-    (``sample_s + plan_s - refine_s``) — the next choice needs only the edge's
+    (``sample_s + plan_s - shorten_s``) — the next choice needs only the edge's
     success and end state, which shortening does not change — and its shortening
     becomes a job of its own, ready ``overhead_s`` after the iteration ends. A free
     worker starts the next iteration once it may start, else the oldest
@@ -182,7 +182,7 @@ def deferred_refine_wall(steps: Sequence[StepTiming], *, rule: str = "serial",
     if speculate_after_s is not None and rule != "serial":
         raise ValueError("speculation is simulated with rule 'serial' only")
     free = [0.0] * workers
-    refines: deque[tuple[float, float]] = deque()  # (ready, duration), oldest first
+    shortenings: deque[tuple[float, float]] = deque()  # (ready, duration), oldest first
     prev: StepTiming | None = None
     prev_start = prev_end = end_all = 0.0
     prev_worker = 0
@@ -198,23 +198,23 @@ def deferred_refine_wall(steps: Sequence[StepTiming], *, rule: str = "serial",
                 ready = spec_start  # speculated past, and rightly
             elif spec_start < ready:
                 free[spare] = max(free[spare], prev_end + dropped_s)
-        while refines:  # idle workers shorten until this iteration may start
+        while shortenings:  # idle workers shorten until this iteration may start
             w = int(np.argmin(free))
-            start = max(free[w], refines[0][0])
-            end = start + refines[0][1]
+            start = max(free[w], shortenings[0][0])
+            end = start + shortenings[0][1]
             others = min((f for j, f in enumerate(free) if j != w), default=math.inf)
             if start >= ready or (end > ready and others > ready):
                 break  # it would hold up an iteration that may start
             free[w] = end
-            refines.popleft()
+            shortenings.popleft()
         w = int(np.argmin(free))
         start = max(ready, free[w])
-        end = free[w] = start + step.sample_s + step.plan_s - step.refine_s
-        if step.refine_s > 0.0:
-            refines.append((end + overhead_s, step.refine_s))
+        end = free[w] = start + step.sample_s + step.plan_s - step.shorten_s
+        if step.shorten_s > 0.0:
+            shortenings.append((end + overhead_s, step.shorten_s))
         prev, prev_start, prev_end, prev_worker = step, start, end, w
         end_all = max(end_all, end)
-    for ready, duration in refines:
+    for ready, duration in shortenings:
         w = int(np.argmin(free))
         free[w] = max(free[w], ready) + duration
     return max(free)
@@ -246,13 +246,13 @@ def trace_sequential(scene: Any, *, seed: int, strategy: str = "mcts", budget: i
         shortened = _simplify_seconds(scene)
         result = plan_sample(exp.option, parent.state, sample, exp.rng, ctx)
         tc = time.perf_counter()
-        refine = _simplify_seconds(scene) - shortened
+        shorten = _simplify_seconds(scene) - shortened
         node = planner.commit(exp, sample, result, tc - ta)
         same = result.reached is None or (sample.target is not None
                                           and result.reached == sample.target)
         steps.append(StepTiming(parent.id, node.id, tb - ta, tc - tb,
                                 node.status == EdgeStatus.SUCCEEDED, bool(same),
-                                min(max(refine, 0.0), tc - tb)))
+                                min(max(shorten, 0.0), tc - tb)))
     return steps, planner
 
 
@@ -265,9 +265,9 @@ def chain_stats(steps: Sequence[StepTiming], *, overhead_s: float = 0.002) -> di
     wall2 = pipelined_wall(steps, workers=2, overhead_s=overhead_s)
     exact2 = pipelined_wall(steps, workers=2, overhead_s=overhead_s, rule="exact")
     oracle2 = pipelined_wall(steps, workers=2, overhead_s=overhead_s, rule="oracle")
-    background2 = deferred_refine_wall(steps, overhead_s=overhead_s)
-    background_exact2 = deferred_refine_wall(steps, rule="exact", overhead_s=overhead_s)
-    speculative2 = deferred_refine_wall(steps, overhead_s=overhead_s,
+    background2 = deferred_shortening_wall(steps, overhead_s=overhead_s)
+    background_exact2 = deferred_shortening_wall(steps, rule="exact", overhead_s=overhead_s)
+    speculative2 = deferred_shortening_wall(steps, overhead_s=overhead_s,
                                         speculate_after_s=DEFAULT_SPECULATE_AFTER_S)
     return {
         "iterations": len(steps),
@@ -280,7 +280,7 @@ def chain_stats(steps: Sequence[StepTiming], *, overhead_s: float = 0.002) -> di
         "pipelined_2_speedup": seq / wall2 if wall2 > 0 else None,
         "exact_2_speedup": seq / exact2 if exact2 > 0 else None,
         "oracle_2_speedup": seq / oracle2 if oracle2 > 0 else None,
-        "refine_share": float(sum(s.refine_s for s in steps) / seq) if seq > 0 else None,
+        "shortening_share": float(sum(s.shorten_s for s in steps) / seq) if seq > 0 else None,
         "background_2_speedup": seq / background2 if background2 > 0 else None,
         "background_exact_2_speedup": (seq / background_exact2 if background_exact2 > 0
                                        else None),
@@ -307,7 +307,7 @@ def run_chain_analysis(scene_path: str, *, trials: int, seed: int, strategy: str
             progress(1)
     keys = ("iterations", "dive_after_success", "retry_after_failure", "sample_share",
             "expansion_s", "pipelined_2_s", "pipelined_2_speedup", "exact_2_speedup",
-            "oracle_2_speedup", "refine_share", "background_2_speedup",
+            "oracle_2_speedup", "shortening_share", "background_2_speedup",
             "background_exact_2_speedup", "speculative_2_speedup")
     median = {k: float(np.median([r[k] for r in rows if r[k] is not None]))
               for k in keys if any(r[k] is not None for r in rows)}

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from hcsp.bench.plot import _COLORS, plt
+from hcsp.bench.plot import COLORS, plt
 
 
 def plot_parallel(data: dict[str, Any], path: str | Path, *, dpi: int = 120) -> Path:
@@ -34,7 +34,7 @@ def plot_parallel(data: dict[str, Any], path: str | Path, *, dpi: int = 120) -> 
         for n, s in per.items():
             labels.append(f"{name}\n{n} worker{'s' if n != '1' else ''}")
             columns.append((s["trials"]["wall_s"], s["trials"]["solved"],
-                            _COLORS[b % len(_COLORS)]))
+                            COLORS[b % len(COLORS)]))
     rng = np.random.default_rng(0)  # fixed jitter: the same figure for the same data
     for x, (walls, solved, color) in enumerate(columns):
         w = np.asarray(walls, dtype=float)
@@ -62,11 +62,11 @@ def plot_parallel(data: dict[str, Any], path: str | Path, *, dpi: int = 120) -> 
             if not ns:
                 continue
             ys = [per[str(n)][key] for n in ns]
-            ax.plot(ns, ys, "o-", color=_COLORS[b % len(_COLORS)], label=name)
+            ax.plot(ns, ys, "o-", color=COLORS[b % len(COLORS)], label=name)
             for n, y in zip(ns, ys, strict=True):
                 ax.annotate(f"{y:.2f}×", (n, y), xytext=(4, -10 - 10 * b),  # one line each
                             textcoords="offset points", fontsize=8,
-                            color=_COLORS[b % len(_COLORS)])
+                            color=COLORS[b % len(COLORS)])
             top = max(top, *ns)
         ax.plot([1, top], [1, top], "--", color="0.6", label="linear")
         ax.set_xlabel("workers")

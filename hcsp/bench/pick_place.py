@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from hcsp.bench.common import cached_scene, display_path, distribution
 from hcsp.bench.gates import default_workers, planner_seed
 from hcsp.bench.pool import run_jobs
 from hcsp.bench.stats import (
@@ -151,21 +152,9 @@ class PickPlaceTrial:
     ik_seconds: float
 
 
-_SCENES: dict[str, Any] = {}
-"""Scenes loaded in this process, by path (one per worker, reused across trials)."""
-
-
-def _scene(path: str):
-    if path not in _SCENES:
-        from hcsp.scene import load_scene
-
-        _SCENES[path] = load_scene(path)
-    return _SCENES[path]
-
-
 def run_trial(strategy: str, index: int, config: PickPlaceConfig) -> PickPlaceTrial:
     """Plan the scene with ``strategy`` from trial ``index``'s seed."""
-    scene = _scene(config.scene)
+    scene = cached_scene(config.scene)
     world = scene.world
     seed = planner_seed(config.seed, index)
     planner = scene.planner(strategy=strategy, seed=seed)
@@ -204,25 +193,13 @@ def _collect(
         if progress:
             progress(job[0], 1)
 
-    run_jobs(run_trial, jobs, workers=workers, initializer=_scene, initargs=(config.scene,),
+    run_jobs(run_trial, jobs, workers=workers, initializer=cached_scene, initargs=(config.scene,),
              done=done)
     return out
 
 
 def _ratio(num: float, den: float) -> float | None:
     return num / den if den > 0 else None
-
-
-def _distribution(values: list[float]) -> dict[str, float]:
-    """min, median, p90 (linear interpolation), max and mean of ``values``."""
-    v = np.asarray(values, dtype=np.float64)
-    return {
-        "min": float(v.min()),
-        "median": float(np.median(v)),
-        "p90": float(np.percentile(v, 90)),
-        "max": float(v.max()),
-        "mean": float(v.mean()),
-    }
 
 
 def _strategy_json(trials: list[PickPlaceTrial], budget: int, grid: list[int]) -> dict[str, Any]:
@@ -237,7 +214,7 @@ def _strategy_json(trials: list[PickPlaceTrial], budget: int, grid: list[int]) -
         "std_iterations": s.std,
         "median_iterations": s.median,
         "success_by_budget": success_by_budget(its, grid),
-        "planning_time_s": _distribution([t.planning_time_s for t in trials]),
+        "planning_time_s": distribution([t.planning_time_s for t in trials]),
         "checks_per_second": _ratio(sum(t.checks for t in trials),
                                     sum(t.check_seconds for t in trials)),
         "check_share": _ratio(sum(t.check_seconds for t in trials), planning),
@@ -322,15 +299,6 @@ def measure_collision_rates(
     }
 
 
-def _display_path(path: str) -> str:
-    """``path`` relative to the repository when inside it (stable across machines)."""
-    p = Path(path).resolve()
-    try:
-        return str(p.relative_to(DEFAULT_SCENE.parents[1]))
-    except ValueError:
-        return str(p)
-
-
 def run_pick_place(
     config: PickPlaceConfig, *, progress: ProgressFn | None = None, grid_points: int = 40
 ) -> dict[str, Any]:
@@ -367,12 +335,12 @@ def run_pick_place(
     t1 = time.perf_counter()
     if config.collision_configs:
         rates = measure_collision_rates(
-            _scene(config.scene), configs=config.collision_configs,
+            cached_scene(config.scene), configs=config.collision_configs,
             repeats=config.collision_repeats, seed=config.seed, progress=progress,
         )
     settings = asdict(config)
     del settings["strategies"]  # their names are the keys of "strategies" below
-    settings.update(scene=_display_path(config.scene), workers=workers)
+    settings.update(scene=display_path(config.scene), workers=workers)
     return {
         "domain": "pick_and_place",
         **settings,

@@ -9,18 +9,50 @@ import matplotlib
 matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.ticker import FuncFormatter
 
 from hcsp.bench.gates import GatesResult
 from hcsp.bench.scaling import ScalingResult
 
-_COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
+COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
 
 
-def _label(ax, x: float, value: float) -> None:
+def bar_label(ax, x: float, value: float) -> None:
     """The bar's mean, boxed so its error bar doesn't strike through it."""
     ax.annotate(f"{value:.1f}", (x, value), ha="center", va="bottom", fontsize=8,
                 xytext=(0, 3), textcoords="offset points",
                 bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.85})
+
+
+def _leading(v: float) -> bool:
+    """Label minor log ticks 2x and 5x a power of ten only (keeps the axis readable)."""
+    if v <= 0:
+        return False
+    mantissa = v / 10 ** np.floor(np.log10(v))
+    return bool(np.isclose(mantissa, 2.0) or np.isclose(mantissa, 5.0))
+
+
+def plain_log(ax) -> None:
+    """Log y with plain tick labels (1, 2, 5, 10, ...) instead of powers of ten."""
+    ax.set_yscale("log")
+    ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    ax.yaxis.set_minor_formatter(FuncFormatter(lambda v, _: f"{v:g}" if _leading(v) else ""))
+
+
+def strip_plot(ax, k: int, values: list[float], color: str, *, unsolved: list[bool]) -> None:
+    """A box of ``values`` at x = ``k`` with every trial as a jittered dot (x: unsolved)."""
+    ax.boxplot([values], positions=[k], widths=0.45, showfliers=False,
+               medianprops={"color": "black"}, boxprops={"color": color},
+               whiskerprops={"color": color}, capprops={"color": color})
+    rng = np.random.default_rng(k)  # fixed jitter: the same figure for the same data
+    x = k + rng.uniform(-0.15, 0.15, size=len(values))
+    v = np.asarray(values, dtype=float)
+    bad = np.asarray(unsolved, dtype=bool)
+    ax.scatter(x[~bad], v[~bad], s=14, color=color, alpha=0.6, zorder=3)
+    if bad.any():
+        ax.scatter(x[bad], v[bad], s=30, marker="x", color="tab:red", zorder=4,
+                   label="unsolved")
 
 
 def plot_gates(result: GatesResult, path: str | Path, *, dpi: int = 120) -> Path:
@@ -35,7 +67,7 @@ def plot_gates(result: GatesResult, path: str | Path, *, dpi: int = 120) -> Path
     for k, (name, r) in enumerate(result.strategies.items()):
         budgets = [b for b, _ in r.success_by_budget]
         rates = [rate for _, rate in r.success_by_budget]
-        ax_rate.step(budgets, rates, where="post", color=_COLORS[k % len(_COLORS)], label=name)
+        ax_rate.step(budgets, rates, where="post", color=COLORS[k % len(COLORS)], label=name)
     ax_rate.set_xscale("log")
     ax_rate.set_ylim(0.0, 1.02)
     ax_rate.set_xlabel("iteration budget")
@@ -49,18 +81,18 @@ def plot_gates(result: GatesResult, path: str | Path, *, dpi: int = 120) -> Path
     width = 0.38 if thesis else 0.6
     for k, name in enumerate(names):
         s = result.strategies[name].summary
-        color = _COLORS[k % len(_COLORS)]
+        color = COLORS[k % len(COLORS)]
         x = k - width / 2 if thesis else k
         ax_bar.bar(x, s.mean, width, yerr=s.std, capsize=4, color=color,
                    label="ours" if k == 0 else None)
-        _label(ax_bar, x, s.mean)
+        bar_label(ax_bar, x, s.mean)
         if name in thesis:
             t = thesis[name]
             xt = k + width / 2
             ax_bar.bar(xt, t["mean_iterations"], width, yerr=t["std_iterations"], capsize=4,
                        color=color, alpha=0.45, hatch="//", edgecolor="black",
                        label="thesis" if k == 0 else None)
-            _label(ax_bar, xt, t["mean_iterations"])
+            bar_label(ax_bar, xt, t["mean_iterations"])
     ax_bar.set_xticks(range(len(names)), names)
     ax_bar.set_ylim(bottom=0.0)
     ax_bar.set_ylabel("iterations per trial (mean ± std)")

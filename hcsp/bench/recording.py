@@ -234,7 +234,8 @@ def _load(spec: CaseSpec) -> Any:
 
     needed = ["hcsp.record.recorder"]  # rerun
     if spec.name == "pick_place":
-        needed += ["hcsp.manipulation.quiet_pybullet", "hcsp.manipulation.ompl_backend"]
+        needed += ["hcsp.domains.manipulation.quiet_pybullet",
+                   "hcsp.domains.manipulation.ompl_backend"]
     try:
         for module in needed:
             importlib.import_module(module)

@@ -8,7 +8,7 @@ in the repetition (§3.1.3): its **repetitions**, read from the solution's
 action paths — each start of a branch of the Parallel under the Repetition
 is one repetition, a *glass move* or a *slide* — and, for each glass move,
 whether that glass stood in the plate's slide corridor when it was picked up
-(:func:`~hcsp.manipulation.tabletop.blocks_slide`, the corridor of the
+(:func:`~hcsp.domains.manipulation.tabletop.blocks_slide`, the corridor of the
 scene's ``slide`` action to its largest overhang).
 
 Trials run on spawned worker processes (:func:`~hcsp.bench.pool.run_jobs`),
@@ -25,8 +25,9 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
+from hcsp.bench.common import cached_scene, distribution
 from hcsp.bench.gates import default_workers, planner_seed
-from hcsp.bench.pick_place import ProgressFn, _distribution, _scene
+from hcsp.bench.pick_place import ProgressFn
 from hcsp.bench.pool import run_jobs
 from hcsp.policies import make_policy
 
@@ -74,10 +75,10 @@ def solution_repetitions(scene: Any, tree: Any, node_ids: Sequence[int]) -> list
 
     A repetition begins at each node whose action is the first primitive of a
     branch of the repeated Parallel; a branch holding a
-    :class:`~hcsp.actions.slide.SlideAction` is a slide, any other a move of
+    :class:`~hcsp.domains.manipulation.slide.SlideAction` is a slide, any other a move of
     the object its first primitive names (``params["object"]`` of its sampler).
     """
-    from hcsp.actions.slide import SlideAction
+    from hcsp.domains.manipulation.slide import SlideAction
 
     parallel = _repetition_parallel(scene.root)
     world = scene.world
@@ -111,7 +112,7 @@ def solution_repetitions(scene: Any, tree: Any, node_ids: Sequence[int]) -> list
 
 def _blocks(world: Any, state: Any, slide: Any, obj: str) -> bool:
     """Does ``obj`` stand in the corridor of ``slide``'s object in ``state``?"""
-    from hcsp.manipulation.tabletop import blocks_slide, edge, support
+    from hcsp.domains.manipulation.tabletop import blocks_slide, edge, support
 
     if slide is None or obj not in world.movable:
         return False
@@ -207,7 +208,7 @@ class TableClearingTrial:
 
 def run_trial(variant: int, index: int, config: TableClearingConfig) -> TableClearingTrial:
     """Plan layout ``variant`` from trial ``index``'s seed."""
-    scene = _scene(str(VARIANTS[variant]))
+    scene = cached_scene(str(VARIANTS[variant]))
     world = scene.world
     seed = planner_seed(config.seed, index)
     planner = scene.planner(strategy=config.strategy, seed=seed)
@@ -240,12 +241,12 @@ def _variant_json(trials: list[TableClearingTrial]) -> dict[str, Any]:
     out: dict[str, Any] = {
         "solved": len(solved),
         "n": len(trials),
-        "planning_time_s": _distribution([t.planning_time_s for t in trials]),
-        "iterations": _distribution([float(t.iterations) for t in trials]),
+        "planning_time_s": distribution([t.planning_time_s for t in trials]),
+        "iterations": distribution([float(t.iterations) for t in trials]),
     }
     if solved:
-        out["solved_planning_time_s"] = _distribution([t.planning_time_s for t in solved])
-        out["moves"] = _distribution([float(t.moves) for t in solved])
+        out["solved_planning_time_s"] = distribution([t.planning_time_s for t in solved])
+        out["moves"] = distribution([float(t.moves) for t in solved])
         out["moves_count"] = _counts([t.moves for t in solved])
         out["blocking_moves_count"] = _counts([t.blocking_moves for t in solved])
         out["slides_count"] = _counts([t.slides for t in solved])
@@ -260,7 +261,7 @@ def _variant_json(trials: list[TableClearingTrial]) -> dict[str, Any]:
 def _load_scenes(paths: tuple[str, ...]) -> None:
     """Worker initializer: load every layout's scene once."""
     for path in paths:
-        _scene(path)
+        cached_scene(path)
 
 
 def run_table_clearing(

@@ -11,8 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from hcsp.bench.pick_place_plot import _plain_log, _strip
-from hcsp.bench.plot import _COLORS, _label, plt
+from hcsp.bench.plot import COLORS, bar_label, plain_log, plt, strip_plot
 
 
 def plot_table_clearing(data: dict[str, Any], path: str | Path, *, dpi: int = 120) -> Path:
@@ -30,7 +29,7 @@ def plot_table_clearing(data: dict[str, Any], path: str | Path, *, dpi: int = 12
     limit = data["time_limit_s"]
     for k, key in enumerate(keys):
         v = data["variants"][key]
-        color = _COLORS[k % len(_COLORS)]
+        color = COLORS[k % len(COLORS)]
         col = v["trials"]
         times = np.asarray(col["planning_time_s"], dtype=float)
         solved = np.asarray(col["solved"], dtype=bool)
@@ -41,8 +40,8 @@ def plot_table_clearing(data: dict[str, Any], path: str | Path, *, dpi: int = 12
                      where="post", color=color,
                      label=f"{v['blocking']} blocking ({v['solved']}/{v['n']} solved)")
 
-        _strip(ax_t, k, list(times), color, unsolved=list(~solved))
-        _label(ax_t, k + 0.33, v["planning_time_s"]["median"])
+        strip_plot(ax_t, k, list(times), color, unsolved=list(~solved))
+        bar_label(ax_t, k + 0.33, v["planning_time_s"]["median"])
 
         rng = np.random.default_rng(k)  # fixed jitter: the same figure for the same data
         moves = np.asarray(col["moves"], dtype=float)[solved]
@@ -68,7 +67,7 @@ def plot_table_clearing(data: dict[str, Any], path: str | Path, *, dpi: int = 12
     labels = [f"{data['variants'][key]['blocking']} blocking" for key in keys]
     ax_t.set_xticks(range(len(keys)), labels)
     ax_t.set_xlim(-0.5, len(keys) - 0.3)
-    _plain_log(ax_t)
+    plain_log(ax_t)
     ax_t.set_ylabel("planning time per trial (s)")
     ax_t.set_title("Planning time per trial (median labelled)", fontsize=11)
     ax_t.grid(True, axis="y", which="both", alpha=0.3)

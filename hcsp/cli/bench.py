@@ -10,24 +10,24 @@ Results go to stdout as rich tables; progress bars go to stderr.
 from __future__ import annotations
 
 import argparse
-import json
-import math
 import sys
 import time
-from collections.abc import Callable
-from pathlib import Path
 
 from hcsp.cli import UserError, one_line_errors
-
-Register = Callable[[argparse._SubParsersAction], None]
-BENCHMARKS: list[Register] = []
-"""Functions adding one ``hcsp bench`` subcommand each, in ``--help`` order."""
-
-
-def benchmark(fn: Register) -> Register:
-    """Register ``fn(bench_subparsers)`` as a ``hcsp bench`` subcommand."""
-    BENCHMARKS.append(fn)
-    return fn
+from hcsp.cli.bench_common import (
+    BENCHMARKS,
+    add_strategies,
+    benchmark,
+    check_output,
+    csv_list,
+    fmt,
+    int_list,
+    make_console,
+    make_progress,
+    print_z_test,
+    validated,
+    write_json,
+)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -57,121 +57,6 @@ def _missing(parser: argparse.ArgumentParser) -> int:
     return 2
 
 
-# -- shared helpers -----------------------------------------------------------
-def _console(*, stderr: bool = False):
-    from rich.console import Console
-
-    console = Console(stderr=stderr)
-    if not console.is_terminal:  # piped: don't squeeze tables into 80 columns
-        console = Console(stderr=stderr, width=120)
-    return console
-
-
-def _progress(quiet: bool):
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
-
-    return Progress(
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-        console=_console(stderr=True),
-        disable=quiet,
-        transient=False,
-    )
-
-
-def _check_output(path: str | None, suffix: str | None = None) -> Path | None:
-    """Fail before a long run, not after it, when an output can't be written."""
-    if path is None:
-        return None
-    out = Path(path)
-    if not out.parent.exists():
-        raise UserError(f"cannot write {path}: directory {out.parent} does not exist")
-    if suffix and out.suffix.lower() != suffix:
-        raise UserError(f"{path}: expected a {suffix} file name")
-    return out
-
-
-def _dumps(data, indent: int = 0) -> str:
-    """JSON with one key per line but every list on one line (long per-world lists)."""
-    if isinstance(data, dict) and data:
-        pad = "  " * (indent + 1)
-        items = [f"{pad}{json.dumps(k)}: {_dumps(v, indent + 1)}" for k, v in data.items()]
-        return "{\n" + ",\n".join(items) + "\n" + "  " * indent + "}"
-    return json.dumps(data, allow_nan=False)
-
-
-def _write_json(path: Path, data: dict) -> None:
-    try:
-        path.write_text(_dumps(data) + "\n")
-    except OSError as exc:
-        raise UserError(f"cannot write {path}: {exc.strerror or exc}") from exc
-
-
-def _csv(text: str, *, what: str) -> list[str]:
-    items = [t.strip() for t in text.split(",")]
-    if not items or any(not t for t in items):
-        raise UserError(f"{what}: expected a comma-separated list, got {text!r}")
-    return items
-
-
-def _int_list(text: str, *, what: str) -> list[int]:
-    try:
-        return [int(t.replace("_", "")) for t in _csv(text, what=what)]
-    except ValueError:
-        raise UserError(f"{what}: expected comma-separated integers, got {text!r}") from None
-
-
-def _fmt(x: float | None, digits: int = 1) -> str:
-    if x is None or (isinstance(x, float) and math.isnan(x)):
-        return "–"
-    return f"{x:,.{digits}f}"
-
-
-def _fmt_p(p: float) -> str:
-    """``p = 0.0123`` or ``p < 0.0001``."""
-    return f"= {p:.3g}" if p >= 1e-4 else "< 0.0001"
-
-
-def _add_strategies(p: argparse.ArgumentParser) -> None:
-    """The ``--strategies A,B,...`` flag (parse it with :func:`_csv`)."""
-    from hcsp.policies import POLICIES
-
-    p.add_argument("--strategies", default="mcts,normalized", metavar="A,B,...",
-                   help=f"comma-separated strategies, any of {', '.join(POLICIES)}; the "
-                   "z-test and ratio compare the first two (default mcts,normalized)")
-
-
-def _validated(config):
-    """``config`` after ``config.validate()``; its ValueError becomes a one-line UserError."""
-    try:
-        config.validate()
-    except ValueError as exc:
-        raise UserError(str(exc)) from None
-    return config
-
-
-def _print_z_test(out, names: list[str], z: float | None, p: float, ratio: float | None,
-                  thesis: dict, *, n_key: str) -> None:
-    """The z-test of the first two strategies, and the thesis's (``thesis[n_key]`` = its N)."""
-    z_text = "inf" if z is None else f"{z:.3f}"
-    out.print(f"z-test {names[0]} vs {names[1]}: z = {z_text}, p {_fmt_p(p)}; "
-              f"ratio mean({names[1]}) / mean({names[0]}) = {_fmt(ratio, 2)}")
-    tm = {k: v["mean_iterations"] for k, v in thesis.get("strategies", {}).items()}
-    if names[0] in tm and names[1] in tm:
-        out.print(f"thesis (N = {thesis[n_key]}): "
-                  f"ratio {tm[names[1]] / tm[names[0]]:.2f}, p {thesis['p']}")
-
-
 # -- hcsp bench gates ----------------------------------------------------------
 @benchmark
 def _register_gates(sub: argparse._SubParsersAction) -> None:
@@ -194,7 +79,7 @@ def _register_gates(sub: argparse._SubParsersAction) -> None:
                    help="walls per world (default 3; the thesis uses 3 and 8)")
     p.add_argument("--worlds", type=int, default=None, metavar="N",
                    help="worlds to generate (default: 1000 for 3 walls, 200 otherwise)")
-    _add_strategies(p)
+    add_strategies(p)
     p.add_argument("--seed", type=int, default=0, metavar="N",
                    help="seed of worlds and planners (default 0)")
     p.add_argument("--budget", type=int, default=10_000, metavar="N",
@@ -215,18 +100,18 @@ def _register_gates(sub: argparse._SubParsersAction) -> None:
 def _run_gates(args: argparse.Namespace) -> int:
     from hcsp.bench.gates import GatesConfig, default_workers, default_worlds, run_gates
 
-    strategies = tuple(_csv(args.strategies, what="--strategies"))
+    strategies = tuple(csv_list(args.strategies, what="--strategies"))
     worlds = default_worlds(args.walls) if args.worlds is None else args.worlds
-    config = _validated(GatesConfig(walls=args.walls, worlds=worlds, strategies=strategies,
+    config = validated(GatesConfig(walls=args.walls, worlds=worlds, strategies=strategies,
                                     seed=args.seed, budget=args.budget, c=args.c))
     workers = default_workers() if args.workers is None else args.workers
     if workers < 1:
         raise UserError(f"--workers must be >= 1 (got {workers})")
-    json_path = _check_output(args.json)
-    plot_path = _check_output(args.plot, ".png")
+    json_path = check_output(args.json)
+    plot_path = check_output(args.plot, ".png")
 
     t0 = time.perf_counter()
-    with _progress(args.quiet) as bar:
+    with make_progress(args.quiet) as bar:
         tasks = {name: bar.add_task(f"{name:<12}", total=worlds) for name in strategies}
         result = run_gates(config, workers=workers,
                            progress=lambda name, n: bar.advance(tasks[name], n))
@@ -234,14 +119,14 @@ def _run_gates(args: argparse.Namespace) -> int:
 
     _print_gates(result, workers=workers, elapsed=elapsed)
     if json_path:
-        _write_json(json_path, result.to_json())
+        write_json(json_path, result.to_json())
     if plot_path:
         from hcsp.bench.plot import plot_gates
 
         plot_gates(result, plot_path)
     for path in (json_path, plot_path):
         if path:
-            _console().print(f"wrote {path}")
+            make_console().print(f"wrote {path}")
     return 0
 
 
@@ -262,16 +147,16 @@ def _print_gates(result, *, workers: int, elapsed: float) -> None:
         table.add_column("thesis σ", justify="right", no_wrap=True)
     for name, r in result.strategies.items():
         s = r.summary
-        row = [name, _fmt(s.mean), _fmt(s.std), _fmt(s.median), f"{100 * s.solved:.1f} %",
-               _fmt(r.iterations_per_second, 0)]
+        row = [name, fmt(s.mean), fmt(s.std), fmt(s.median), f"{100 * s.solved:.1f} %",
+               fmt(r.iterations_per_second, 0)]
         if thesis:
             t = thesis.get(name)
-            row += [_fmt(t["mean_iterations"]), _fmt(t["std_iterations"])] if t else ["–", "–"]
+            row += [fmt(t["mean_iterations"]), fmt(t["std_iterations"])] if t else ["–", "–"]
         table.add_row(*row)
-    out = _console()
+    out = make_console()
     out.print(table)
     if result.z is not None:
-        _print_z_test(out, list(result.strategies), result.z, result.p, result.ratio,
+        print_z_test(out, list(result.strategies), result.z, result.p, result.ratio,
                       result.thesis, n_key="worlds")
     out.print(f"{elapsed:.1f} s wall time on {workers} worker(s)")
 
@@ -314,16 +199,16 @@ def _run_scaling(args: argparse.Namespace) -> int:
 
     from hcsp.bench.scaling import check_scaling_args, measure_mcts_scaling
 
-    sizes = _int_list(args.sizes, what="--sizes")
+    sizes = int_list(args.sizes, what="--sizes")
     try:
         check_scaling_args(sizes, iterations=args.iterations, walls=args.walls, seed=args.seed)
     except ValueError as exc:
         raise UserError(str(exc)) from None
-    json_path = _check_output(args.json)
-    plot_path = _check_output(args.plot, ".png")
+    json_path = check_output(args.json)
+    plot_path = check_output(args.plot, ".png")
 
     t0 = time.perf_counter()
-    with _progress(args.quiet) as bar:
+    with make_progress(args.quiet) as bar:
         task = bar.add_task("starting", total=None)
 
         def progress(done: int, total: int, what: str) -> None:
@@ -339,9 +224,9 @@ def _run_scaling(args: argparse.Namespace) -> int:
     for col in ("nodes", "max depth", "select µs", "observe µs", "policy µs", "step µs"):
         table.add_column(col, justify="right")
     for pt in result.points:
-        table.add_row(f"{pt.nodes:,}", str(pt.max_depth), _fmt(pt.select_us),
-                      _fmt(pt.observe_us), _fmt(pt.us_per_iteration), _fmt(pt.step_us))
-    out = _console()
+        table.add_row(f"{pt.nodes:,}", str(pt.max_depth), fmt(pt.select_us),
+                      fmt(pt.observe_us), fmt(pt.us_per_iteration), fmt(pt.step_us))
+    out = make_console()
     out.print(table)
     verdict = "meets" if result.ratio <= 3.0 else "misses"
     out.print(f"ratio largest / smallest = {result.ratio:.2f} ({verdict} the ≤ 3 target)"
@@ -349,7 +234,7 @@ def _run_scaling(args: argparse.Namespace) -> int:
     if result.profile:
         out.print(result.profile, markup=False, highlight=False)
     if json_path:
-        _write_json(json_path, result.to_json())
+        write_json(json_path, result.to_json())
     if plot_path:
         from hcsp.bench.plot import plot_scaling
 

@@ -10,14 +10,14 @@ import argparse
 import time
 
 from hcsp.cli import UserError, one_line_errors
-from hcsp.cli.bench import (
-    _check_output,
-    _console,
-    _fmt,
-    _progress,
-    _validated,
-    _write_json,
+from hcsp.cli.bench_common import (
     benchmark,
+    check_output,
+    fmt,
+    make_console,
+    make_progress,
+    validated,
+    write_json,
 )
 
 INTERLEAVE_EPILOG = """\
@@ -97,24 +97,24 @@ def _run_interleave(args: argparse.Namespace) -> int:
         bs = parse_b(args.b)
     except ValueError as exc:
         raise UserError(str(exc)) from None
-    config = _validated(InterleaveConfig(
+    config = validated(InterleaveConfig(
         trials=args.trials, bs=bs, seed=args.seed, strategy=args.strategy, budget=args.budget,
         time_limit_s=args.time_limit, iteration_time_s=args.iteration_time,
         scene=str(DEFAULT_SCENE) if args.scene is None else args.scene, workers=args.workers,
     ))
-    json_path = _check_output(args.json)
-    plot_path = _check_output(args.plot, ".png")
+    json_path = check_output(args.json)
+    plot_path = check_output(args.plot, ".png")
 
     t0 = time.perf_counter()
-    with _progress(args.quiet) as bar:
+    with make_progress(args.quiet) as bar:
         task = bar.add_task("trials", total=config.trials)
         data = run_interleave(config, progress=lambda n: bar.advance(task, n))
     elapsed = time.perf_counter() - t0
 
     _print_interleave(data, elapsed=elapsed)
-    out = _console()
+    out = make_console()
     if json_path:
-        _write_json(json_path, data)
+        write_json(json_path, data)
         out.print(f"wrote {json_path}")
     if plot_path:
         from hcsp.bench.interleave_plot import plot_interleave
@@ -142,10 +142,10 @@ def _print_interleave(data: dict, *, elapsed: float) -> None:
         obs = s.get("b_observed")
         b_text = (f"{obs['min']:.2f}-{obs['max']:.2f}, mode {obs['mode']:.1f}"
                   if obs and obs["decisions"] else "")
-        table.add_row(name, str(s["b"]), _fmt(s["mean"]), _fmt(s["std"]), _fmt(s["median"]),
-                      _fmt(s["min"]), _fmt(s["max"]),
+        table.add_row(name, str(s["b"]), fmt(s["mean"]), fmt(s["std"]), fmt(s["median"]),
+                      fmt(s["min"]), fmt(s["max"]),
                       f"{s['on_solution_at_planning_end']}/{s['n']}", b_text)
-    out = _console()
+    out = make_console()
     out.print(table)
     for pair, d in data["paired"].items():
         if d["n"]:

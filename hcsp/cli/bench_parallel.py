@@ -10,29 +10,31 @@ import argparse
 import time
 
 from hcsp.cli import UserError, one_line_errors
-from hcsp.cli.bench import (
-    _check_output,
-    _console,
-    _csv,
-    _fmt,
-    _int_list,
-    _progress,
-    _validated,
-    _write_json,
+from hcsp.cli.bench_common import (
     benchmark,
+    check_output,
+    csv_list,
+    fmt,
+    int_list,
+    make_console,
+    make_progress,
+    validated,
+    write_json,
 )
+from hcsp.cli.parallel_flags import add_schedule_arguments, schedule_of
 
 PARALLEL_EPILOG = """\
 what is measured:
   For each backend (local: spawned processes; ray: Ray actors on a local Ray
   instance) and each worker count N, trial i plans the scene from planner seed
-  SeedSequence([seed, i, 1]) with N expansions in flight until the first
-  solution, the budget or the time limit; the in-process planner (no worker
-  processes) runs the same seeds as the baseline. The backends run one after
-  the other (Ray is up only for its own trials); within a backend, trials are
-  interleaved over the worker counts; workers are started before timing (setup
-  reported apart). --idle-spin S has idle workers poll for their next job for
-  S seconds before they block (see hcsp.parallel.idle).
+  SeedSequence([seed, i, 1]) with the schedule --parallel names (default: the
+  scene's, as hcsp plan --workers N picks it: shortening where edges are
+  planned motions, tree where they are cheap) until the first solution, the
+  budget or the time limit; with 1 worker the shortening schedule shortens
+  inline. The in-process planner (no worker processes) runs the same seeds as
+  the baseline. The backends run one after the other (Ray is up only for its
+  own trials); within a backend, trials are interleaved over the worker
+  counts; workers are started before timing (setup reported apart).
 
   median wall s     median over trials of the wall time to a solution (s)
   expansions/s      expansions folded into trees / total wall time
@@ -80,29 +82,7 @@ def _register_parallel(sub: argparse._SubParsersAction) -> None:
                    help="worker counts (default 1,2)")
     p.add_argument("--backends", default="local,ray", metavar="A,B",
                    help="local, ray or both (default local,ray)")
-    p.add_argument("--deterministic", action="store_true",
-                   help="fold outcomes in dispatch order (reproducible trees) instead of as "
-                   "they arrive")
-    p.add_argument("--pending", choices=("visit", "loss"), default=None,
-                   help="MCTS's count of expansions in flight: virtual visit (default) or loss")
-    p.add_argument("--pipeline", action="store_true",
-                   help="with 2+ workers, overlap the dive and keep the sequential tree "
-                   "(speculative child expansions) instead of N expansions in flight")
-    p.add_argument("--trees", action="store_true",
-                   help="with 2+ workers, one independent tree per worker (root "
-                   "parallelization; the first to solve ends the trial) instead of one "
-                   "shared tree with N expansions in flight")
-    p.add_argument("--defer-shortening", action="store_true",
-                   help="with 2+ workers, the sequential search on one worker and its path "
-                   "shortening on the others (the sequential tree and trajectories; a trial "
-                   "ends when every edge is shortened)")
-    p.add_argument("--idle-spin", type=float, default=None, metavar="S",
-                   help="seconds an idle worker polls for its next job before it blocks "
-                   "(default 0: at once)")
-    p.add_argument("--speculate-after", default=None, metavar="SECONDS|off",
-                   help="with --defer-shortening: an iteration still running after this long "
-                   "is taken to fail and the search goes on past it on an idle worker "
-                   "(taken back if it succeeds; default 0.15, off: never)")
+    add_schedule_arguments(p)
     p.add_argument("--no-inprocess", action="store_true",
                    help="skip the in-process baseline")
     p.add_argument("--json", default=None, metavar="FILE", help="write the results as JSON")
@@ -112,36 +92,24 @@ def _register_parallel(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_run_parallel)
 
 
-def _speculate_after(text: str) -> float | None:
-    from hcsp.parallel.speculation import parse_speculate_after
-
-    try:
-        return parse_speculate_after(text)
-    except ValueError as exc:
-        raise UserError(str(exc)) from None
-
-
 def _run_parallel(args: argparse.Namespace) -> int:
     from hcsp.bench.parallel import DEFAULT_SCENE, ParallelConfig, run_parallel_bench
     from hcsp.parallel import BackendError
 
-    config = _validated(ParallelConfig(
-        scene=args.scene or DEFAULT_SCENE, workers=tuple(_int_list(args.workers, what="--workers")),
-        backends=tuple(_csv(args.backends, what="--backends")), trials=args.trials,
+    schedule = schedule_of(args)
+    config = validated(ParallelConfig(
+        scene=args.scene or DEFAULT_SCENE, workers=tuple(int_list(args.workers, what="--workers")),
+        backends=tuple(csv_list(args.backends, what="--backends")), trials=args.trials,
         seed=args.seed, strategy=args.strategy, budget=args.budget,
-        time_limit_s=args.time_limit, deterministic=args.deterministic,
-        inprocess=not args.no_inprocess, pending=args.pending, pipeline=args.pipeline,
-        trees=args.trees, defer_shortening=args.defer_shortening,
-        **({} if args.idle_spin is None else {"idle_spin_s": args.idle_spin}),
-        **({} if args.speculate_after is None
-           else {"speculate_after_s": _speculate_after(args.speculate_after)}),
+        time_limit_s=args.time_limit, mode=schedule.mode, in_flight=schedule.in_flight,
+        speculate_after_s=schedule.speculate_after_s, inprocess=not args.no_inprocess,
     ))
-    json_path = _check_output(args.json)
-    plot_path = _check_output(args.plot, ".png")
+    json_path = check_output(args.json)
+    plot_path = check_output(args.plot, ".png")
 
     t0 = time.perf_counter()
     try:
-        with _progress(args.quiet) as bar:
+        with make_progress(args.quiet) as bar:
             keys = [f"{b}/{n}" for b in config.backends for n in config.workers]
             if config.inprocess:
                 keys.append("inprocess")
@@ -152,9 +120,9 @@ def _run_parallel(args: argparse.Namespace) -> int:
     elapsed = time.perf_counter() - t0
 
     _print_parallel(data, elapsed=elapsed)
-    out = _console()
+    out = make_console()
     if json_path is not None:
-        _write_json(json_path, data)
+        write_json(json_path, data)
         out.print(f"wrote {json_path}")
     if plot_path is not None:
         from hcsp.bench.parallel_plot import plot_parallel
@@ -167,22 +135,9 @@ def _run_parallel(args: argparse.Namespace) -> int:
 def _print_parallel(data: dict, *, elapsed: float) -> None:
     from rich.table import Table
 
-    order = "in dispatch order" if data["deterministic"] else "as completed"
-    pending = f" (pending: {data['pending'] or 'visit'})" if data["strategy"] == "mcts" else ""
-    if data.get("pipeline") or data.get("trees") or data.get("defer_shortening"):
-        pending = ""
-    if data.get("defer_shortening"):
-        mode = ("pipelined, " if data.get("pipeline") else "") + (
-            "shortening deferred to idle workers with 2+ (the sequential tree)")
-    elif data.get("pipeline"):
-        mode = "pipelined with 2+ workers (the sequential tree)"
-    elif data.get("trees"):
-        mode = f"one independent tree per worker, folded {order}"
-    else:
-        mode = f"k = workers, folded {order}"
     table = Table(
         title=f"Parallel search (§7.1.1): {data['scene']}, {data['trials']} trials, "
-        f"{data['strategy']}{pending}, {mode}, seed {data['seed']}",
+        f"{data['strategy']}, schedule {data['mode']}, seed {data['seed']}",
         caption="wall s med: median wall time to a solution (s; workers started beforehand); "
         "× wall, × exp./s: speed-ups of it and of expansions/s over the same backend's 1 "
         "worker (95 % CI: bootstrap over seeds); × in-proc.: of the wall time over the "
@@ -195,18 +150,18 @@ def _print_parallel(data: dict, *, elapsed: float) -> None:
     base = data.get("inprocess")
     if base:
         table.add_row("in-process", "–", f"{base['solved']}/{base['n']}",
-                      _fmt(base["median_wall_s"], 2), _fmt(base["median_iterations"], 0),
-                      _fmt(base["expansions_per_s"], 1), "–", "–", "–", "1.00", "–")
+                      fmt(base["median_wall_s"], 2), fmt(base["median_iterations"], 0),
+                      fmt(base["expansions_per_s"], 1), "–", "–", "–", "1.00", "–")
     for name, per in data["backends"].items():
         for n, s in per.items():
-            table.add_row(name, n, f"{s['solved']}/{s['n']}", _fmt(s["median_wall_s"], 2),
-                          _fmt(s["median_iterations"], 0), _fmt(s["expansions_per_s"], 1),
-                          _fmt(s.get("speedup_wall"), 2),
+            table.add_row(name, n, f"{s['solved']}/{s['n']}", fmt(s["median_wall_s"], 2),
+                          fmt(s["median_iterations"], 0), fmt(s["expansions_per_s"], 1),
+                          fmt(s.get("speedup_wall"), 2),
                           "–" if "speedup_wall_ci95" not in s else
                           "{:.2f}–{:.2f}".format(*s["speedup_wall_ci95"]),
-                          _fmt(s.get("speedup_expansions_per_s"), 2),
-                          _fmt(s.get("speedup_wall_vs_inprocess"), 2), _fmt(s["setup_s"], 1))
-    out = _console()
+                          fmt(s.get("speedup_expansions_per_s"), 2),
+                          fmt(s.get("speedup_wall_vs_inprocess"), 2), fmt(s["setup_s"], 1))
+    out = make_console()
     out.print(table)
     lb, la = data["load_before"], data["load_after"]
     out.print(f"{elapsed:.1f} s wall time on {data['cpu_count']} cores; load average "
@@ -224,14 +179,14 @@ what is measured (the plain sequential planner, the in-process tree):
   × 2       sequential expansion time over simulated 2-worker schedules of the
             same iterations (the sequential tree exactly; no transfers, no
             wasted speculation): exact starts a diving iteration once its
-            parent's sample is known (--pipeline's bound), guess also guesses
+            parent's sample is known (a pipelined dive's bound), guess also guesses
             each choice after a failure right, oracle any order the states allow
-  refine    share of expansion time spent shortening found paths (OMPL
+  shorten   share of expansion time spent shortening found paths (OMPL
             simplification), which changes neither an edge's success nor its end
   bg ×2     the iterations one after another without their shortening, the
             shortenings as jobs of their own on whichever worker is idle: the
             sequential tree and trajectories; bg+exact ×2 the same with the
-            iterations started as exact allows (shortening deferred + --pipeline)
+            iterations started as exact allows (shortening deferred + a pipelined dive)
 
 example:
   hcsp bench parallel-chain --scene scenes/table_clearing.yaml --trials 10 --seed 0 \\
@@ -270,9 +225,9 @@ def _run_parallel_chain(args: argparse.Namespace) -> int:
         make_policy(args.strategy)
     except ValueError as exc:
         raise UserError(str(exc)) from None
-    json_path = _check_output(args.json)
+    json_path = check_output(args.json)
     try:
-        with _progress(args.quiet) as bar:
+        with make_progress(args.quiet) as bar:
             task = bar.add_task("sequential runs", total=args.trials)
             data = run_chain_analysis(args.scene or DEFAULT_SCENE, trials=args.trials,
                                       seed=args.seed, strategy=args.strategy,
@@ -285,31 +240,31 @@ def _run_parallel_chain(args: argparse.Namespace) -> int:
                   caption="dive: successes followed by their child; retry: failures followed "
                   "by the same source; sample: share of expansion time sampling; × 2: simulated "
                   "2-worker speed-ups of the sequential tree — exact (a choice after a failure "
-                  "waits for all: --pipeline's bound), guess (it is guessed right), oracle "
-                  "(any order the states allow); refine: share of expansion time shortening "
-                  "paths; bg: shortening deferred to an idle worker (+exact: with --pipeline's "
-                  "rule)")
+                  "waits for all: a pipelined dive's bound), guess (it is guessed right), oracle "
+                  "(any order the states allow); shorten: share of expansion time shortening "
+                  "paths; bg: shortening deferred to an idle worker (+exact: with a pipelined "
+                  "dive's rule)")
     for col in ("seed", "solved", "iter.", "dive", "retry", "sample", "expansion s",
-                "exact ×2", "guess ×2", "oracle ×2", "refine", "bg ×2", "bg+exact ×2"):
+                "exact ×2", "guess ×2", "oracle ×2", "shorten", "bg ×2", "bg+exact ×2"):
         table.add_column(col, justify="right", no_wrap=True)
     for r in data["rows"]:
         table.add_row(str(r["seed"]), "yes" if r["solved"] else "no", str(r["iterations"]),
-                      _fmt(r["dive_after_success"], 2), _fmt(r["retry_after_failure"], 2),
-                      _fmt(r["sample_share"], 2), _fmt(r["expansion_s"], 2),
-                      _fmt(r["exact_2_speedup"], 2), _fmt(r["pipelined_2_speedup"], 2),
-                      _fmt(r["oracle_2_speedup"], 2), _fmt(r["refine_share"], 2),
-                      _fmt(r["background_2_speedup"], 2),
-                      _fmt(r["background_exact_2_speedup"], 2))
+                      fmt(r["dive_after_success"], 2), fmt(r["retry_after_failure"], 2),
+                      fmt(r["sample_share"], 2), fmt(r["expansion_s"], 2),
+                      fmt(r["exact_2_speedup"], 2), fmt(r["pipelined_2_speedup"], 2),
+                      fmt(r["oracle_2_speedup"], 2), fmt(r["shortening_share"], 2),
+                      fmt(r["background_2_speedup"], 2),
+                      fmt(r["background_exact_2_speedup"], 2))
     m = data["median"]
-    table.add_row("median", "", _fmt(m.get("iterations"), 0), _fmt(m.get("dive_after_success"), 2),
-                  _fmt(m.get("retry_after_failure"), 2), _fmt(m.get("sample_share"), 2),
-                  _fmt(m.get("expansion_s"), 2), _fmt(m.get("exact_2_speedup"), 2),
-                  _fmt(m.get("pipelined_2_speedup"), 2), _fmt(m.get("oracle_2_speedup"), 2),
-                  _fmt(m.get("refine_share"), 2), _fmt(m.get("background_2_speedup"), 2),
-                  _fmt(m.get("background_exact_2_speedup"), 2))
-    out = _console()
+    table.add_row("median", "", fmt(m.get("iterations"), 0), fmt(m.get("dive_after_success"), 2),
+                  fmt(m.get("retry_after_failure"), 2), fmt(m.get("sample_share"), 2),
+                  fmt(m.get("expansion_s"), 2), fmt(m.get("exact_2_speedup"), 2),
+                  fmt(m.get("pipelined_2_speedup"), 2), fmt(m.get("oracle_2_speedup"), 2),
+                  fmt(m.get("shortening_share"), 2), fmt(m.get("background_2_speedup"), 2),
+                  fmt(m.get("background_exact_2_speedup"), 2))
+    out = make_console()
     out.print(table)
     if json_path is not None:
-        _write_json(json_path, data)
+        write_json(json_path, data)
         out.print(f"wrote {json_path}")
     return 0

@@ -11,17 +11,17 @@ import time
 from pathlib import Path
 
 from hcsp.cli import UserError, one_line_errors
-from hcsp.cli.bench import (
-    _add_strategies,
-    _check_output,
-    _console,
-    _csv,
-    _fmt,
-    _print_z_test,
-    _progress,
-    _validated,
-    _write_json,
+from hcsp.cli.bench_common import (
+    add_strategies,
     benchmark,
+    check_output,
+    csv_list,
+    fmt,
+    make_console,
+    make_progress,
+    print_z_test,
+    validated,
+    write_json,
 )
 
 PICK_PLACE_EPILOG = """\
@@ -71,7 +71,7 @@ def _register_pick_place(sub: argparse._SubParsersAction) -> None:
     one_line_errors(p)
     p.add_argument("--trials", type=int, default=30, metavar="N",
                    help="trials per strategy (default 30, as the thesis)")
-    _add_strategies(p)
+    add_strategies(p)
     p.add_argument("--budget", type=int, default=2000, metavar="N",
                    help="maximum planner iterations per trial (default 2000)")
     p.add_argument("--time-limit", type=float, default=60.0, metavar="S",
@@ -97,8 +97,8 @@ def _register_pick_place(sub: argparse._SubParsersAction) -> None:
 def _run_pick_place(args: argparse.Namespace) -> int:
     from hcsp.bench.pick_place import COLLISION_TASK, DEFAULT_SCENE, PickPlaceConfig
 
-    config = _validated(PickPlaceConfig(
-        trials=args.trials, strategies=tuple(_csv(args.strategies, what="--strategies")),
+    config = validated(PickPlaceConfig(
+        trials=args.trials, strategies=tuple(csv_list(args.strategies, what="--strategies")),
         budget=args.budget, time_limit_s=args.time_limit, seed=args.seed,
         scene=str(DEFAULT_SCENE) if args.scene is None else args.scene, workers=args.workers,
         collision_configs=args.rate_configs, collision_repeats=args.rate_repeats,
@@ -106,13 +106,13 @@ def _run_pick_place(args: argparse.Namespace) -> int:
     out_dir = Path(args.out)
     if not out_dir.is_dir():
         raise UserError(f"--out {args.out}: not a directory")
-    json_path = _check_output(str(out_dir / "pick_place.json"))
-    plot_path = _check_output(str(out_dir / "pick_place.png"), ".png")
+    json_path = check_output(str(out_dir / "pick_place.json"))
+    plot_path = check_output(str(out_dir / "pick_place.png"), ".png")
 
     from hcsp.bench.pick_place import run_pick_place
 
     t0 = time.perf_counter()
-    with _progress(args.quiet) as bar:
+    with make_progress(args.quiet) as bar:
         tasks = {name: bar.add_task(f"{name:<16}", total=config.trials)
                  for name in config.strategies}
         if config.collision_configs:
@@ -122,11 +122,11 @@ def _run_pick_place(args: argparse.Namespace) -> int:
     elapsed = time.perf_counter() - t0
 
     _print_pick_place(data, elapsed=elapsed)
-    _write_json(json_path, data)
+    write_json(json_path, data)
     from hcsp.bench.pick_place_plot import plot_pick_place
 
     plot_pick_place(data, plot_path)
-    out = _console()
+    out = make_console()
     for path in (json_path, plot_path):
         out.print(f"wrote {path}")
     return 0
@@ -155,18 +155,18 @@ def _print_pick_place(data: dict, *, elapsed: float) -> None:
         t, th = s["planning_time_s"], thesis.get(name)
         table.add_row(
             name, f"{s['solved']}/{s['n']}",
-            f"{_fmt(s['mean_iterations'])} ± {_fmt(s['std_iterations'])}",
-            _fmt(s["median_iterations"]),
-            f"{_fmt(th['mean_iterations'])} ± {_fmt(th['std_iterations'])}" if th else "–",
-            " / ".join(_fmt(t[k], 2) for k in ("median", "p90", "max")),
-            _fmt(s["checks_per_second"], 0),
+            f"{fmt(s['mean_iterations'])} ± {fmt(s['std_iterations'])}",
+            fmt(s["median_iterations"]),
+            f"{fmt(th['mean_iterations'])} ± {fmt(th['std_iterations'])}" if th else "–",
+            " / ".join(fmt(t[k], 2) for k in ("median", "p90", "max")),
+            fmt(s["checks_per_second"], 0),
             _pct(s["ompl_share"]), _pct(s["check_share"]), _pct(s["ik_share"]),
         )
-    out = _console()
+    out = make_console()
     out.print(table)
     z = data["z_test"]
     if z is not None:
-        _print_z_test(out, [z["a"], z["b"]], z["z"], z["p"], data["ratio"], data["thesis"],
+        print_z_test(out, [z["a"], z["b"]], z["z"], z["p"], data["ratio"], data["thesis"],
                       n_key="trials")
     rates = data["collision_rate"]
     if rates is not None:
@@ -192,6 +192,6 @@ def _print_rates(out, rates: dict) -> None:
             ("checked: collision(state)", "checked"), ("group checker (arm)", "group_checker"))
     for label, key in rows:
         rate = rates[f"{key}_per_s"]
-        table.add_row(label, _fmt(rate, 0), f"{rate / rates['raw_per_s']:.2f}",
+        table.add_row(label, fmt(rate, 0), f"{rate / rates['raw_per_s']:.2f}",
                       f"{rate / rates['raw_batched_per_s']:.2f}")
     out.print(table)

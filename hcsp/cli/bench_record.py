@@ -13,7 +13,14 @@ import time
 from pathlib import Path
 
 from hcsp.cli import UserError, one_line_errors
-from hcsp.cli.bench import _check_output, _console, _fmt, _progress, _write_json, benchmark
+from hcsp.cli.bench_common import (
+    benchmark,
+    check_output,
+    fmt,
+    make_console,
+    make_progress,
+    write_json,
+)
 
 RECORD_EPILOG = """\
 what is measured:
@@ -100,12 +107,12 @@ def _run_record(args: argparse.Namespace) -> int:
         raise UserError(str(exc)) from None
     if args.keep is not None and not Path(args.keep).is_dir():
         raise UserError(f"--keep {args.keep}: not a directory")
-    json_path = _check_output(args.json)
-    plot_path = _check_output(args.plot, ".png")
+    json_path = check_output(args.json)
+    plot_path = check_output(args.plot, ".png")
 
     t0 = time.perf_counter()
     try:
-        with _progress(args.quiet) as bar:
+        with make_progress(args.quiet) as bar:
             tasks = {name: bar.add_task(f"{name:<12}", total=total)
                      for name, total in case_runs(config).items()}
             result = run_record_bench(config, keep=args.keep,
@@ -119,12 +126,12 @@ def _run_record(args: argparse.Namespace) -> int:
 
     _print_record(result, elapsed=elapsed)
     if json_path:
-        _write_json(json_path, result.to_json())
+        write_json(json_path, result.to_json())
     if plot_path:
         from hcsp.bench.recording_plot import plot_record_overhead
 
         plot_record_overhead(result, plot_path)
-    out = _console()
+    out = make_console()
     for case in result.cases.values():
         if case.kept:
             out.print(f"kept {case.kept}")
@@ -158,11 +165,11 @@ def _print_record(result, *, elapsed: float) -> None:
     for name, c in result.cases.items():
         verdict = "[green]PASS[/]" if c.passed else "[red]FAIL[/]"
         table.add_row(name, f"{c.iterations:,}", f"{c.nodes:,}", str(len(c.baseline_s)),
-                      _fmt(statistics.median(c.baseline_s), 3),
-                      _fmt(statistics.median(c.recorded_s), 3),
+                      fmt(statistics.median(c.baseline_s), 3),
+                      fmt(statistics.median(c.recorded_s), 3),
                       _pct(c.overhead), _pct(c.min_overhead),
-                      _fmt(statistics.median(c.setup_s), 3),
-                      _fmt(c.file_bytes[-1] / 1e6, 2), verdict)
-    out = _console()
+                      fmt(statistics.median(c.setup_s), 3),
+                      fmt(c.file_bytes[-1] / 1e6, 2), verdict)
+    out = make_console()
     out.print(table)
     out.print(f"{elapsed:.1f} s wall time")

@@ -10,15 +10,15 @@ import argparse
 import time
 
 from hcsp.cli import UserError, one_line_errors
-from hcsp.cli.bench import (
-    _check_output,
-    _console,
-    _fmt,
-    _int_list,
-    _progress,
-    _validated,
-    _write_json,
+from hcsp.cli.bench_common import (
     benchmark,
+    check_output,
+    fmt,
+    int_list,
+    make_console,
+    make_progress,
+    validated,
+    write_json,
 )
 
 TABLE_CLEARING_EPILOG = """\
@@ -84,29 +84,29 @@ def _register_table_clearing(sub: argparse._SubParsersAction) -> None:
 def _run_table_clearing(args: argparse.Namespace) -> int:
     from hcsp.bench.table_clearing import TableClearingConfig
 
-    config = _validated(TableClearingConfig(
-        trials=args.trials, variants=tuple(_int_list(args.variants, what="--variants")),
+    config = validated(TableClearingConfig(
+        trials=args.trials, variants=tuple(int_list(args.variants, what="--variants")),
         strategy=args.strategy, budget=args.budget, time_limit_s=args.time_limit,
         seed=args.seed, workers=args.workers,
     ))
-    json_path = _check_output(args.json)
-    plot_path = _check_output(args.plot, ".png")
+    json_path = check_output(args.json)
+    plot_path = check_output(args.plot, ".png")
     if json_path is not None and json_path.is_dir():
         raise UserError(f"--json {args.json}: is a directory")
 
     from hcsp.bench.table_clearing import run_table_clearing
 
     t0 = time.perf_counter()
-    with _progress(args.quiet) as bar:
+    with make_progress(args.quiet) as bar:
         tasks = {str(v): bar.add_task(f"{v} blocking", total=config.trials)
                  for v in config.variants}
         data = run_table_clearing(config, progress=lambda key, n: bar.advance(tasks[key], n))
     elapsed = time.perf_counter() - t0
 
     _print_table_clearing(data, elapsed=elapsed)
-    out = _console()
+    out = make_console()
     if json_path is not None:
-        _write_json(json_path, data)
+        write_json(json_path, data)
         out.print(f"wrote {json_path}")
     if plot_path is not None:
         from hcsp.bench.table_clearing_plot import plot_table_clearing
@@ -138,12 +138,12 @@ def _print_table_clearing(data: dict, *, elapsed: float) -> None:
         t, it = v["planning_time_s"], v["iterations"]
         table.add_row(
             f"{v['blocking']} blocking", f"{v['solved']}/{v['n']}",
-            " / ".join(_fmt(t[k], 1) for k in ("min", "median", "p90", "max")),
-            f"{_fmt(it['median'], 0)} / {_fmt(it['p90'], 0)}",
+            " / ".join(fmt(t[k], 1) for k in ("min", "median", "p90", "max")),
+            f"{fmt(it['median'], 0)} / {fmt(it['p90'], 0)}",
             _spread(v.get("moves_count", {})), _spread(v.get("blocking_moves_count", {})),
             _spread(v.get("slides_count", {})),
         )
-    out = _console()
+    out = make_console()
     out.print(table)
     out.print(f"{elapsed:.1f} s wall time on {data['workers']} worker(s)")
 

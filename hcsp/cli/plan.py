@@ -4,13 +4,19 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 from typing import Any
 
 from hcsp.cli import UserError, one_line_errors
-from hcsp.cli.plan_parallel import add_parallel_arguments, run_parallel
+from hcsp.cli.arguments import positive_int, positive_seconds, seed_int
+from hcsp.cli.parallel_flags import (
+    add_schedule_arguments,
+    add_worker_arguments,
+    parallel_summary_lines,
+    refuse_schedule_without_workers,
+    run_parallel,
+)
 from hcsp.core.search import RunResult
 from hcsp.core.state import State
 from hcsp.core.tree import EdgeStatus, TrajectoryTree
@@ -30,34 +36,26 @@ examples:
   hcsp plan scenes/gates_3.yaml --time-limit 2.5 --json result.json
   hcsp plan scenes/pick_and_place.yaml --seed 3 --json pick.json
   hcsp plan scenes/gates_8.yaml --record run.rrd     # then: hcsp replay run.rrd --check
-  hcsp plan scenes/table_clearing.yaml --workers 2   # expansions on 2 local processes
-  hcsp plan scenes/table_clearing.yaml --workers 2 --trees 2   # 2 independent trees
-  hcsp plan scenes/table_clearing.yaml --workers 2 --defer-shortening
+  hcsp plan scenes/table_clearing.yaml --workers 2   # 2 local processes, the scene's schedule
+  hcsp plan scenes/gates_8.yaml --workers 2 --parallel tree-ordered   # reproducible tree
   hcsp plan scenes/table_clearing.yaml --ray         # on Ray actors (a local Ray instance)
   hcsp plan scenes/table_clearing.yaml --ray HOST:6379 --workers 16   # on a Ray cluster
 
-parallel search (thesis §7.1.1): with --workers N or --ray, each expansion
-(sample a state, plan its edge) runs as a plain-data job on a worker that
-built the scene once; the tree and the policy stay here. K = --in-flight
-expansions (default N) are in flight; MCTS counts each pending one as one
-more child of its source (--pending visit: σ shrinks; loss: a failed
-child). Outcomes are folded as they arrive (no worker waits for a slower
-one; the tree then depends on timing); --deterministic folds them in
-dispatch order instead, so the same seed and K give the same tree on either
-backend (K = 1: the in-process tree), while workers may idle behind the
-oldest expansion. --pipeline keeps the sequential planner's own tree: each
-expansion is a sample job then a plan job, and once the newest sample is
-back its would-be child is expanded too (K iterations along the chain,
-default 2N), kept only if the policy then chooses it. --trees T grows T
-independent trees instead (each its own policy; tree 0 has --seed, the
-others derived seeds) on the same workers, K/T in flight each, and reports
-the first to solve (root parallelization: it pays where the time to a
-solution is heavy-tailed, and Ray's latency costs it throughput only).
---defer-shortening runs the sequential search one iteration at a time and
-sends each arm path's shortening (25-40 % of table clearing's time; it
-changes neither an edge's outcome nor where it ends) to a worker the search
-leaves idle: the sequential tree and trajectories, node for node. A worker that
-crashes, or exceeds --expansion-timeout, costs one failed edge.
+parallel search (thesis §7.1.1): with --workers N or --ray, expansions (sample
+a state, plan its edge) run as plain-data jobs on workers that built the scene
+once; the tree, the policy and the observers stay here. --parallel picks the
+schedule; by default a scene whose edges are planned motions (manipulation)
+runs `shortening`: the sequential search one iteration at a time, each arm
+path's shortening (it changes neither an edge's outcome nor where it ends) on
+a worker the search leaves idle, and an iteration running past
+--speculate-after taken to fail so the search goes on meanwhile (taken back if
+it succeeds) -- the sequential tree and trajectories, node for node. A scene
+with cheap edges (gates) runs `tree`: one shared tree with K = --in-flight
+expansions (default N) in flight, MCTS counting each pending one as a virtual
+visit of its source, outcomes folded as they arrive; `tree-ordered` folds them
+in dispatch order, so the same seed and K give the same tree on any backend
+(K = 1: the in-process tree). A worker that crashes, or exceeds
+--expansion-timeout, costs one failed edge.
 
 exit status: 0 solved, 1 not solved within the budget/time limit,
 2 bad input (the scene file or a flag; one line on stderr).
@@ -73,35 +71,6 @@ link or null}}], segments: [{action, action_path, node, start, end}]} (poses
 [x, y, z, qx, qy, qz, qw] in the world frame; paths repo-relative, or absolute
 for generated files), and the node list moves to `solution_nodes`.
 """
-
-
-def _int_at_least(minimum: int):
-    """An argparse type: an integer >= ``minimum``."""
-
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-        if value < minimum:
-            raise argparse.ArgumentTypeError(f"must be >= {minimum}, got {value}")
-        return value
-
-    return parse
-
-
-_positive_int = _int_at_least(1)
-_seed = _int_at_least(0)
-
-
-def _seconds(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
-    if not math.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"must be a positive number of seconds, got {text}")
-    return value
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -120,17 +89,17 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="search strategy (default: the scene's, else mcts)",
     )
     parser.add_argument(
-        "--seed", type=_seed, metavar="N", help="planner seed, >= 0 (default: the scene's)"
+        "--seed", type=seed_int, metavar="N", help="planner seed, >= 0 (default: the scene's)"
     )
     parser.add_argument(
         "--budget",
-        type=_positive_int,
+        type=positive_int,
         metavar="N",
         help="maximum iterations, >= 1 (default: the scene's, else 10000)",
     )
     parser.add_argument(
         "--time-limit",
-        type=_seconds,
+        type=positive_seconds,
         metavar="SECONDS",
         help="stop after this much planning time (default: the scene's, else none)",
     )
@@ -142,7 +111,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="keep planning after the first solution, until the budget or time limit",
     )
-    add_parallel_arguments(parser, positive_int=_positive_int, seconds=_seconds)
+    par = parser.add_argument_group("parallel search (thesis §7.1.1)")
+    add_worker_arguments(par, ray_workers_help="default with --ray: the cluster's CPUs")
+    add_schedule_arguments(par)
     parser.add_argument(
         "--record",
         metavar="FILE.rrd",
@@ -174,14 +145,7 @@ def run(args: argparse.Namespace) -> int:
         result, planner, par_info = run_parallel(args, scene, strategy, seed, budget,
                                                  time_limit)
     else:
-        for flag, given in (("--in-flight", args.in_flight is not None),
-                            ("--deterministic", args.deterministic),
-                            ("--pending", args.pending is not None),
-                            ("--pipeline", args.pipeline),
-                            ("--defer-shortening", args.defer_shortening),
-                            ("--trees", args.trees is not None)):
-            if given:
-                raise UserError(f"{flag} needs --workers or --ray")
+        refuse_schedule_without_workers(args)
         result, planner, par_info = _run_serial(args, scene, strategy, seed, budget,
                                                 time_limit)
     report = plan_report(planner.tree, result)
@@ -283,37 +247,6 @@ def _state_text(data: dict[str, Any]) -> str:
     return " ".join(parts)
 
 
-def _parallel_line(info: dict[str, Any] | None) -> list[str]:
-    if not info:
-        return []
-    order = info.get("mode") or ("in dispatch order" if info["deterministic"]
-                                 else "as completed")
-    spec = (f", {info['hits']} of {info['speculated']} speculations chosen"
-            if "speculated" in info else "")
-    lines = [f"parallel    {info['backend']}, {info['workers']} workers, {info['in_flight']} in "
-             f"flight, folded {order}: {info['expansions']} expansions "
-             f"({info['abandoned']} abandoned, {info['lost']} lost to worker failures{spec}), "
-             f"{info['wall_s']:.2f} s wall"]
-    if "trees" in info:
-        won = (f"tree {info['winner']} (seed {info['tree_seeds'][info['winner']]}) solved first"
-               if info["winner"] >= 0 else "none solved")
-        sizes = ", ".join(str(n) for n in info["tree_iterations"])
-        lines.append(f"trees       {info['trees']} independent, {won}; iterations per tree: "
-                     f"{sizes}")
-    if "shortened" in info:
-        lines.append(f"shortening  deferred: {info['shortened']} paths shortened on idle "
-                     f"workers, {info['kept_unshortened']} kept unshortened (the shortened "
-                     f"failed the re-check), {info['unshortened']} not done by the time limit, "
-                     f"{info['shortening_lost']} lost; search {info['search_wall_s']:.2f} s "
-                     f"of the wall time")
-        if info["speculate_after_s"] is not None:
-            lines.append(f"speculation {info['speculated_failures']} iterations running over "
-                         f"{info['speculate_after_s']:g} s taken to fail, "
-                         f"{info['speculations_held']} did; {info['speculative_dropped']} "
-                         f"expansions grown past the others taken back")
-    return lines
-
-
 def format_summary(report: dict[str, Any]) -> str:
     """A few lines for a human: outcome, counts, the solution step by step."""
     limit = report["time_limit"]
@@ -324,7 +257,7 @@ def format_summary(report: dict[str, Any]) -> str:
         f"solved      {'yes' if report['solved'] else 'no'} (stopped: {report['stopped_by']})",
         f"iterations  {report['iterations']}",
         f"planning    {report['planning_time_s']:.4f} s",
-        *_parallel_line(report.get("parallel")),
+        *parallel_summary_lines(report.get("parallel")),
         f"nodes       {report['nodes']} ({report['edges']} edges: "
         f"{report['succeeded']} succeeded, {report['failed']} failed)",
     ]

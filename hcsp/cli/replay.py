@@ -41,7 +41,7 @@ verified (an incomplete recording).
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    from hcsp.cli.plan import _int_at_least
+    from hcsp.cli.arguments import int_at_least
 
     parser = sub.add_parser(
         "replay",
@@ -51,11 +51,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("recording", metavar="RUN.rrd", help="a file from hcsp plan --record")
-    parser.add_argument("--to", type=_int_at_least(0), metavar="N",
+    parser.add_argument("--to", type=int_at_least(0), metavar="N",
                         help="the tree as it was after iteration N")
     parser.add_argument("--check", action="store_true",
                         help="re-plan and verify the identical tree (exit 1 if not)")
-    parser.add_argument("--seed", type=_int_at_least(0), metavar="N",
+    parser.add_argument("--seed", type=int_at_least(0), metavar="N",
                         help="with --check: re-plan with this seed instead of the recorded one")
     parser.add_argument("--json", type=Path, metavar="FILE", help="also write the summary as JSON")
     one_line_errors(parser)

@@ -9,7 +9,7 @@ An *action* is one level of SEARCHCONFIGURATIONSPACE (Alg. 1). Two kinds:
 * :class:`MetaAction` (Sequence, Parallel, Repetition, Checkpoint, PDDL, ...)
   decides *what comes next* from a state: CHOOSESTARTGOALSETS / GETSUBGRAPH.
 
-How the hierarchy maps onto one trajectory tree (our reading, see README):
+How the hierarchy maps onto one trajectory tree (our reading, see docs/architecture.md):
 a tree node is ``(state, agenda)`` where the agenda is the stack of meta-action
 frames still open above it — the remaining work in the hierarchy. Resolving
 the agenda against the node's state yields the primitive *options* that can
@@ -58,12 +58,12 @@ class PlanResult:
     trajectory: Trajectory | None = None
     reason: str = ""
     #: the state actually reached (defaults to the target); lets a planner
-    #: snap or refine the target.
+    #: snap or adjust the target.
     reached: State | None = None
-    #: plain data of work left to improve the trajectory that changes neither
-    #: the outcome nor the state reached (e.g. a path still to shorten), only
-    #: when the context asked to defer it; :meth:`PrimitiveAction.refine` does it.
-    refinement: Any = None
+    #: plain data of the shortening left to do on the trajectory — it changes
+    #: neither the outcome nor the state reached — when the context asked to
+    #: defer it; :meth:`PrimitiveAction.shorten` does it.
+    shortening: Any = None
 
 
 @dataclass(frozen=True)
@@ -77,9 +77,9 @@ class ExpansionContext:
 
     node_id: int
     iteration: int
-    #: hand back deferrable trajectory work in :attr:`PlanResult.refinement`
+    #: hand back the trajectory's shortening in :attr:`PlanResult.shortening`
     #: instead of doing it (a parallel driver runs it on another worker).
-    defer_refinement: bool = False
+    defer_shortening: bool = False
 
 
 class Action(ABC):  # noqa: B024 (abstract methods live in the two subclasses)
@@ -127,12 +127,12 @@ class PrimitiveAction(Action):
     ) -> PlanResult:
         """Plan a trajectory from ``source`` to ``target``."""
 
-    def refine(self, source: State, refinement: Any) -> Trajectory | None:
-        """Finish the work ``plan`` deferred (:attr:`PlanResult.refinement`) for an edge
-        from ``source``: the trajectory ``plan`` would have returned without deferral,
-        or None when that is the one already returned. Must be a deterministic
-        function of its arguments (it may run in another process)."""
-        raise NotImplementedError(f"{type(self).__name__} defers no trajectory work")
+    def shorten(self, source: State, shortening: Any) -> Trajectory | None:
+        """Do the shortening ``plan`` deferred (:attr:`PlanResult.shortening`) for an
+        edge from ``source``: the trajectory ``plan`` would have returned without
+        deferral, or None when that is the one already returned. Must be a
+        deterministic function of its arguments (it may run in another process)."""
+        raise NotImplementedError(f"{type(self).__name__} defers no shortening")
 
 
 # -- agenda --------------------------------------------------------------

@@ -174,7 +174,7 @@ class Planner:
 
     def emit(self, event: Event) -> None:
         """Send ``event`` to every observer (for drivers stepping the planner themselves,
-        such as :class:`hcsp.parallel.ParallelPlanner`)."""
+        such as :class:`hcsp.parallel.TreeDriver`)."""
         self._emit(event)
 
     def propose(self, *, announce: bool = True) -> Expansion | None:

@@ -129,6 +129,9 @@ class TrajectoryTree:
         self.nodes: list[Node] = [root]
         self.goal_ids: list[int] = [0] if is_goal else []
         self.failed_count = 0
+        #: how many times the tree was rewound (:meth:`rewind`): a reader that caches
+        #: nodes by id starts over when it changes (ids may have been reused)
+        self.rewinds = 0
 
     @property
     def root(self) -> Node:
@@ -173,6 +176,7 @@ class TrajectoryTree:
             node.times_selected, node.locked = times_selected, locked
         del self.goal_ids[mark.goals:]
         self.failed_count = mark.failed_count
+        self.rewinds += 1
 
     def path_to(self, node_id: int) -> list[int]:
         """Node ids from the root to ``node_id`` inclusive."""

@@ -12,9 +12,10 @@ Where to head while the solution is not known:
 * **minimum expected edge traversals** (§6.1.3): towards the node ``s``
   minimising ``C(s) = λ·|c − s| + E[s → goal]``.
 
-Our reading of E[s → goal] (the thesis's formula as printed degenerates; the
-README shows why). Once planning completes, a robot standing at ``s`` walks
-back up to the deepest node ``a`` of its root path that lies on the solution,
+Our reading of E[s → goal] (the thesis's formula as printed degenerates;
+docs/experiments/interleaved-execution.md shows why). Once planning completes,
+a robot standing at ``s`` walks back up to the deepest node ``a`` of its root
+path that lies on the solution,
 then forward along the solution: ``|T₁| = depth(s) − depth(a)`` edges in the
 tree and ``|T₂| = L − depth(a)`` edges still to be found. With an expected
 branching factor ``b``, a reached node at depth ``j`` lies on the solution with

@@ -9,36 +9,33 @@ policy and the observers stay in one driver:
   :func:`run_job` in whichever process has built the scene;
 * :mod:`hcsp.parallel.backend`: what a backend does (worker slots, a queue,
   crashes and per-expansion timeouts cost one expansion);
-* :mod:`hcsp.parallel.local`: spawned local processes (``--workers N``);
-* :mod:`hcsp.parallel.ray_backend`: Ray actors, locally or on a cluster
-  (``--ray [ADDRESS]``);
-* :mod:`hcsp.parallel.driver`: :class:`ParallelPlanner`, k expansions in
-  flight with pending counts (MCTS's virtual visit or loss), folded as they
-  arrive or, deterministically, in dispatch order;
-* :mod:`hcsp.parallel.pipeline`: :class:`PipelinedPlanner`, the sequential
-  planner's own tree with its dive overlapped (speculative child expansions
-  started from samples, kept when the policy chooses them);
-* :mod:`hcsp.parallel.refine`: :class:`RefiningPlanner`, the sequential
-  search on one worker and the path shortenings it defers on the idle ones
-  (the sequential tree and trajectories), speculating past long iterations;
-* :mod:`hcsp.parallel.speculation`: :class:`Speculation`, the search grown
-  past an iteration still running as if it failed — settled when it does,
-  rewound when it does not;
-* :mod:`hcsp.parallel.roots`: :class:`IndependentTrees`, T independent
-  trees on the shared workers, the first to solve reported (root
-  parallelization, ``--trees T``).
+  :mod:`hcsp.parallel.local` (spawned local processes, ``--workers N``) and
+  :mod:`hcsp.parallel.ray_backend` (Ray actors, locally or on a cluster,
+  ``--ray [ADDRESS]``);
+* :mod:`hcsp.parallel.driver`: the :class:`Driver` protocol, its
+  :class:`DriverResult` and the one loop :func:`run_driver`;
+* the two schedules: :mod:`hcsp.parallel.shortening_driver`
+  (:class:`ShorteningDriver`: the sequential tree, shortening on idle workers,
+  long iterations speculated to fail, :mod:`hcsp.parallel.speculation`) and
+  :mod:`hcsp.parallel.tree_driver` (:class:`TreeDriver`: one shared tree, k
+  expansions in flight);
+* :mod:`hcsp.parallel.factory`: :func:`make_driver`, which every user calls,
+  and :func:`default_mode`, the schedule ``--workers N`` picks.
 
 Nothing here is imported by the core; ray is imported only by the Ray backend.
 """
 
 from hcsp.parallel.backend import Backend, BackendError
 from hcsp.parallel.driver import (
+    Driver,
+    DriverResult,
+    EdgeShortened,
     ExpansionAbandoned,
     ExpansionDispatched,
-    ParallelPlanner,
-    ParallelRunResult,
-    parallel_planner,
+    Stop,
+    run_driver,
 )
+from hcsp.parallel.factory import MODES, Schedule, default_mode, make_driver, scene_driver
 from hcsp.parallel.jobs import (
     FAULT_ENV,
     ExpansionJob,
@@ -50,35 +47,33 @@ from hcsp.parallel.jobs import (
     worker_scene,
 )
 from hcsp.parallel.local import LocalBackend
-from hcsp.parallel.pipeline import PipelinedPlanner, PipelinedRunResult
-from hcsp.parallel.refine import EdgeRefined, RefiningPlanner, RefiningRunResult
-from hcsp.parallel.roots import IndependentTrees, IndependentTreesResult, independent_trees
-from hcsp.parallel.speculation import Speculation
+from hcsp.parallel.shortening_driver import ShorteningDriver
+from hcsp.parallel.tree_driver import TreeDriver
 
 __all__ = [
     "FAULT_ENV",
+    "MODES",
     "Backend",
     "BackendError",
-    "EdgeRefined",
+    "Driver",
+    "DriverResult",
+    "EdgeShortened",
     "ExpansionAbandoned",
     "ExpansionDispatched",
     "ExpansionJob",
     "ExpansionOutcome",
-    "IndependentTrees",
-    "IndependentTreesResult",
     "LocalBackend",
-    "ParallelPlanner",
-    "ParallelRunResult",
-    "PipelinedPlanner",
-    "PipelinedRunResult",
-    "RefiningPlanner",
-    "RefiningRunResult",
     "SceneSpec",
-    "Speculation",
+    "Schedule",
+    "ShorteningDriver",
+    "Stop",
+    "TreeDriver",
     "decode_state",
+    "default_mode",
     "encode_state",
-    "independent_trees",
-    "parallel_planner",
+    "make_driver",
+    "run_driver",
     "run_job",
+    "scene_driver",
     "worker_scene",
 ]

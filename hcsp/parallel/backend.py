@@ -20,7 +20,6 @@ from collections import deque
 from dataclasses import dataclass, field
 from typing import ClassVar
 
-from hcsp.parallel.idle import DEFAULT_IDLE_SPIN_S, check_idle_spin
 from hcsp.parallel.jobs import ExpansionJob, ExpansionOutcome, SceneSpec
 
 
@@ -88,15 +87,12 @@ class Backend(ABC):
         start_timeout_s: longest a worker may take to build the scene.
         max_failed_starts: a slot whose worker dies this many times in a row
             before it is ready is given up.
-        idle_spin_s: how long (s) a worker polls for its next job before it
-            blocks (:mod:`hcsp.parallel.idle`; 0: block at once).
     """
 
     name: ClassVar[str] = "backend"
 
     def __init__(self, *, workers: int, timeout_s: float | None = None,
-                 start_timeout_s: float = 600.0, max_failed_starts: int = 3,
-                 idle_spin_s: float = DEFAULT_IDLE_SPIN_S) -> None:
+                 start_timeout_s: float = 600.0, max_failed_starts: int = 3) -> None:
         if workers < 1:
             raise ValueError(f"workers must be >= 1, got {workers}")
         if timeout_s is not None and not timeout_s > 0:
@@ -105,7 +101,6 @@ class Backend(ABC):
         self.timeout_s = timeout_s
         self.start_timeout_s = float(start_timeout_s)
         self.max_failed_starts = int(max_failed_starts)
-        self.idle_spin_s = check_idle_spin(idle_spin_s)
         self.spec: SceneSpec | None = None
         self.stats = BackendStats()
         self._slots: list[_Slot] = []

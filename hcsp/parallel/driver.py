@@ -1,61 +1,45 @@
-"""The parallel driver: one tree, one policy, k expansions in flight (thesis §7.1.1).
+"""What every parallel driver is: the :class:`Driver` protocol, one result type, one loop.
 
-:class:`ParallelPlanner` drives an ordinary :class:`~hcsp.core.search.Planner`
-— its tree, policy, seed and observers stay here — and sends step 3 of each
-iteration (sample an intermediate state, plan the edge) to a
-:class:`~hcsp.parallel.backend.Backend` as a plain-data
-:class:`~hcsp.parallel.jobs.ExpansionJob`:
+A driver grows an ordinary :class:`~hcsp.core.search.Planner`'s tree — its
+policy, seed and observers stay in the driver's process — while expansions
+(and the work they defer) run on a :class:`~hcsp.parallel.backend.Backend`'s
+workers. Two schedules are kept (:mod:`hcsp.parallel.factory` picks one):
 
-1. **dispatch**: while fewer than ``k`` iterations are unfolded, the planner
-   proposes the next one (:meth:`Planner.propose`: the policy's choice, the
-   option, the iteration's generator) and the job goes out;
-2. **pending counts**: before each further choice, every expansion still in
-   flight is reported to the policy once (:meth:`Policy.add_pending`), and
-   withdrawn just before its outcome is observed. MCTS counts a pending
-   expansion as one more child in its source's score — a *virtual visit*
-   (σ shrinks, μ stays; default) or a *virtual loss* (a failed child) — so k
-   choices spread over the tree unless one state stays far ahead;
-   normalized already counts each choice when it is made; random and
-   backtracking ignore the count (backtracking grows its current state k
-   times);
-3. **fold**: outcomes are added to the tree (:meth:`Planner.commit`), the
-   policy told and the usual events emitted (:class:`NodeSelected`,
-   :class:`NodeAdded`, :class:`StepFinished` per iteration, in that order).
+* :class:`~hcsp.parallel.tree_driver.TreeDriver` — one shared tree, k
+  expansions in flight (``tree``; ``tree-ordered`` folds them in dispatch
+  order, reproducibly);
+* :class:`~hcsp.parallel.shortening_driver.ShorteningDriver` — the sequential
+  search one iteration at a time, each arm path's shortening on an idle worker,
+  long iterations speculated to fail (``shortening``): the sequential tree.
 
-``deterministic=True`` folds outcomes in dispatch order: the
-oldest unfolded iteration is folded first, later ones wait. Each choice then
-sees exactly the same tree and pending set whatever the timing, so the same
-scene, seed and ``k`` give the same tree on any backend, node for node
-(lost expansions aside: a crash is not reproducible). With ``k = 1`` nothing
-is ever pending at a choice and the tree is the in-process planner's.
-``deterministic=False`` (the default) folds in arrival order: no worker
-waits for a slow sibling, at the price of reproducibility. With expansion
-times as skewed as manipulation's (table clearing: median 7 ms, p90 0.12 s,
-p99 0.7 s) the dispatch-order window leaves workers idle behind the oldest
-expansion and gains little; arrival order keeps them busy.
-
-Times are wall-clock seconds; :attr:`Planner.planning_time_s` grows by the
-wall time between folds, so it is the search's wall time.
+A driver is stepped in three calls, so that the workbench can hold its lock
+around the first and the last only: :meth:`Driver.dispatch` (send what may
+start now), :meth:`Driver.collect` (wait for outcomes; touches neither tree nor
+policy) and :meth:`Driver.fold` (add what came back to the tree).
+:func:`run_driver` is the one loop over them, with its stop condition
+(:class:`Stop`) and its :class:`DriverResult`. Times are wall-clock seconds.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, field, fields
+from typing import Protocol
 
 from hcsp.core.action import PlanResult, Sample
-from hcsp.core.events import NodeSelected, SearchExhausted, StepFinished
+from hcsp.core.events import NodeSelected, StepFinished
 from hcsp.core.search import Expansion, Planner, RunResult
-from hcsp.core.tree import Node
+from hcsp.core.trajectory import Trajectory
+from hcsp.core.tree import Node, TrajectoryTree
 from hcsp.parallel.backend import Backend
-from hcsp.parallel.jobs import ExpansionJob, ExpansionOutcome, SceneSpec
+
+# -- events (beside the planner's own) ------------------------------------------------------
 
 
 @dataclass(frozen=True)
 class ExpansionDispatched:
     """Iteration ``iteration``'s expansion of ``node_id`` through ``action_path`` left
-    for a worker (it is pending until the :class:`NodeAdded` of that iteration)."""
+    for a worker (it is in flight until the :class:`NodeAdded` of that iteration)."""
 
     iteration: int
     node_id: int
@@ -71,20 +55,193 @@ class ExpansionAbandoned:
 
 
 @dataclass(frozen=True)
-class ParallelRunResult(RunResult):
-    """:class:`RunResult` plus what parallel search adds.
+class EdgeShortened:
+    """Node ``node_id``'s edge got its final trajectory (``trajectory``; None: the one
+    it had stands), ``elapsed_s`` after the node was added; ``reason`` says why a
+    shortening was lost or failed ("" otherwise)."""
+
+    iteration: int
+    node_id: int
+    trajectory: Trajectory | None
+    elapsed_s: float
+    reason: str = ""
+
+
+# -- stop condition, counters, result ---------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Stop:
+    """When the search stops growing the tree (a time limit is the caller's).
 
     Attributes:
-        expansions: expansions folded into the tree this run.
-        abandoned: dispatched but not folded (the run stopped first).
-        lost: folded as failed because their worker crashed or timed out.
-        wall_s: wall time of the run (s), from the first dispatch to the stop.
+        until_solved: stop at the first solution.
+        until_iteration: dispatch no iteration past this one (None: no budget).
+    """
+
+    until_solved: bool = True
+    until_iteration: int | None = None
+
+    def reached(self, planner: Planner) -> str | None:
+        """``"solved"`` or ``"budget"`` when the search must not go on, else None."""
+        if self.until_solved and planner.tree.solved:
+            return "solved"
+        if self.until_iteration is not None and planner.iteration >= self.until_iteration:
+            return "budget"
+        return None
+
+
+@dataclass
+class DriverCounters:
+    """What a driver has done since it was made (a run reports the difference).
+
+    Attributes:
+        expansions: expansions folded into the tree.
+        lost: of those, folded as failed because their worker crashed or timed out.
+        shortened: edges whose trajectory was replaced by the shortened one.
+        kept_unshortened: shortenings that kept the edge's trajectory (the
+            shortened path failed the re-check: the unshortened one is the
+            sequential result).
+        shortening_lost: shortenings lost with their worker, or failed (their edges
+            keep the unshortened trajectory).
+        speculated: iterations speculated to fail while they ran.
+        speculation_held: of those, speculations their outcome confirmed.
+        speculative_dropped: expansions grown past a refuted speculation (done or
+            running, thrown away).
+        reasons: why shortenings were lost, in order.
     """
 
     expansions: int = 0
+    lost: int = 0
+    shortened: int = 0
+    kept_unshortened: int = 0
+    shortening_lost: int = 0
+    speculated: int = 0
+    speculation_held: int = 0
+    speculative_dropped: int = 0
+    reasons: list[str] = field(default_factory=list)
+
+    def copy(self) -> DriverCounters:
+        return DriverCounters(**{f.name: getattr(self, f.name) for f in fields(self)}
+                              | {"reasons": list(self.reasons)})
+
+    def since(self, before: DriverCounters) -> dict[str, object]:
+        """The counts since ``before`` (a :meth:`copy`), as :class:`DriverResult` fields."""
+        out: dict[str, object] = {}
+        for f in fields(self):
+            if f.name == "reasons":
+                out["shortening_reasons"] = tuple(self.reasons[len(before.reasons):])
+            else:
+                out[f.name] = getattr(self, f.name) - getattr(before, f.name)
+        return out
+
+
+@dataclass(frozen=True)
+class DriverResult(RunResult):
+    """:class:`~hcsp.core.search.RunResult` plus what parallel search adds.
+
+    Attributes:
+        mode: the driver's schedule (``tree``, ``tree-ordered``, ``shortening``).
+        wall_s: wall time of the run (s), from the first dispatch to the stop.
+        search_wall_s: wall time until the search stopped (s); the shortening
+            driver then waits for the last shortenings.
+        abandoned: expansions dispatched but not folded (the run stopped first).
+        unshortened: shortenings not done when a time limit stopped the run.
+        shortening_reasons: why shortenings were lost or failed.
+        (the other fields: :class:`DriverCounters`, counted over this run.)
+    """
+
+    mode: str = ""
+    wall_s: float = 0.0
+    search_wall_s: float = 0.0
+    expansions: int = 0
     abandoned: int = 0
     lost: int = 0
-    wall_s: float = 0.0
+    shortened: int = 0
+    kept_unshortened: int = 0
+    unshortened: int = 0
+    shortening_lost: int = 0
+    shortening_reasons: tuple[str, ...] = ()
+    speculated: int = 0
+    speculation_held: int = 0
+    speculative_dropped: int = 0
+
+
+# -- the protocol -----------------------------------------------------------------------------
+
+
+class Driver(Protocol):
+    """A parallel schedule for one planner's tree (see the module docstring).
+
+    Attributes:
+        planner: the planner whose tree, policy and observers are used.
+        backend: where expansions run (started on the planner's scene).
+        mode: the schedule's name.
+        exhausted: nothing was expandable when the driver asked last.
+        counters: what it has done so far.
+    """
+
+    planner: Planner
+    backend: Backend
+    mode: str
+    exhausted: bool
+    counters: DriverCounters
+
+    @property
+    def tree(self) -> TrajectoryTree: ...
+
+    @property
+    def in_flight(self) -> dict[int, int]:
+        """Iteration -> source node of every expansion on a worker, in dispatch order."""
+        ...
+
+    @property
+    def searching(self) -> bool:
+        """An iteration of the search is in flight (after :meth:`dispatch`: the search
+        has not stopped)."""
+        ...
+
+    def dispatch(self, stop: Stop) -> int:
+        """Send what may start now under ``stop``; how many jobs went out."""
+        ...
+
+    def collect(self, timeout: float | None) -> int:
+        """Wait at most ``timeout`` s for outcomes and keep them for :meth:`fold`; how
+        many arrived. Touches neither the tree nor the policy."""
+        ...
+
+    def fold(self, stop: Stop, *, limit: int | None = None) -> int:
+        """Add the outcomes that came back to the tree (at most ``limit`` expansions'
+        worth); how many expansions were folded."""
+        ...
+
+    def finished(self, stop: Stop) -> bool:
+        """The run under ``stop`` has nothing left to do: the search has stopped
+        (solved, budget, nothing expandable) and nothing it waits for is in flight."""
+        ...
+
+    @property
+    def background(self) -> int:
+        """Jobs in flight or waiting that do not grow the tree (shortenings)."""
+        ...
+
+    def wake_at(self) -> float | None:
+        """When (``perf_counter``, s) the driver has something to do without an
+        outcome arriving (None: nothing)."""
+        ...
+
+    def restart_clock(self) -> None:
+        """Planning time counts from now (after a pause: paused time is not planning)."""
+        ...
+
+    def abandon(self) -> tuple[int, int]:
+        """Drop everything in flight: ``(expansions abandoned, shortenings left undone)``."""
+        ...
+
+    def run(self, *, budget: int | None = None, time_limit: float | None = None,
+            until_solved: bool = True) -> DriverResult:
+        """:func:`run_driver` on this driver."""
+        ...
 
 
 def commit_timed(planner: Planner, expansion: Expansion, sample: Sample, result: PlanResult,
@@ -101,243 +258,55 @@ def commit_timed(planner: Planner, expansion: Expansion, sample: Sample, result:
     return node, now
 
 
-@dataclass(eq=False)
-class _Flight:
-    expansion: Expansion
-    source: int
-    ticket: int = -1
-    marked: bool = False
-    outcome: ExpansionOutcome | None = None
-
-
-class ParallelPlanner:
-    """Grows ``planner``'s tree with ``k`` expansions in flight on ``backend``.
-
-    Args:
-        planner: a fresh planner (e.g. ``scene.planner(seed=...)``); its tree,
-            policy and observers are used as they are.
-        backend: a started backend (:meth:`Backend.start` with ``spec``), or
-            one this driver starts.
-        spec: the scene the backend's workers build (the planner's scene).
-
-    Keyword Args:
-        in_flight: k, the most iterations dispatched and not yet folded
-            (default: the backend's workers).
-        deterministic: fold in dispatch order (see the module docstring).
-    """
-
-    def __init__(self, planner: Planner, backend: Backend, spec: SceneSpec, *,
-                 in_flight: int | None = None, deterministic: bool = False) -> None:
-        k = backend.workers if in_flight is None else int(in_flight)
-        if k < 1:
-            raise ValueError(f"in_flight must be >= 1, got {k}")
-        self.planner = planner
-        self.backend = backend
-        self.spec = spec
-        self.k = k
-        self.deterministic = bool(deterministic)
-        self._index = {id(a): i for i, a in enumerate(planner.root_action.walk())}
-        self._flight: dict[int, _Flight] = {}  # by iteration, in dispatch order
-        self._last_fold = time.perf_counter()
-        self.exhausted = False
-        self.lost = 0
-        backend.ensure_started(spec)
-
-    @property
-    def tree(self):
-        return self.planner.tree
-
-    @property
-    def in_flight(self) -> dict[int, int]:
-        """Iteration -> source node of every expansion dispatched and not yet folded."""
-        return {it: f.source for it, f in self._flight.items()}
-
-    def restart_clock(self) -> None:
-        """The next fold's share of planning time counts from now (e.g. after a pause
-        in a driver that folds one outcome at a time)."""
-        self._last_fold = time.perf_counter()
-
-    # -- one dispatch, one fold -----------------------------------------------------------
-    def dispatch(self) -> bool:
-        """Propose the next iteration and send its expansion; False if nothing is
-        expandable now (expansions in flight may change that)."""
-        policy, tree = self.planner.policy, self.planner.tree
-        for f in self._flight.values():
-            if not f.marked:
-                policy.add_pending(tree, f.source)
-                f.marked = True
-        exp = self.planner.propose(announce=False)
-        if exp is None:
-            return False
-        source = exp.selection.node_id
-        job = ExpansionJob.of(exp, tree[source].state, node_id=len(tree) + len(self._flight),
-                              action_index=self._index[id(exp.option.primitive)],
-                              scene_key=self.spec.key)
-        self._flight[exp.iteration] = _Flight(exp, source, self.backend.submit(job))
-        self.planner.emit(ExpansionDispatched(exp.iteration, source, exp.option.path))
-        return True
-
-    def fold(self, it: int) -> Node:
-        """Add iteration ``it``'s outcome (it must be in :meth:`ready`) to the tree."""
-        f = self._flight.pop(it)
-        assert f.outcome is not None
-        if f.marked:
-            self.planner.policy.remove_pending(self.planner.tree, f.source)
-        if f.outcome.lost:
-            self.lost += 1
-        sample, result = f.outcome.results()
-        node, self._last_fold = commit_timed(self.planner, f.expansion, sample, result,
-                                             f.outcome.plan_time_s, self._last_fold)
-        return node
-
-    def ready(self) -> list[int]:
-        """Iterations that may be folded now, in the order to fold them."""
-        if not self.deterministic:
-            return [it for it, f in self._flight.items() if f.outcome is not None]
-        out = []
-        for it, f in self._flight.items():
-            if f.outcome is None:
-                break
-            out.append(it)
-        return out
-
-    def collect(self, timeout: float | None = None,
-                arrivals: list[tuple[int, int]] | None = None) -> int:
-        """Wait at most ``timeout`` seconds for outcomes of expansions in flight and
-        keep them for :meth:`ready`; returns how many arrived.
-
-        It touches neither the tree nor the policy, so a caller that guards those
-        with a lock (the workbench) need not hold it here. ``arrivals``, if
-        given, collects ``(iteration, position)`` as outcomes arrive.
-        """
-        got = 0
-        if not self._flight:
-            return got
-        for ticket, out in self.backend.wait(timeout):
-            if self.accept(ticket, out):
-                got += 1
-                if arrivals is not None:
-                    arrivals.append((out.iteration, len(arrivals)))
-        return got
-
-    def accept(self, ticket: int, outcome: ExpansionOutcome) -> bool:
-        """Keep ``outcome`` for :meth:`ready` if it answers this driver's job ``ticket``
-        (a driver sharing the backend with others routes each outcome this way);
-        False when the ticket is not one of this driver's expansions in flight."""
-        f = self._flight.get(outcome.iteration)
-        if f is None or f.ticket != ticket or f.outcome is not None:
-            return False
-        f.outcome = outcome
-        return True
-
-    def abandon(self) -> int:
-        """Drop every expansion in flight (the backend ignores their outcomes)."""
-        policy, tree = self.planner.policy, self.planner.tree
-        for it, f in self._flight.items():
-            if f.marked:
-                policy.remove_pending(tree, f.source)
-            self.planner.emit(ExpansionAbandoned(it, f.source))
-        n = len(self._flight)
-        self.backend.discard([f.ticket for f in self._flight.values()])
-        self._flight.clear()
-        return n
-
-    def fill(self, *, until_iteration: int | None = None) -> int:
-        """Dispatch until k iterations are unfolded, the planner's iteration count
-        reaches ``until_iteration`` or nothing is expandable; returns how many
-        went out."""
-        sent = 0
-        while len(self._flight) < self.k and (
-                until_iteration is None or self.planner.iteration < until_iteration):
-            if not self.dispatch():
-                break
-            sent += 1
-        return sent
-
-    # -- the loop ---------------------------------------------------------------------------
-    def run(self, *, budget: int | None = None, time_limit: float | None = None,
-            until_solved: bool = True, arrivals: list[tuple[int, int]] | None = None
-            ) -> ParallelRunResult:
-        """Grow the tree until solved (if ``until_solved``), ``budget`` more iterations
-        dispatched and folded, ``time_limit`` seconds of wall time, or exhaustion.
-
-        Expansions still in flight when it stops are abandoned. ``arrivals``, if
-        given, collects ``(iteration, position)`` as outcomes arrive (a test aid
-        that shows whether the backend returned them out of order).
-        """
-        if budget is None and time_limit is None and not until_solved:
-            raise ValueError("run() needs a budget, a time limit or until_solved=True")
-        planner = self.planner
-        planner.start()
-        start_it, folded, lost0 = planner.iteration, 0, self.lost
-        stop_at = None if budget is None else start_it + budget
-        t0 = self._last_fold = time.perf_counter()
-        stopped_by = "budget"
-        while True:
-            if until_solved and planner.tree.solved:
-                stopped_by = "solved"
-                break
-            over = time_limit is not None and time.perf_counter() - t0 >= time_limit
-            if over:
-                stopped_by = "time_limit"
-                break
-            self.fill(until_iteration=stop_at)
-            if not self._flight:
-                if stop_at is None or planner.iteration < stop_at:
-                    self.exhausted = True
-                    planner.emit(SearchExhausted(planner.iteration))
-                    stopped_by = "exhausted"
-                break
-            left = None if time_limit is None else max(time_limit - (time.perf_counter() - t0),
-                                                        0.0)
-            self.collect(left, arrivals)
-            for it in self.ready():
-                self.fold(it)
-                folded += 1
-                if until_solved and planner.tree.solved:
-                    break
-                # refill after every fold, so each choice sees the same tree and
-                # pending set however many outcomes arrived together
-                self.fill(until_iteration=stop_at)
-        abandoned = self.abandon()
-        wall = time.perf_counter() - t0
-        return ParallelRunResult(
-            solved=planner.tree.solved, iterations=planner.iteration,
-            planning_time_s=planner.planning_time_s, stopped_by=stopped_by,
-            solution=tuple(planner.tree.solution()), expansions=folded, abandoned=abandoned,
-            lost=self.lost - lost0, wall_s=wall)
-
-
-def parallel_planner(scene: Any, backend: Backend, *, strategy: str | None = None,
-                     seed: int | None = None, observers: Any = (), in_flight: int | None = None,
-                     deterministic: bool = False, pending: str | None = None
-                     ) -> ParallelPlanner:
-    """A :class:`ParallelPlanner` for a loaded scene (``scene.planner`` + its spec).
-
-    ``pending`` sets how MCTS counts expansions in flight (``"visit"`` or
-    ``"loss"``, :class:`~hcsp.policies.mcts.MCTSPolicy`); None keeps the default.
+def run_driver(driver: Driver, *, budget: int | None = None, time_limit: float | None = None,
+               until_solved: bool = True) -> DriverResult:
+    """Grow ``driver``'s tree until solved (if ``until_solved``), ``budget`` more
+    iterations dispatched, ``time_limit`` seconds of wall time, or exhaustion — and
+    until what the driver still waits for has come back (the shortening driver's
+    shortenings; a time limit cuts that short too). Whatever is still in flight
+    then is abandoned.
 
     Raises:
-        ValueError: an unknown strategy, or ``pending`` for a policy without it.
+        ValueError: no stop condition at all.
     """
-    planner = scene.planner(strategy=strategy, seed=seed, observers=observers)
-    set_pending(planner, pending)
-    return ParallelPlanner(planner, backend, SceneSpec.from_scene(scene),
-                           in_flight=in_flight, deterministic=deterministic)
-
-
-def set_pending(planner: Planner, pending: str | None) -> None:
-    """Make ``planner``'s MCTS count expansions in flight as ``pending`` (``"visit"`` or
-    ``"loss"``); None leaves the policy's default.
-
-    Raises:
-        ValueError: ``pending`` for a policy without a pending scheme, or an unknown one.
-    """
-    if pending is None:
-        return
-    if not hasattr(planner.policy, "pending"):
-        raise ValueError(f"strategy {planner.policy.name!r} has no pending scheme "
-                         "(only mcts does)")
-    if pending not in ("visit", "loss"):
-        raise ValueError(f"pending must be 'visit' or 'loss', got {pending!r}")
-    planner.policy.pending = pending
+    if budget is None and time_limit is None and not until_solved:
+        raise ValueError("run() needs a budget, a time limit or until_solved=True")
+    planner = driver.planner
+    planner.start()
+    stop = Stop(until_solved, None if budget is None else planner.iteration + budget)
+    before = driver.counters.copy()
+    t0 = time.perf_counter()
+    driver.restart_clock()
+    timed_out = False
+    search_wall: float | None = None
+    while True:
+        now = time.perf_counter()
+        if stop.reached(planner) == "solved" and driver.finished(stop):
+            break
+        if time_limit is not None and now - t0 >= time_limit:
+            timed_out = True
+            break
+        driver.dispatch(stop)
+        if search_wall is None and not driver.searching:
+            search_wall = time.perf_counter() - t0
+        if driver.finished(stop):
+            break
+        timeout = None if time_limit is None else max(time_limit - (now - t0), 0.0)
+        wake = driver.wake_at()
+        if wake is not None:
+            due = max(wake - time.perf_counter(), 0.0)
+            timeout = due if timeout is None else min(timeout, due)
+        driver.collect(timeout)
+        driver.fold(stop)
+    abandoned, unshortened = driver.abandon()
+    wall = time.perf_counter() - t0
+    if timed_out:
+        stopped_by = "time_limit"
+    else:
+        stopped_by = stop.reached(planner) or ("exhausted" if driver.exhausted else "budget")
+    return DriverResult(
+        solved=planner.tree.solved, iterations=planner.iteration,
+        planning_time_s=planner.planning_time_s, stopped_by=stopped_by,
+        solution=tuple(planner.tree.solution()), mode=driver.mode, wall_s=wall,
+        search_wall_s=wall if search_wall is None else search_wall, abandoned=abandoned,
+        unshortened=unshortened, **driver.counters.since(before))  # type: ignore[arg-type]

@@ -28,8 +28,8 @@ Fault injection, for tests only: the environment variable
 ``crash@N`` (the worker exits abruptly on iteration N's expansion),
 ``hang@N`` (it sleeps for an hour), ``slow@N`` (it sleeps
 :data:`SLOW_FAULT_S` first, then expands as usual) or ``raise@N`` (an error outside the
-primitive); ``crash-refine@N``, ``hang-refine@N`` and ``raise-refine@N`` do the
-same to the refinement of iteration N's edge instead. Nothing in a scene file
+primitive); ``crash-shorten@N``, ``hang-shorten@N`` and ``raise-shorten@N`` do the
+same to the shortening of iteration N's edge instead. Nothing in a scene file
 can name it.
 """
 
@@ -46,13 +46,13 @@ from typing import Any
 import numpy as np
 
 from hcsp.core.action import ExpansionContext, Option, PlanResult, PrimitiveAction, Sample
-from hcsp.core.search import Expansion, expand_option, plan_sample, sample_option
+from hcsp.core.search import Expansion, expand_option
 from hcsp.core.state import Attachment, State
 from hcsp.core.trajectory import Trajectory
 
 FAULT_ENV = "HCSP_PARALLEL_FAULT"
 """Test-only fault injection read by workers: ``crash@N``, ``hang@N``, ``slow@N``,
-``raise@N`` (``...-refine@N``: on iteration N's refinement job)."""
+``raise@N`` (``...-shorten@N``: on iteration N's shortening job)."""
 
 SLOW_FAULT_S = 1.0
 """How long (s) ``slow@N`` holds up iteration N's expansion before it runs."""
@@ -159,19 +159,14 @@ class ExpansionJob:
         action_index: the primitive's position in ``scene.root.walk()``.
         action_path: its names from the hierarchy's root (checked by workers).
         rng_state: ``bit_generator.state`` of the iteration's generator after
-            the option was drawn (for ``phase="plan"``: after the sample).
+            the option was drawn.
         scene_key: :attr:`SceneSpec.key` of the scene.
-        phase: ``"full"`` (sample and plan), ``"sample"`` (only generate the
-            intermediate state; the outcome carries the generator's state
-            after it), ``"plan"`` (plan the edge to ``target``), so a driver
-            can act on a sample before its edge is planned
-            (:mod:`hcsp.parallel.pipeline`), or ``"refine"`` (finish the
-            trajectory work an expansion deferred, ``refinement``, for the
-            edge from ``source``: :mod:`hcsp.parallel.refine`).
-        target, sample_reason: the sample a ``"plan"`` job plans to.
-        defer_refinement: a ``"full"`` or ``"plan"`` job hands deferrable
-            trajectory work back (:attr:`ExpansionOutcome.refinement`).
-        refinement: what a ``"refine"`` job finishes.
+        phase: ``"full"`` (sample and plan) or ``"shorten"`` (do the shortening
+            an expansion deferred, ``shortening``, for the edge from ``source``:
+            :mod:`hcsp.parallel.shortening_driver`).
+        defer_shortening: a ``"full"`` job hands the trajectory's shortening back
+            (:attr:`ExpansionOutcome.shortening`).
+        shortening: what a ``"shorten"`` job does.
     """
 
     iteration: int
@@ -182,19 +177,17 @@ class ExpansionJob:
     rng_state: dict[str, Any]
     scene_key: str
     phase: str = "full"
-    target: PlainState | None = None
-    sample_reason: str = ""
-    defer_refinement: bool = False
-    refinement: Any = None
+    defer_shortening: bool = False
+    shortening: Any = None
 
     @classmethod
     def of(cls, expansion: Expansion, source: State, *, node_id: int, action_index: int,
            scene_key: str, phase: str = "full",
-           defer_refinement: bool = False) -> ExpansionJob:
-        """The job finishing ``expansion`` from ``source`` (or its sample, ``phase``)."""
+           defer_shortening: bool = False) -> ExpansionJob:
+        """The job finishing ``expansion`` from ``source`` (or shortening its edge)."""
         return cls(expansion.iteration, node_id, encode_state(source), action_index,
                    expansion.option.path, expansion.rng.bit_generator.state, scene_key, phase,
-                   defer_refinement=defer_refinement)
+                   defer_shortening=defer_shortening)
 
 
 @dataclass(frozen=True)
@@ -206,19 +199,17 @@ class ExpansionOutcome:
         target: the sampled intermediate state (None: none was generated).
         sample_reason: why none was, if so.
         ok: the edge was planned.
-        reached: the state reached when the planner refined the target.
+        reached: the state reached when the planner adjusted the target.
         trajectory: the edge's trajectory (:func:`encode_trajectory`).
         reason: why the edge failed.
         plan_time_s: wall time of the sample and the plan in the worker (s).
         worker: which worker ran it.
         lost: the worker crashed, hung or failed outside the primitive; the
             expansion is a failed edge with ``reason``.
-        rng_state: after a ``"sample"`` job, the generator's state after the
-            sample (the plan continues from it).
-        refinement: the trajectory work the expansion deferred (None: none);
-            after a ``"refine"`` job, ``trajectory`` is the refined trajectory
-            (None: the edge's trajectory stands) and ``ok`` False if refining
-            failed (``reason``).
+        shortening: the shortening the expansion deferred (None: none); after a
+            ``"shorten"`` job, ``trajectory`` is the shortened trajectory (None:
+            the edge's trajectory stands) and ``ok`` False if shortening failed
+            (``reason``).
     """
 
     iteration: int
@@ -231,8 +222,7 @@ class ExpansionOutcome:
     plan_time_s: float
     worker: str
     lost: bool = False
-    rng_state: dict[str, Any] | None = None
-    refinement: Any = None
+    shortening: Any = None
 
     @classmethod
     def failure(cls, iteration: int, reason: str, *, worker: str,
@@ -247,7 +237,7 @@ class ExpansionOutcome:
         reached = None if self.reached is None else decode_state(self.reached)
         return (Sample(target, self.sample_reason),
                 PlanResult(self.ok, decode_trajectory(self.trajectory), self.reason, reached,
-                           self.refinement))
+                           self.shortening))
 
 
 def _inject_fault(iteration: int, phase: str) -> None:
@@ -256,8 +246,8 @@ def _inject_fault(iteration: int, phase: str) -> None:
         return
     for item in spec.split(","):
         kind, _, at = item.strip().partition("@")
-        kind, refine, _ = kind.partition("-refine")
-        if not at or int(at) != iteration or bool(refine) != (phase == "refine"):
+        kind, shorten, _ = kind.partition("-shorten")
+        if not at or int(at) != iteration or bool(shorten) != (phase == "shorten"):
             continue
         if kind == "crash":
             os._exit(70)
@@ -285,29 +275,16 @@ def run_job(job: ExpansionJob, ws: WorkerScene, *, worker: str = "") -> Expansio
     rng = np.random.Generator(np.random.PCG64())
     rng.bit_generator.state = job.rng_state
     source = decode_state(job.source)
-    if job.phase == "refine":
-        return _refine(job, action, source, worker)
-    ctx = ExpansionContext(node_id=job.node_id, iteration=job.iteration,
-                           defer_refinement=job.defer_refinement)
-    option = Option(action, (), job.action_path)
-    t0 = time.perf_counter()
-    if job.phase == "sample":
-        sample = sample_option(option, source, rng, ctx)
-        return ExpansionOutcome(
-            iteration=job.iteration,
-            target=None if sample.target is None else encode_state(sample.target),
-            sample_reason=sample.reason, ok=False, reached=None, trajectory=None, reason="",
-            plan_time_s=time.perf_counter() - t0, worker=worker,
-            rng_state=rng.bit_generator.state)
-    if job.phase == "plan":
-        target = None if job.target is None else decode_state(job.target)
-        sample = Sample(target, job.sample_reason)
-        result = plan_sample(option, source, sample, rng, ctx)
-    elif job.phase == "full":
-        sample, result = expand_option(option, source, rng, ctx)
-    else:
+    if job.phase == "shorten":
+        return _shorten(job, action, source, worker)
+    if job.phase != "full":
         return ExpansionOutcome.failure(job.iteration, f"unknown job phase {job.phase!r}",
                                         worker=worker)
+    ctx = ExpansionContext(node_id=job.node_id, iteration=job.iteration,
+                           defer_shortening=job.defer_shortening)
+    option = Option(action, (), job.action_path)
+    t0 = time.perf_counter()
+    sample, result = expand_option(option, source, rng, ctx)
     elapsed = time.perf_counter() - t0
     return ExpansionOutcome(
         iteration=job.iteration,
@@ -319,18 +296,18 @@ def run_job(job: ExpansionJob, ws: WorkerScene, *, worker: str = "") -> Expansio
         reason=result.reason,
         plan_time_s=elapsed,
         worker=worker,
-        refinement=result.refinement,
+        shortening=result.shortening,
     )
 
 
-def _refine(job: ExpansionJob, action: PrimitiveAction, source: State,
-            worker: str) -> ExpansionOutcome:
-    """A ``"refine"`` job: the edge's final trajectory (None: the one it has stands)."""
+def _shorten(job: ExpansionJob, action: PrimitiveAction, source: State,
+             worker: str) -> ExpansionOutcome:
+    """A ``"shorten"`` job: the edge's final trajectory (None: the one it has stands)."""
     t0 = time.perf_counter()
     try:
-        traj, ok, reason = action.refine(source, job.refinement), True, ""
+        traj, ok, reason = action.shorten(source, job.shortening), True, ""
     except Exception as exc:  # the edge keeps the trajectory it has
-        traj, ok, reason = None, False, f"refining raised {type(exc).__name__}: {exc}"
+        traj, ok, reason = None, False, f"shortening raised {type(exc).__name__}: {exc}"
     return ExpansionOutcome(
         iteration=job.iteration, target=None, sample_reason="", ok=ok, reached=None,
         trajectory=encode_trajectory(traj), reason=reason,

@@ -3,8 +3,7 @@
 Workers are *spawned*, never forked: pybullet and OMPL keep native state that
 must not be copied into a child. Each worker builds the scene once
 (:func:`~hcsp.parallel.jobs.worker_scene`) and then runs jobs one at a time,
-talking to the driver over its own pipe (with ``idle_spin_s`` it polls the
-pipe that long before blocking: :mod:`hcsp.parallel.idle`). A worker that
+talking to the driver over its own pipe. A worker that
 crashes or hangs past the per-expansion timeout is killed and replaced
 (:class:`~hcsp.parallel.backend.Backend` does the bookkeeping); the others
 keep working meanwhile.
@@ -18,13 +17,11 @@ from multiprocessing.connection import Connection, wait
 from typing import Any
 
 from hcsp.parallel.backend import Backend, Died, Done, Ready, WorkerEvent
-from hcsp.parallel.idle import spin_until
 from hcsp.parallel.jobs import ExpansionJob, SceneSpec, run_job_safely, worker_scene
 
 
-def _worker_main(conn: Connection, spec: SceneSpec, slot: int, idle_spin_s: float) -> None:
-    """A worker process: build the scene, say so, then answer jobs until told to stop
-    (polling for each for up to ``idle_spin_s`` before it blocks: :mod:`hcsp.parallel.idle`)."""
+def _worker_main(conn: Connection, spec: SceneSpec, slot: int) -> None:
+    """A worker process: build the scene, say so, then answer jobs until told to stop."""
     name = f"local-{slot}"
     try:
         ws = worker_scene(spec)
@@ -35,8 +32,6 @@ def _worker_main(conn: Connection, spec: SceneSpec, slot: int, idle_spin_s: floa
     conn.send(("ready", os.getpid()))
     while True:
         try:
-            if idle_spin_s > 0:
-                spin_until(lambda: conn.poll(0), spin_s=idle_spin_s)
             job = conn.recv()
         except (EOFError, OSError):  # the driver is gone
             return
@@ -64,7 +59,7 @@ class LocalBackend(Backend):
     def _launch(self, slot: int) -> None:
         parent, child = self._mp.Pipe(duplex=True)
         proc = self._mp.Process(target=_worker_main,
-                                args=(child, self.spec, slot, self.idle_spin_s),
+                                args=(child, self.spec, slot),
                                 name=f"hcsp-expand-{slot}", daemon=True)
         proc.start()
         child.close()

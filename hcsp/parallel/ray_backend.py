@@ -11,8 +11,6 @@ names relative to itself, e.g. PDDL, must exist at the same path).
 A dead actor (its process crashed, its machine left) surfaces as a Ray actor
 error on its pending task; a hung one is killed after the per-expansion
 timeout; either way the expansion is lost and a new actor takes the slot.
-With ``idle_spin_s`` a thread keeps the actor's CPU from halting that long
-after each task (:class:`~hcsp.parallel.idle.KeepWarm`).
 
 ``ray`` is imported only here and only when a :class:`RayBackend` is made.
 """
@@ -25,7 +23,6 @@ import socket
 from typing import Any
 
 from hcsp.parallel.backend import Backend, BackendError, Died, Done, Ready, WorkerEvent
-from hcsp.parallel.idle import KeepWarm
 from hcsp.parallel.jobs import FAULT_ENV, ExpansionJob, SceneSpec, run_job_safely, worker_scene
 
 RAY_VERSION = "2.61.0"
@@ -92,25 +89,19 @@ def connect(address: str | None = None, *, num_cpus: int | None = None) -> bool:
 class _ExpansionWorker:
     """The body of one Ray actor: builds the scene once, then expands jobs."""
 
-    def __init__(self, spec: SceneSpec, slot: int, fault: str, idle_spin_s: float) -> None:
+    def __init__(self, spec: SceneSpec, slot: int, fault: str) -> None:
         if fault:  # test-only fault injection, forwarded from the driver's environment
             os.environ[FAULT_ENV] = fault
         else:
             os.environ.pop(FAULT_ENV, None)
         self.name = f"ray-{slot}@{socket.gethostname()}"
         self.ws = worker_scene(spec)
-        self.warm = KeepWarm(idle_spin_s)  # Ray's own wait for the next task would halt the CPU
 
     def ready(self) -> int:
-        self.warm.idle()
         return os.getpid()
 
     def expand(self, job: ExpansionJob) -> Any:
-        self.warm.busy()
-        try:
-            return run_job_safely(job, self.ws, worker=self.name)
-        finally:
-            self.warm.idle()
+        return run_job_safely(job, self.ws, worker=self.name)
 
 
 def _reason(exc: BaseException) -> str:
@@ -156,8 +147,7 @@ class RayBackend(Backend):
         self._refs: dict[Any, tuple[int, str]] = {}  # object ref -> (slot, "ready" | "done")
 
     def _launch(self, slot: int) -> None:
-        actor = self._actor_cls.remote(self.spec, slot, os.environ.get(FAULT_ENV, ""),
-                                       self.idle_spin_s)
+        actor = self._actor_cls.remote(self.spec, slot, os.environ.get(FAULT_ENV, ""))
         self._actors[slot] = actor
         self._refs[actor.ready.remote()] = (slot, "ready")
 

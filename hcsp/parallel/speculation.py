@@ -75,7 +75,7 @@ class Speculation:
         observers: the planner's observers, held back while events are buffered.
         events: the speculative iterations' events, in order.
         flight: the speculative expansion in flight (None between two).
-        refinements: ``(expansion, node id, refinement)`` of speculative edges whose
+        shortenings: ``(expansion, node id, shortening)`` of speculative edges whose
             shortening waits for the speculation to be confirmed.
         folded: speculative expansions folded into the tree.
         lost: of those, expansions lost with their worker.
@@ -88,7 +88,7 @@ class Speculation:
     observers: list[Observer]
     events: list[Event]
     flight: Flight | None = None
-    refinements: list[tuple[Expansion, int, object]] = field(default_factory=list)
+    shortenings: list[tuple[Expansion, int, object]] = field(default_factory=list)
     folded: int = 0
     lost: int = 0
     stopped: bool = False

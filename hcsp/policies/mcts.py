@@ -28,8 +28,8 @@ evaluation of the equations.
 
 Parallel search (§7.1.1, :mod:`hcsp.parallel`) keeps several expansions in
 flight; :meth:`MCTSPolicy.add_pending` counts each in its source's score as
-one more child until its outcome is observed — a *virtual visit* (σ shrinks,
-μ stays; the default) or a *virtual loss* (a child of value 0). With nothing
+one more child until its outcome is observed — a *virtual visit*: σ shrinks,
+μ stays, so only the exploration term drops (as in WU-UCT). With nothing
 pending the arithmetic is the one above, bit for bit.
 """
 
@@ -58,11 +58,6 @@ class MCTSPolicy(Policy):
         top_candidates: how many ranked candidates a Selection reports.
         validate: at most this many times per selection, the winner's prior is
             refreshed and the arg-max taken again (until the winner is fresh).
-        pending: how an expansion in flight (parallel search) counts in its
-            source's score until it returns: ``"visit"`` (a virtual visit: one
-            more child of the node's own mean, so μ stays and σ shrinks — only
-            the exploration term drops, as in WU-UCT) or ``"loss"`` (a virtual
-            loss: one more child of value 0, so μ drops too).
     """
 
     name = "mcts"
@@ -75,11 +70,7 @@ class MCTSPolicy(Policy):
         sweep: int = 16,
         top_candidates: int = 8,
         validate: int = 64,
-        pending: str = "visit",
     ) -> None:
-        if pending not in ("visit", "loss"):
-            raise ValueError(f"pending must be 'visit' or 'loss', got {pending!r}")
-        self.pending = pending
         self.stop_at_repeat = stop_at_repeat
         self.sibling_refresh = sibling_refresh
         self.sweep = sweep
@@ -115,8 +106,6 @@ class MCTSPolicy(Policy):
         n = self.n_children[node_id]
         pending = self._pending.get(node_id) if self._pending else None
         if pending:  # each expansion in flight counts as one more child (add_pending)
-            if self.pending == "loss":
-                mu = mu * (1.0 + n) / (1.0 + n + pending)
             n += pending
         sigma = math.sqrt(max(mu * (1.0 - mu), 0.0) / (n + 2.0))
         self.index.set(node_id, mu, sigma, self.expandable[node_id])
@@ -233,10 +222,8 @@ class MCTSPolicy(Policy):
 
     def add_pending(self, tree: TrajectoryTree, node_id: int) -> None:
         """Until its outcome is observed, a pending expansion of ``node_id`` counts in
-        that node's *score* as one more child: with P pending, σ is computed with
-        ``N + P`` children, ``σ' = sqrt(μ'(1 − μ')/(N + P + 2))``, where μ' = μ for a
-        virtual visit (``pending="visit"``) and ``μ' = (μ_prior + Σ_c E[c]) / (1 + N +
-        P)`` — P failed children — for a virtual loss (``pending="loss"``). The next
+        that node's *score* as one more child of its own mean (a virtual visit): with
+        P pending, ``σ' = sqrt(μ(1 − μ)/(N + P + 2))`` and μ stays. The next
         selection thus spreads to other states unless this one still wins. The
         statistics other nodes read (means, priors, group sums) are untouched, so
         removing the last pending count restores the node's score exactly."""

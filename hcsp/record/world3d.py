@@ -13,7 +13,7 @@ as columns on :meth:`flush`; every pose is in the world frame (m, quaternions
   ``Mesh3D`` in their link frames under ``world/robot/<geometry>`` and
   ``world/bodies/<name>/<geometry>``; at each reached state, one
   ``Transform3D`` per robot geometry (forward kinematics of the composed URDF,
-  :class:`hcsp.manipulation.urdf_kinematics.UrdfKinematics`) and per movable
+  :class:`hcsp.domains.manipulation.urdf_kinematics.UrdfKinematics`) and per movable
   object.
 
 Both log the solution on the ``solution_time`` timeline, frame by frame
@@ -29,7 +29,7 @@ import rerun as rr
 
 from hcsp.core.state import State
 from hcsp.core.tree import Node
-from hcsp.manipulation.transforms import matrices_to_quats, quat_to_matrix
+from hcsp.domains.manipulation.transforms import matrices_to_quats, quat_to_matrix
 from hcsp.record.schema import (
     FAILED_RGB,
     GOAL_RGB,
@@ -72,7 +72,7 @@ class WorldLogger:
 
 class GateWorldLogger(WorldLogger):
     def __init__(self, scene: Scene) -> None:
-        from hcsp.domains import gate_geometry as geo
+        from hcsp.domains.gates import geometry as geo
 
         self.geo = geo
         self.world = scene.world
@@ -143,9 +143,9 @@ def _mesh_of(geometry: Any) -> rr.Mesh3D:
 
 class ManipulationWorldLogger(WorldLogger):
     def __init__(self, scene: Scene) -> None:
-        from hcsp.manipulation.solution import joint_values
-        from hcsp.manipulation.urdf_kinematics import UrdfKinematics
-        from hcsp.manipulation.urdf_models import load_urdf
+        from hcsp.domains.manipulation.solution import joint_values
+        from hcsp.domains.manipulation.urdf_kinematics import UrdfKinematics
+        from hcsp.domains.manipulation.urdf_models import load_urdf
 
         self.world = scene.world
         self._joint_values = joint_values
@@ -161,8 +161,8 @@ class ManipulationWorldLogger(WorldLogger):
         return f"{WORLD}/robot/{node_name.replace('/', '_')}"
 
     def log_static(self, rec: rr.RecordingStream) -> None:
-        from hcsp.manipulation.transforms import pose_to_matrix
-        from hcsp.manipulation.urdf_models import load_urdf
+        from hcsp.domains.manipulation.transforms import pose_to_matrix
+        from hcsp.domains.manipulation.urdf_models import load_urdf
 
         graph = self.robot.scene.graph
         for node_name in self._geometry_nodes:

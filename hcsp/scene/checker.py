@@ -1,7 +1,7 @@
 """Validation of scene data against the registries, and building the actions.
 
 :class:`Checker` walks the plain data front to back and stops at the first
-problem with a :class:`~hcsp.scene.errors.SceneError` naming the key path.
+problem with a :class:`~hcsp.core.errors.SceneError` naming the key path.
 Action mappings become :class:`ActionSpec` trees (validated, named, not yet
 built); :meth:`Checker.build` turns one into actions once the world exists.
 
@@ -23,8 +23,8 @@ from dataclasses import dataclass
 from typing import Any, NoReturn
 
 from hcsp.core.action import Action
-from hcsp.scene.errors import ParamError, SceneError
-from hcsp.scene.registry import (
+from hcsp.core.errors import ParamError, SceneError
+from hcsp.core.registry import (
     ACTION_KEYS,
     ACTIONS,
     PREDICATES,

@@ -8,14 +8,7 @@ from typing import Any
 
 import yaml
 
-from hcsp.scene.errors import SceneError
-
-
-def names_file(value: str) -> bool:
-    """Whether a ``ref="file"`` parameter's string names a file rather than holding
-    inline text (PDDL: a string starting with ``(`` or ``;``)."""
-    text = value.lstrip()
-    return bool(text) and not text.startswith(("(", ";"))
+from hcsp.core.errors import SceneError
 
 
 class _SceneYAMLLoader(yaml.SafeLoader):

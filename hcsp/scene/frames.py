@@ -8,7 +8,7 @@ timeline.
 * **manipulation**: every waypoint of every edge trajectory becomes a full
   state through ``world.with_group`` (held objects follow the hand); a
   virtual step (grasp, release) is one frame at its node's state. Times
-  accumulate at :data:`hcsp.manipulation.solution.SPEED` on the largest joint
+  accumulate at :data:`hcsp.domains.manipulation.solution.SPEED` on the largest joint
   change, as the exported solution record does.
 * **gates**: the point moves on straight lines between the edge's waypoints
   ``(x, p)`` (x is the wall index, p the position along the wall), cut into
@@ -76,7 +76,7 @@ def _motion_rows(node: Node) -> np.ndarray | None:
 
 
 def _manipulation_frames(scene: Scene, tree: TrajectoryTree, ids: Sequence[int]) -> list[Frame]:
-    from hcsp.manipulation.solution import SPEED
+    from hcsp.domains.manipulation.solution import SPEED
 
     world = scene.world
     state = tree[ids[0]].state

@@ -2,10 +2,10 @@
 
 The format is described in :mod:`hcsp.scene`. Validation runs before anything
 is built, front to back, and stops at the first problem with a
-:class:`~hcsp.scene.errors.SceneError` naming the file and the key path.
+:class:`~hcsp.core.errors.SceneError` naming the file and the key path.
 Scene files are plain data: they are parsed with a :class:`yaml.SafeLoader`
 (which builds only dicts, lists, strings and numbers) and every name in them
-is looked up in the registries of :mod:`hcsp.scene.registry`; nothing in a
+is looked up in the registries of :mod:`hcsp.core.registry`; nothing in a
 file is evaluated or imported.
 """
 
@@ -19,14 +19,14 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from hcsp.core.action import Action, ActionError, ExpansionContext, resolve_root
+from hcsp.core.errors import ParamError
 from hcsp.core.events import Observer
+from hcsp.core.registry import DOMAINS, BuildContext, BuiltDomain, ParamSpec
 from hcsp.core.search import Planner
 from hcsp.core.state import State
 from hcsp.policies import POLICIES, make_policy
 from hcsp.scene.checker import Checker
-from hcsp.scene.errors import ParamError
 from hcsp.scene.files import plain_data, read_scene_data
-from hcsp.scene.registry import DOMAINS, BuildContext, BuiltDomain, ParamSpec
 
 SCENE_KEYS: tuple[str, ...] = ("name", "description", "domain", "hierarchy", "defaults")
 REQUIRED_SCENE_KEYS: tuple[str, ...] = ("name", "domain", "hierarchy")
@@ -187,7 +187,8 @@ def scene_from_dict(
     if not isinstance(built, BuiltDomain):
         ck.fail("domain", f"builder of domain {dname!r} returned {type(built).__name__}")
     try:
-        ctx = BuildContext(source, dname, built.world, built.start_state)
+        ctx = BuildContext(source, dname, built.world, built.start_state,
+                           check_params=Checker(source).params)
         root = ck.build(spec, ctx)
         try:  # what the planner does first: catches hierarchies that never reach a primitive
             resolve_root(root, built.start_state, ExpansionContext(node_id=0, iteration=0))

@@ -18,9 +18,8 @@ import pytest
 from tests.app.browser import CHROMIUM_ARGS, VIEWPORT, find_chromium
 
 if TYPE_CHECKING:
+    from hcsp_app.workbench import Workbench
     from playwright.sync_api import BrowserContext, Page, Playwright
-
-    from app.workbench import Workbench
 
 REPO = Path(__file__).resolve().parents[2]
 SCENES = REPO / "scenes"
@@ -110,7 +109,7 @@ def workbench(_closing: list[threading.Thread]) -> Iterator[WorkbenchFactory]:
     stops the planner thread and the render loop at once and lets viser's server stop in
     the background.
     """
-    from app.workbench import Workbench
+    from hcsp_app.workbench import Workbench
 
     started: list[Workbench] = []
 

@@ -157,7 +157,7 @@ def _param(bench: Any, key: list[str]) -> Any:
 
 def with_sampler_defaults(action: dict[str, Any]) -> dict[str, Any]:
     """A normalized action mapping with its pose samplers' default args filled in too."""
-    from hcsp.manipulation.samplers import SAMPLERS
+    from hcsp.domains.manipulation.samplers import SAMPLERS
 
     out = dict(action)
     params = out.get("params", {})

@@ -15,8 +15,8 @@ import time
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from hcsp_app.tree_layout import project_to_screen
 
-from app.tree_layout import project_to_screen
 from tests.app import browser as b
 from tests.app.conftest import SCENES, WorkbenchFactory
 

@@ -1,6 +1,6 @@
 """The workbench in a real browser with the real planner (issue #4, item 9 and acceptance).
 
-Each test starts an in-process :class:`app.workbench.Workbench` on a free port and
+Each test starts an in-process :class:`hcsp_app.workbench.Workbench` on a free port and
 drives it through headless chromium the way a user does: by the GUI's labels. The
 numbers the acceptance asks for (Step latency, updates per second with a 10,000-node
 tree) are measured inside the page and written to ``screenshots/measurements.json``

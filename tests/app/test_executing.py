@@ -15,11 +15,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hcsp_app.executing import POLICIES, ExecutionDriver, RobotPosition, frame_at, make_policy
+from hcsp_app.execution_view import ROBOT_RGB, along
+from hcsp_app.session import PlanningSession
+from hcsp_app.workbench import Workbench
 
-from app.executing import POLICIES, ExecutionDriver, RobotPosition, frame_at, make_policy
-from app.execution_view import ROBOT_RGB, along
-from app.session import PlanningSession
-from app.workbench import Workbench
 from hcsp.core.state import State
 from hcsp.core.tree import EdgeStatus, TrajectoryTree
 from hcsp.execution import Greedy, MinExpectedTraversals

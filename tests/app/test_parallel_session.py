@@ -14,15 +14,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from hcsp_app.session import PlanningSession
+from hcsp_app.tree_layout import IN_FLIGHT, TreeArrays
+from hcsp_app.tree_view import LAYER_COLORS, STATUS_COLORS, TreeView, assign_layers, dashed
+from hcsp_app.workbench import Workbench
 
-from app.session import PlanningSession
-from app.tree_layout import IN_FLIGHT, TreeArrays
-from app.tree_view import LAYER_COLORS, STATUS_COLORS, TreeView, assign_layers, dashed
-from app.workbench import Workbench
 from hcsp.core.events import NodeAdded
 from hcsp.core.state import State
 from hcsp.core.tree import EdgeStatus, TrajectoryTree
 from hcsp.parallel import ExpansionDispatched
+from hcsp.scene import load_scene
 
 SCENES = Path(__file__).resolve().parents[2] / "scenes"
 GATES = SCENES / "gates_3.yaml"
@@ -120,6 +121,44 @@ def test_a_session_with_two_workers_keeps_two_in_flight_and_solves() -> None:
     assert backend.live_workers == 0
 
 
+def _same_trajectories(a: TrajectoryTree, b: TrajectoryTree) -> bool:
+    return all((x.trajectory is None) == (y.trajectory is None) and (
+        x.trajectory is None or np.array_equal(x.trajectory.waypoints, y.trajectory.waypoints))
+        for x, y in zip(a, b, strict=True))
+
+
+def test_pick_and_place_runs_the_shortening_schedule_the_sequential_tree() -> None:
+    """A manipulation scene gets the schedule ``hcsp plan --workers 2`` picks: the
+    sequential tree, its expansions in flight one (or two, speculating) at a time, the
+    trajectories shortened on the other worker — also while paused after a step."""
+    pick = SCENES / "pick_and_place.yaml"
+    serial = load_scene(pick).planner(seed=1)
+    serial.run(budget=400)
+    session = PlanningSession(pick, seed=1, budget=400, strategy="mcts", workers=2)
+    seen: list[int] = []
+    session.watchers.append(
+        lambda e: seen.append(len(session.in_flight)) if isinstance(e, ExpansionDispatched)
+        else None)
+    try:
+        assert session.schedule == "shortening"
+        session.step(3)  # exactly three iterations, then their shortenings while paused
+        _wait(lambda: not session.running, timeout=120)
+        with session.lock:
+            assert session.iteration == 3 and len(session.planner.tree) == 4
+        _wait(lambda: session._parallel.background == 0, timeout=120)
+        session.run()
+        _wait(lambda: not session.running, timeout=300)
+        with session.lock:
+            tree = session.planner.tree
+            assert session.solved and session.done and session.in_flight == ()
+            assert session._parallel.background == 0  # every shortening folded back
+            assert tree.signature() == serial.tree.signature()
+            assert _same_trajectories(tree, serial.tree)
+        assert seen and min(seen) >= 1 and max(seen) <= 2
+    finally:
+        session.close()
+
+
 def test_steps_fold_exactly_that_many_and_pause_leaves_none_out() -> None:
     session = PlanningSession(GATES, seed=7, budget=400, strategy="mcts", workers=2)
     try:
@@ -204,12 +243,15 @@ def test_the_workbench_on_ray_actors_solves_switches_scene_and_stops_its_ray() -
 
 
 def test_the_status_names_ray_actors() -> None:
-    from app.controls import StatusLine
+    from hcsp_app.controls import StatusLine
 
     line = StatusLine(True, 3, 4, 0, False, False, 1, 10, in_flight=2, workers=2, backend="ray")
     assert "In flight: 2 on 2 Ray actors" in line.markdown()
     assert "In flight: 1 on 2 workers" in StatusLine(
         True, 3, 4, 0, False, False, 1, 10, in_flight=1, workers=2).markdown()
+    assert "In flight: 1 on 2 workers · Schedule: shortening" in StatusLine(
+        True, 3, 4, 0, False, False, 1, 10, in_flight=1, workers=2,
+        schedule="shortening").markdown()
 
 
 def test_an_unreachable_ray_cluster_is_one_line_and_exit_2() -> None:

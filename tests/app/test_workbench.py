@@ -14,12 +14,18 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hcsp_app.inspector import node_markdown, selection_markdown
+from hcsp_app.tree_layout import FAILED, Edges, Panel, TreeArrays, pick_nearest, project_to_screen
+from hcsp_app.tree_layout import tidy_layout as layout_of
+from hcsp_app.tree_view import (
+    LAYER_COLORS,
+    SOLUTION_COLOR,
+    STATUS_COLORS,
+    assign_layers,
+    node_colors,
+)
+from hcsp_app.workbench import Workbench, serve
 
-from app.inspector import node_markdown, selection_markdown
-from app.tree_layout import FAILED, Edges, Panel, TreeArrays, pick_nearest, project_to_screen
-from app.tree_layout import tidy_layout as layout_of
-from app.tree_view import LAYER_COLORS, SOLUTION_COLOR, STATUS_COLORS, assign_layers, node_colors
-from app.workbench import Workbench, serve
 from hcsp.cli import UserError
 from hcsp.core.policy import Candidate, Policy, Selection
 from hcsp.core.state import Attachment, State
@@ -335,7 +341,7 @@ def test_serve_turns_a_bad_scene_or_a_busy_port_into_one_line_errors(
 
 
 def test_the_session_tells_its_listener_of_every_change() -> None:
-    from app.session import PlanningSession
+    from hcsp_app.session import PlanningSession
 
     calls: list[int] = []
     session = PlanningSession(GATES, seed=7, budget=5)

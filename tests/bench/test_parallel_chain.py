@@ -13,7 +13,7 @@ import pytest
 from hcsp.bench.parallel_chain import (
     StepTiming,
     chain_stats,
-    deferred_refine_wall,
+    deferred_shortening_wall,
     pipelined_wall,
     trace_sequential,
 )
@@ -76,28 +76,28 @@ def test_the_deferred_refine_schedules_by_hand() -> None:
     steps = [StepTiming(0, 1, 1.0, 3.0, True, True, 2.0),
              StepTiming(1, 2, 0.5, 0.5, False, True),
              StepTiming(2, 3, 1.0, 2.0, True, True, 1.0)]
-    assert deferred_refine_wall(steps, overhead_s=0.0) == pytest.approx(6.0)
+    assert deferred_shortening_wall(steps, overhead_s=0.0) == pytest.approx(6.0)
     # overheads: iterations 0.1 apart (3 ends at 5.2), each shortening ready 0.1 later
-    assert deferred_refine_wall(steps, overhead_s=0.1) == pytest.approx(6.3)
+    assert deferred_shortening_wall(steps, overhead_s=0.1) == pytest.approx(6.3)
     # one worker: everything in a row
-    assert deferred_refine_wall(steps, workers=1, overhead_s=0.0) == pytest.approx(8.0)
+    assert deferred_shortening_wall(steps, workers=1, overhead_s=0.0) == pytest.approx(8.0)
     stats = chain_stats(steps, overhead_s=0.0)
-    assert stats["refine_share"] == pytest.approx(3.0 / 8.0)
+    assert stats["shortening_share"] == pytest.approx(3.0 / 8.0)
     assert stats["background_2_speedup"] == pytest.approx(8.0 / 6.0)
     # nothing to shorten: the serial schedule whatever the workers
     plain = [StepTiming(s.source, s.node, s.sample_s, s.plan_s, s.ok, s.reached_is_sample)
              for s in steps]
-    assert deferred_refine_wall(plain, overhead_s=0.0) == pytest.approx(8.0)
+    assert deferred_shortening_wall(plain, overhead_s=0.0) == pytest.approx(8.0)
     # "exact": 2 dives into 1 and starts at 1's sample, [1, 2]; 3 follows a failure, so
     # it waits for every iteration: [2, 4]; the other worker shortens 1 in [2, 4], and
     # 3's shortening runs in [4, 5]
-    assert deferred_refine_wall(steps, rule="exact", overhead_s=0.0) == pytest.approx(5.0)
+    assert deferred_shortening_wall(steps, rule="exact", overhead_s=0.0) == pytest.approx(5.0)
     # shortening that dominates: the iterations (0.1 s each) run back to back on w1
     # until t = 1 while w0 shortens 1; the other 9 shortenings (0.9 s) then share both
     heavy = [StepTiming(i, i + 1, 0.0, 1.0, True, True, 0.9) for i in range(10)]
-    assert deferred_refine_wall(heavy, overhead_s=0.0) == pytest.approx(1.0 + 5 * 0.9)
+    assert deferred_shortening_wall(heavy, overhead_s=0.0) == pytest.approx(1.0 + 5 * 0.9)
     with pytest.raises(ValueError, match="rule"):
-        deferred_refine_wall(steps, rule="oracle")
+        deferred_shortening_wall(steps, rule="oracle")
 
 
 def test_a_shortening_never_holds_up_the_search() -> None:
@@ -111,7 +111,7 @@ def test_a_shortening_never_holds_up_the_search() -> None:
              StepTiming(2, 3, 0.0, 1.0, True, True, 0.5),
              StepTiming(3, 4, 0.0, 1.0, True, True),
              StepTiming(4, 5, 0.0, 3.0, True, True)]
-    assert deferred_refine_wall(steps, overhead_s=0.1) == pytest.approx(6.9)
+    assert deferred_shortening_wall(steps, overhead_s=0.1) == pytest.approx(6.9)
 
 
 @pytest.mark.parametrize("scene_path", [GATES, PICK], ids=["gates_3", "pick_and_place"])
@@ -126,10 +126,10 @@ def test_the_traced_run_is_the_in_process_tree(scene_path: Path) -> None:
     assert 0.0 <= stats["dive_after_success"] <= 1.0
     seq = stats["expansion_s"]
     assert seq / 2 - 1e-9 <= stats["pipelined_2_s"] <= seq + 0.002 * len(steps) + 1e-9
-    refine = [s.refine_s for s in steps]
+    refine = [s.shorten_s for s in steps]
     assert all(0.0 <= r <= s.plan_s for r, s in zip(refine, steps, strict=True))
     if scene_path == PICK:  # its arm edges are planned with OMPL and shortened
-        assert sum(refine) > 0.0 and 0.0 < stats["refine_share"] < 1.0
+        assert sum(refine) > 0.0 and 0.0 < stats["shortening_share"] < 1.0
     else:  # the gate world plans no paths with OMPL
         assert sum(refine) == 0.0 and stats["background_2_speedup"] == pytest.approx(
             seq / (seq + 0.002 * (len(steps) - 1)))
@@ -157,16 +157,16 @@ def test_the_cli_writes_its_figures(tmp_path: Path) -> None:
 def test_the_speculative_schedule_by_hand() -> None:
     # 1 runs [0, 3] on w0; with speculation after 0.5 s the other worker starts 2 at 0.5
     failing = [StepTiming(0, 1, 0.0, 3.0, False, True), StepTiming(0, 2, 0.0, 1.0, True, True)]
-    assert deferred_refine_wall(failing, overhead_s=0.0) == pytest.approx(4.0)
+    assert deferred_shortening_wall(failing, overhead_s=0.0) == pytest.approx(4.0)
     # it failed, as speculated: 2 keeps its start, [0.5, 1.5] on w1; the run ends with 1
-    assert deferred_refine_wall(failing, overhead_s=0.0,
+    assert deferred_shortening_wall(failing, overhead_s=0.0,
                                 speculate_after_s=0.5) == pytest.approx(3.0)
     # it succeeded: w1 threw its speculative expansion away at 3.03, 2 runs [3, 4] on w0
     moving = [StepTiming(0, 1, 0.0, 3.0, True, True), failing[1]]
-    assert deferred_refine_wall(moving, overhead_s=0.0, speculate_after_s=0.5,
+    assert deferred_shortening_wall(moving, overhead_s=0.0, speculate_after_s=0.5,
                                 dropped_s=0.03) == pytest.approx(4.0)
     # an iteration shorter than the threshold is not speculated on
-    assert deferred_refine_wall(failing, overhead_s=0.0,
+    assert deferred_shortening_wall(failing, overhead_s=0.0,
                                 speculate_after_s=5.0) == pytest.approx(4.0)
     with pytest.raises(ValueError, match="serial"):
-        deferred_refine_wall(failing, rule="exact", speculate_after_s=0.5)
+        deferred_shortening_wall(failing, rule="exact", speculate_after_s=0.5)

@@ -120,7 +120,7 @@ def test_missing_backend_is_one_sentence(monkeypatch: pytest.MonkeyPatch) -> Non
     real = recording.importlib.import_module
 
     def no_ompl(name: str):
-        if name == "hcsp.manipulation.ompl_backend":
+        if name == "hcsp.domains.manipulation.ompl_backend":
             raise ModuleNotFoundError("No module named 'ompl'")
         return real(name)
 

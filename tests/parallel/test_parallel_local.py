@@ -1,4 +1,4 @@
-"""The parallel driver on local spawned workers: exactness, determinism, faults."""
+"""The tree schedules on local spawned workers: exactness, determinism, faults."""
 
 from __future__ import annotations
 
@@ -11,7 +11,8 @@ from hcsp.parallel import (
     ExpansionDispatched,
     LocalBackend,
     SceneSpec,
-    parallel_planner,
+    Schedule,
+    scene_driver,
 )
 from hcsp.scene import load_scene
 from tests.parallel.conftest import SCENES
@@ -27,9 +28,9 @@ def local2(gates8_spec):
 
 
 def _grow(scene, backend, *, seed: int, k: int | None = None, strategy: str = "mcts",
-          deterministic: bool = True, **run):
-    driver = parallel_planner(scene, backend, strategy=strategy, seed=seed, in_flight=k,
-                              deterministic=deterministic)
+          mode: str = "tree-ordered", **run):
+    driver = scene_driver(scene, backend, strategy=strategy, seed=seed,
+                          schedule=Schedule(mode, k))
     result = driver.run(**(run or {"budget": BUDGET, "until_solved": False}))
     backend.drain()
     return driver, result
@@ -62,13 +63,12 @@ def test_same_seed_and_k_give_the_same_tree(gates8, local2, strategy: str) -> No
     assert a.tree.signature() != c.tree.signature()
 
 
-@pytest.mark.parametrize("pending", ["visit", "loss"])
-def test_pending_counts_spread_choices_and_leave_no_trace(gates8, local2, pending) -> None:
+def test_pending_counts_spread_choices_and_leave_no_trace(gates8, local2) -> None:
     """With k in flight MCTS picks a different source while one is pending (unless it
     still wins), and after the run no pending count is left in the scores."""
     events = []
-    driver = parallel_planner(gates8, local2, seed=11, in_flight=2, observers=[events.append],
-                              pending=pending)
+    driver = scene_driver(gates8, local2, seed=11, observers=[events.append],
+                          schedule=Schedule("tree", 2))
     driver.run(budget=200, until_solved=False)
     sources = [e.node_id for e in events if isinstance(e, ExpansionDispatched)]
     assert len(sources) == 200
@@ -87,8 +87,7 @@ def test_as_completed_mode_solves_a_manipulation_scene() -> None:
     scene = load_scene(SCENES / "table_rearrangement.yaml")  # PDDL files beside the scene
     with LocalBackend(workers=2) as backend:
         backend.start(SceneSpec.from_scene(scene))
-        _, result = _grow(scene, backend, seed=0, deterministic=False,
-                          budget=200, time_limit=120.0)
+        _, result = _grow(scene, backend, seed=0, mode="tree", budget=200, time_limit=120.0)
         assert result.solved and result.stopped_by == "solved"
         assert result.lost == 0
         serial = scene.planner(seed=0)
@@ -141,7 +140,7 @@ def test_arrival_order_does_not_wait_for_a_hung_worker(gates8, gates8_spec, monk
     monkeypatch.setenv(FAULT_ENV, "hang@2")
     with LocalBackend(workers=2, timeout_s=60.0) as backend:
         backend.start(gates8_spec)
-        driver = parallel_planner(gates8, backend, seed=0, deterministic=False)
+        driver = scene_driver(gates8, backend, seed=0, schedule=Schedule("tree"))
         result = driver.run(budget=400)  # no drain: closing the backend kills the hung worker
         assert result.solved and result.wall_s < 30.0
         assert result.abandoned >= 1 and 2 not in {n.iteration for n in driver.tree}

@@ -5,14 +5,11 @@ Few and quick: one Ray instance for the module (``num_cpus=2``), two workers.
 
 from __future__ import annotations
 
-import time
-
 import pytest
 
 from hcsp.core.tree import EdgeStatus
-from hcsp.parallel import FAULT_ENV, LocalBackend, parallel_planner
+from hcsp.parallel import FAULT_ENV, LocalBackend, Schedule, scene_driver
 from hcsp.parallel.ray_backend import RayBackend
-from tests.parallel.conftest import cpu_during
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +22,7 @@ def ray_session():
 
 
 def _tree(scene, backend, *, seed: int, k: int, budget: int = 200):
-    driver = parallel_planner(scene, backend, seed=seed, in_flight=k, deterministic=True)
+    driver = scene_driver(scene, backend, seed=seed, schedule=Schedule("tree-ordered", k))
     result = driver.run(budget=budget, until_solved=False)
     backend.drain()
     return driver.tree, result
@@ -51,7 +48,7 @@ def test_ray_actor_crash_and_hang_cost_one_expansion_each(ray_session, gates8, g
     monkeypatch.setenv(FAULT_ENV, "crash@3,hang@8")
     with RayBackend(workers=2, timeout_s=2.0) as backend:
         backend.start(gates8_spec)
-        driver = parallel_planner(gates8, backend, seed=0, deterministic=True)
+        driver = scene_driver(gates8, backend, seed=0, schedule=Schedule("tree-ordered"))
         result = driver.run(budget=400, until_solved=True)
         restarts = backend.stats.restarts
     assert result.solved and result.lost == 2 and restarts == 2
@@ -60,35 +57,3 @@ def test_ray_actor_crash_and_hang_cost_one_expansion_each(ray_session, gates8, g
     assert by_it[8].status is EdgeStatus.FAILED
     assert "expansion timed out after 2 s on ray worker" in by_it[8].reason
     assert all("worker" not in n.reason for n in driver.tree if n.iteration not in (3, 8))
-
-
-def test_independent_trees_on_ray_pick_the_local_winner(ray_session, gates8,
-                                                        gates8_spec) -> None:
-    """Deterministic independent trees report the same winner and tree on Ray actors
-    as on local processes."""
-    from hcsp.parallel.roots import independent_trees
-
-    runs = []
-    with RayBackend(workers=2, timeout_s=60.0) as ray_backend, \
-            LocalBackend(workers=2) as local:
-        for backend in (ray_backend, local):
-            backend.start(gates8_spec)
-            driver = independent_trees(gates8, backend, trees=2, seed=4, deterministic=True)
-            runs.append((driver, driver.run(budget=400)))
-            backend.drain()
-    (a, ra), (b, rb) = runs
-    assert ra.solved and rb.solved and ra.winner == rb.winner
-    assert a.tree.signature() == b.tree.signature()
-
-
-def test_an_idle_ray_actor_spins_then_sleeps(ray_session, gates8, gates8_spec) -> None:
-    """Between tasks the actor's keep-warm thread spins for idle_spin_s, then sleeps."""
-    with RayBackend(workers=1, timeout_s=60.0, idle_spin_s=0.5) as backend:
-        backend.start(gates8_spec)
-        pid = ray_session.get(backend._actors[0].ready.remote())  # ready() starts a spin too
-        time.sleep(0.8)
-        assert cpu_during(pid, 0.3) < 0.1
-        _, result = _tree(gates8, backend, seed=2, k=1, budget=20)
-        assert result.expansions == 20
-        assert 0.15 < cpu_during(pid, 0.9) < 0.8
-        assert cpu_during(pid, 0.4) < 0.1

@@ -12,12 +12,11 @@ from hypothesis import strategies as st
 from hcsp.core.events import NodeAdded, NodeSelected
 from hcsp.core.search import ExpansionContext, expand_option
 from hcsp.core.tree import EdgeStatus
-from hcsp.parallel import FAULT_ENV, LocalBackend, SceneSpec
+from hcsp.parallel import FAULT_ENV, LocalBackend, SceneSpec, ShorteningDriver
 from hcsp.parallel.driver import commit_timed
-from hcsp.parallel.refine import RefiningPlanner
 from hcsp.parallel.speculation import SPECULATIVE_REASON, Speculation, parse_speculate_after
 from tests.parallel.conftest import assert_plan_usage_error, plan_pick
-from tests.parallel.test_refine import _same_trajectories
+from tests.parallel.test_shortening_driver import _same_trajectories
 
 POLICIES = ("random", "normalized", "backtracking", "mcts")
 
@@ -161,8 +160,8 @@ def _slow_iterations(serial) -> tuple[int, int]:
 def _speculating_driver(pick, backend, *, seed: int):
     # above every unfaulted expansion before the slow ones here (<= 0.25 s), well
     # below the fault's hold-up (1 s): only the slow iterations are speculated on
-    driver = RefiningPlanner(pick.planner(seed=seed), backend, SceneSpec.from_scene(pick),
-                             speculate_after_s=0.3)
+    driver = ShorteningDriver(pick.planner(seed=seed), backend, SceneSpec.from_scene(pick),
+                              speculate_after_s=0.3)
     events = _record(driver.planner)
     result = driver.run(budget=400)
     backend.drain()
@@ -201,7 +200,7 @@ def test_slow_iterations_are_speculated_on_and_the_tree_is_sequential(pick, monk
     assert result.speculation_held >= 1 and result.speculated - result.speculation_held >= 1
     assert result.speculative_dropped >= 1  # grown past the success, then taken back
     assert result.expansions == len(driver.tree) - 1 and result.lost == 0
-    assert result.unrefined == result.refine_lost == 0
+    assert result.unshortened == result.shortening_lost == 0
 
 
 def test_no_speculation_when_off(pick, pick_local2, monkeypatch) -> None:
@@ -209,8 +208,8 @@ def test_no_speculation_when_off(pick, pick_local2, monkeypatch) -> None:
     serial.run(budget=400, until_solved=True)
     failed, _ = _slow_iterations(serial)
     monkeypatch.setenv(FAULT_ENV, f"slow@{failed}")
-    driver = RefiningPlanner(pick.planner(seed=1), pick_local2, SceneSpec.from_scene(pick),
-                             speculate_after_s=None)
+    driver = ShorteningDriver(pick.planner(seed=1), pick_local2, SceneSpec.from_scene(pick),
+                              speculate_after_s=None)
     result = driver.run(budget=400)
     pick_local2.drain()
     assert result.speculated == 0 and driver.tree.signature() == serial.tree.signature()
@@ -226,8 +225,8 @@ def test_a_time_limit_during_a_speculation_takes_it_back(pick, monkeypatch) -> N
     monkeypatch.setenv(FAULT_ENV, f"hang@{failed}")
     with LocalBackend(workers=2, timeout_s=30.0) as backend:
         backend.start(SceneSpec.from_scene(pick))
-        driver = RefiningPlanner(pick.planner(seed=1), backend, SceneSpec.from_scene(pick),
-                                 speculate_after_s=0.05)
+        driver = ShorteningDriver(pick.planner(seed=1), backend, SceneSpec.from_scene(pick),
+                                  speculate_after_s=0.05)
         events = _record(driver.planner)
         result = driver.run(budget=400, time_limit=4.0)
     assert result.stopped_by == "time_limit" and result.speculated >= 1
@@ -249,13 +248,14 @@ def test_parse_speculate_after() -> None:
 def test_plan_cli_reports_speculation_and_keeps_the_serial_plan(tmp_path,
                                                                 pick_serial_plan) -> None:
     serial = pick_serial_plan
-    eager = plan_pick(tmp_path, "--workers", "2", "--defer-shortening", "--speculate-after", "0")
+    eager = plan_pick(tmp_path, "--workers", "2", "--speculate-after", "0")
     par = eager["parallel"]
-    assert par["speculate_after_s"] == 0.0 and par["speculated_failures"] > 0
+    assert par["speculate_after_s"] == 0.0 and par["speculated"] > 0
     assert eager["solution"] == serial["solution"]
     assert eager["iterations"] == serial["iterations"]
-    for extra, words in ((["--workers", "2", "--speculate-after", "1"],
-                          "--speculate-after needs --defer-shortening"),
-                         (["--workers", "2", "--defer-shortening", "--speculate-after", "x"],
-                          "--speculate-after takes seconds >= 0 or off")):
+    for extra, words in ((["--workers", "2", "--parallel", "tree", "--speculate-after", "1"],
+                          "--speculate-after belongs to the shortening schedule"),
+                         (["--workers", "2", "--speculate-after", "x"],
+                          "--speculate-after takes seconds >= 0 or off"),
+                         (["--speculate-after", "0.2"], "--speculate-after needs --workers")):
         assert_plan_usage_error(tmp_path, extra, words)

@@ -76,9 +76,9 @@ def test_recorded_link_poses_are_the_robot_forward_kinematics(pick_run: Path) ->
     import numpy as np
     import rerun.chunk as rrc
 
-    from hcsp.manipulation.solution import joint_values
-    from hcsp.manipulation.transforms import quat_to_matrix
-    from hcsp.manipulation.urdf_models import load_urdf
+    from hcsp.domains.manipulation.solution import joint_values
+    from hcsp.domains.manipulation.transforms import quat_to_matrix
+    from hcsp.domains.manipulation.urdf_models import load_urdf
     from hcsp.record import load_run
     from hcsp.scene import load_scene
 

@@ -150,7 +150,7 @@ def test_registering_a_new_action_type(extra_types: None) -> None:
 
 
 def test_domain_bound_types_are_checked(extra_types: None, monkeypatch) -> None:
-    from hcsp.scene.registry import ActionType
+    from hcsp.core.registry import ActionType
 
     monkeypatch.setitem(
         ACTIONS._entries,

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
+from hcsp.core.params import ParamSpec
 from hcsp.scene import SceneError
 from hcsp.scene.checker import Checker, substitute
-from hcsp.scene.params import ParamSpec
 
 
 def test_placeholders_are_replaced_in_string_values_only() -> None:

@@ -1,0 +1,187 @@
+"""Building the manipulation domain from validated scene parameters.
+
+Called by the registrations in :mod:`hcsp.domains.manipulation.registration`; problems are
+raised as :class:`~hcsp.core.errors.ParamError` with the key path below the
+builder's ``params`` so the user sees e.g. ``domain.params.bodies[2].urdf``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from hcsp.core.errors import ParamError
+from hcsp.core.registry import BuiltDomain
+from hcsp.domains.manipulation.assets import REPO_ROOT
+from hcsp.domains.manipulation.domain import (
+    ManipulationWorld,
+    MotionSettings,
+    start_state,
+)
+from hcsp.domains.manipulation.transforms import matrix_to_pose, pose_to_matrix, xyzrpy_to_matrix
+from hcsp.domains.manipulation.tsr import TSR
+
+#: named arm configuration sets a ``plan_configuration`` goal may use.
+NAMED_ARM_GOALS: tuple[str, ...] = ("tuck", "ready", "carry", "carry_side", "carry_top")
+
+
+def named_arm_configs(robot: Any, name: str) -> list[list[float]]:
+    """The arm configurations (rad) of a named goal set of the robot."""
+    table = {
+        "tuck": [robot.tuck_arm],
+        "ready": [robot.ready_arm],
+        "carry": list(robot.carry_arms),
+        "carry_side": [robot.carry_arms[0]],  # an upright object held from the side
+        "carry_top": [robot.carry_arms[1]],  # an upright object held from above
+    }
+    if name not in table:
+        raise KeyError(f"unknown arm goal {name!r} (known: {', '.join(table)})")
+    return [list(map(float, q)) for q in table[name]]
+
+
+def motion_settings(defaults: MotionSettings, params: Mapping[str, Any]) -> MotionSettings:
+    """The domain's motion settings with an action's non-null overrides applied."""
+    from hcsp.domains.manipulation.motion import check_planner_name
+
+    out = defaults
+    if params.get("planner") is not None:
+        try:
+            out = replace(out, planner=check_planner_name(params["planner"]))
+        except ValueError as exc:
+            raise ParamError("planner", str(exc)) from None
+    if params.get("time_limit") is not None:
+        out = replace(out, time_limit_s=float(params["time_limit"]))
+    if params.get("simplify") is not None:
+        out = replace(out, simplify=bool(params["simplify"]))
+    return out
+
+
+def pose_matrix(values: Sequence[float], key: str) -> np.ndarray:
+    """4x4 of a 6-vector (x y z roll pitch yaw) or a 7-vector (x y z qx qy qz qw)."""
+    if len(values) == 6:
+        return xyzrpy_to_matrix(values)
+    if len(values) == 7:
+        if np.linalg.norm(values[3:]) < 1e-9:
+            raise ParamError(key, "the quaternion is zero")
+        return pose_to_matrix(values)
+    raise ParamError(key, f"a pose has 6 (x y z roll pitch yaw) or 7 (x y z qx qy qz qw) "
+                          f"numbers, got {len(values)}")
+
+
+def frame_name(world: ManipulationWorld, name: str, key: str) -> str:
+    if name != "world" and name not in world.bodies:
+        raise ParamError(key, f"unknown frame {name!r} (known: world, {', '.join(world.bodies)})")
+    return name
+
+
+def check_names(world: ManipulationWorld, args: Mapping[str, Any], prefix: str) -> None:
+    """Object, surface, target and container names in ``args`` must name bodies of the
+    right kind."""
+    movable = world.movable
+    static = [n for n in world.bodies if n not in movable]
+    for key, value in args.items():
+        where = f"{prefix}.{key}" if prefix else key
+        if key in ("object", "plate") and value not in movable:
+            raise ParamError(where, f"unknown movable object {value!r} "
+                                    f"(known: {', '.join(movable) or 'none'})")
+        if key == "surface" and value not in static:
+            raise ParamError(where, f"unknown static body {value!r} (known: {', '.join(static)})")
+        if key == "target" and value not in world.bodies:
+            raise ParamError(where, f"unknown body {value!r} (known: {', '.join(world.bodies)})")
+        if key == "container":
+            from hcsp.domains.manipulation.containers import container
+
+            try:
+                container(world, value)
+            except ValueError as exc:
+                raise ParamError(where, str(exc)) from None
+
+
+def tsr_from(params: Mapping[str, Any], prefix: str) -> TSR:
+    try:
+        return TSR.from_lists(T0_w=params["T0_w"], Tw_e=params["Tw_e"], Bw=params["Bw"])
+    except ValueError as exc:
+        raise ParamError(f"{prefix}Bw", str(exc)) from None
+
+
+def _resolve(ref: str, key: str) -> str:
+    """Absolute path of a model reference whose URDF and meshes all exist."""
+    from hcsp.domains.manipulation.assets import resolve_urdf, urdf_mesh_files
+
+    try:
+        path = resolve_urdf(ref, repo_root=REPO_ROOT)
+        urdf_mesh_files(path)
+    except (FileNotFoundError, ValueError) as exc:
+        raise ParamError(key, str(exc)) from None
+    return path
+
+
+def build_world(params: Mapping[str, Any]) -> BuiltDomain:
+    """The :class:`ManipulationWorld` and start state of a scene's domain parameters."""
+    from hcsp.domains.manipulation.kinematics import ArmIK
+    from hcsp.domains.manipulation.motion import check_planner_name
+    from hcsp.domains.manipulation.robot import mobile_panda
+    from hcsp.domains.manipulation.world import BodySpec, PybulletWorld
+
+    motion = params["motion"]
+    try:
+        planner = check_planner_name(motion["planner"])
+    except ValueError as exc:
+        raise ParamError("motion.planner", str(exc)) from None
+    settings = MotionSettings(
+        planner=planner,
+        time_limit_s=motion["time_limit"],
+        simplify=motion["simplify"],
+        resolution=motion["resolution"],
+        max_step=motion["max_step"],
+        max_checks=motion["max_checks"],
+        range=motion["range"],
+    )
+    bodies: dict[str, BodySpec] = {}
+    for i, entry in enumerate(params["bodies"]):
+        name = entry["name"]
+        if name in bodies:
+            raise ParamError(f"bodies[{i}].name", f"duplicate body name {name!r}")
+        if name in ("base", "arm", "gripper", "world"):
+            raise ParamError(f"bodies[{i}].name", f"{name!r} is reserved")
+        urdf = _resolve(entry["urdf"], f"bodies[{i}].urdf")
+        pose = matrix_to_pose(pose_matrix(entry["pose"], f"bodies[{i}].pose"))
+        bodies[name] = BodySpec(name, urdf, tuple(float(v) for v in pose), entry["scale"],
+                                entry["movable"])
+    robot = mobile_panda()
+    try:
+        collision = PybulletWorld(robot, list(bodies.values()), acm_samples=params["acm_samples"])
+    except FileNotFoundError as exc:
+        raise ParamError("bodies", str(exc)) from None
+    ik = ArmIK(
+        robot.arm_urdf,
+        robot.arm_joints,
+        robot.hand_link,
+        robot.T_hand_tool,
+        np.array([robot.joint_limits[j][0] for j in robot.arm_joints]),
+        np.array([robot.joint_limits[j][1] for j in robot.arm_joints]),
+    )
+    if params["workspace"] is None:
+        lows, highs = zip(*(collision.body_aabb(n) for n in bodies), strict=True)
+        lo, hi = np.min(lows, axis=0), np.max(highs, axis=0)
+        workspace = (lo[0] - 1.5, hi[0] + 1.5, lo[1] - 1.5, hi[1] + 1.5)
+    else:
+        workspace = tuple(params["workspace"])
+        if workspace[0] >= workspace[1] or workspace[2] >= workspace[3]:
+            raise ParamError("workspace", "expected xmin < xmax and ymin < ymax")
+    world = ManipulationWorld(robot, bodies, collision, ik, settings, workspace)  # type: ignore[arg-type]
+    rp = params["robot"]
+    start = start_state(
+        world,
+        base=rp["base"],
+        arm=robot.tuck_arm if rp["arm"] is None else rp["arm"],
+        gripper=rp["gripper"],
+    )
+    reason = collision.collision(start)
+    if reason is not None:
+        world.close()
+        raise ParamError("robot", f"the start configuration is in collision: {reason}")
+    return BuiltDomain(world, start)

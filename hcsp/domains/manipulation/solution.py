@@ -1,0 +1,116 @@
+"""A solution as replayable data: URDFs, body poses and a dense joint trajectory.
+
+:func:`export_solution` turns the path from the root to a goal node into the
+``"solution"`` record ``hcsp plan --json`` writes for manipulation scenes, so
+an outside program can replay it knowing nothing of hcsp: load
+``robot_urdf`` and every ``world`` body, then set each waypoint's joints
+(URDF joint names; the base's x, y, theta are joints too) and object poses.
+Poses are ``[x, y, z, qx, qy, qz, qw]`` in the world frame (metres);
+``t`` is seconds from the start. Consecutive waypoints differ by at most the
+motion settings' ``max_step`` in every joint (0.05 rad or m by default).
+"""
+
+from __future__ import annotations
+
+import os
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from hcsp.core.state import State
+from hcsp.core.tree import TrajectoryTree
+from hcsp.domains.manipulation.assets import REPO_ROOT
+
+if TYPE_CHECKING:
+    from hcsp.domains.manipulation.domain import ManipulationWorld
+
+#: joint speed (rad/s or m/s) used to time waypoints.
+SPEED = 0.5
+
+
+def _path_text(path: str) -> str:
+    """Repo-relative for files inside the repository, absolute otherwise."""
+    root = REPO_ROOT
+    absolute = os.path.abspath(path)
+    try:
+        rel = os.path.relpath(absolute, root)
+    except ValueError:
+        return absolute
+    return absolute if rel.startswith("..") else rel
+
+
+def joint_values(world: ManipulationWorld, state: State) -> dict[str, float]:
+    """URDF joint name -> value for the robot parts of ``state``."""
+    r = world.robot
+    out: dict[str, float] = {}
+    for names, part in ((r.base_joints, "base"), (r.arm_joints, "arm")):
+        for name, v in zip(names, state[part], strict=True):
+            out[name] = float(v)
+    w = float(state["gripper"][0])
+    for name in r.finger_joints:
+        out[name] = w
+    return out
+
+
+def _waypoint(world: ManipulationWorld, state: State, t: float) -> dict[str, Any]:
+    return {
+        "t": round(t, 6),
+        "joints": joint_values(world, state),
+        "objects": {n: [float(v) for v in world.object_pose(state, n)] for n in world.movable},
+        "attached": {
+            n: (state.attachments[n].link if n in state.attachments else None)
+            for n in world.movable
+        },
+    }
+
+
+def export_solution(
+    world: ManipulationWorld, tree: TrajectoryTree, node_ids: list[int]
+) -> dict[str, Any]:
+    """The replay record of the solution path ``node_ids`` (root first)."""
+    if not node_ids:
+        raise ValueError("no solution to export")
+    waypoints: list[dict[str, Any]] = []
+    segments: list[dict[str, Any]] = []
+    state = tree[node_ids[0]].state
+    t = 0.0
+    waypoints.append(_waypoint(world, state, t))
+    for node_id in node_ids[1:]:
+        node = tree[node_id]
+        start = len(waypoints) - 1
+        traj = node.trajectory
+        if traj is not None and not traj.virtual and len(traj.waypoints):
+            q_prev = np.asarray(state[traj.group], dtype=float)
+            for q in traj.waypoints[1:]:
+                t += float(np.abs(q - q_prev).max()) / SPEED
+                q_prev = q
+                waypoints.append(_waypoint(world, world.with_group(state, traj.group, q), t))
+        # the node's own state closes the segment (attachment changes show here)
+        final = _waypoint(world, node.state, t)
+        if final != waypoints[-1]:
+            waypoints.append(final)
+        state = node.state
+        segments.append(
+            {
+                "action": node.action_path[-1] if node.action_path else "",
+                "action_path": list(node.action_path),
+                "node": node_id,
+                "start": start,
+                "end": len(waypoints) - 1,
+            }
+        )
+    return {
+        "robot_urdf": _path_text(world.robot.urdf_path),
+        "world": [
+            {
+                "name": b.name,
+                "urdf": _path_text(b.urdf),
+                "pose": [float(v) for v in b.pose],
+                "scale": float(b.scale),
+                "movable": bool(b.movable),
+            }
+            for b in world.bodies.values()
+        ],
+        "waypoints": waypoints,
+        "segments": segments,
+    }

@@ -1,0 +1,193 @@
+"""The PDDL action of thesis §3.3.1: symbolic planning from each start configuration.
+
+"The PDDL action is a type of parallel meta-action, where its subactions are
+sequence actions. The sequences are dynamically generated using symbolic
+planning from the PDDL action's start configurations." Here:
+
+1. :meth:`PDDLAction.begin` abstracts the state it is entered in into a
+   symbolic state (the true ground atoms, evaluated from geometry by the
+   ``abstraction`` it is given) and asks the symbolic planner for a plan from
+   it — once per distinct symbolic state: plans are cached by that frozenset;
+2. the program counter is ``(symbolic state, step index)``; :meth:`advance`
+   delegates step *i* to the action built for the plan's *i*-th grounded
+   operator (e.g. ``GraspBlock(C)``), so different start configurations can
+   yield different sequences (Fig. 3.8);
+3. after the last step, the goal is tested on the geometry of the state
+   reached (``goal_check``), and the action is done.
+
+Whatever goes wrong symbolically is a *failed edge with its reason*, never a
+dead end or an exception: no plan (an unsolvable goal, a planner error), a
+plan step whose operator grounding was not built, or a goal that does not
+hold geometrically after the plan each delegate to a tiny
+:class:`Unplannable` primitive whose sample fails with that reason, and the
+search goes on elsewhere.
+
+This module is core: it knows nothing of PDDL text or of the planner used
+(``hcsp.domains.symbolic.planner`` provides Fast Downward); the planner is an object
+handed to the action.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Hashable, Mapping
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from hcsp.core.action import (
+    Action,
+    Call,
+    Done,
+    ExpansionContext,
+    MetaAction,
+    PlanResult,
+    PrimitiveAction,
+    Sample,
+    Step,
+)
+from hcsp.core.state import State
+
+#: a grounded operator: ``(operator name, (object, ...))``, PDDL names in lower case
+GroundOperator = tuple[str, tuple[str, ...]]
+#: a symbolic state: the true ground atoms ``(predicate, (object, ...))``
+SymbolicState = frozenset[tuple[str, tuple[str, ...]]]
+
+#: program counter step index of a frame whose next action can only fail
+_FAILED = -1
+
+
+@dataclass(frozen=True)
+class SymbolicPlan:
+    """A symbolic planner's answer.
+
+    Attributes:
+        steps: the grounded operators in order, or None when there is no plan.
+        reason: the planner's status, or why there is no plan (one line).
+    """
+
+    steps: tuple[GroundOperator, ...] | None
+    reason: str = ""
+
+
+class SymbolicPlanner(Protocol):
+    """Plans from a symbolic state to the task's goal; must not raise."""
+
+    def plan(self, atoms: SymbolicState) -> SymbolicPlan: ...
+
+
+class Unplannable(PrimitiveAction):
+    """A primitive that always fails with ``reason``: a symbolic failure as a red edge."""
+
+    type_name = "unplannable"
+
+    def __init__(self, name: str, reason: str) -> None:
+        super().__init__(name)
+        self.reason = reason
+
+    def sample(self, source: State, rng: np.random.Generator, ctx: ExpansionContext) -> Sample:
+        return Sample(None, self.reason)
+
+    def plan(self, source: State, target: State, rng: np.random.Generator,
+             ctx: ExpansionContext) -> PlanResult:
+        return PlanResult(False, reason=self.reason)
+
+
+class PDDLAction(MetaAction):
+    """§3.3.1: delegate to the symbolic plan found from the entry state's predicates.
+
+    Args:
+        name: the action's name.
+        abstraction: state -> its symbolic state (the true ground atoms).
+        planner: the symbolic planner (called once per distinct symbolic state).
+        operators: grounded operator -> the action performing it.
+        unbuilt: grounded operator -> why no action could be built for it.
+        goal_check: symbolic state -> "" when the goal holds, else why not; run
+            on the state reached after the plan's last step (None: no check).
+        show_atoms: symbolic state -> text for messages.
+        show_operator: grounded operator -> its action's name (``GraspBlock(C)``).
+    """
+
+    type_name = "pddl"
+
+    def __init__(
+        self,
+        name: str,
+        *,
+        abstraction: Callable[[State], SymbolicState],
+        planner: SymbolicPlanner,
+        operators: Mapping[GroundOperator, Action],
+        unbuilt: Mapping[GroundOperator, str] | None = None,
+        goal_check: Callable[[SymbolicState], str] | None = None,
+        show_atoms: Callable[[SymbolicState], str] = lambda atoms: str(sorted(atoms)),
+        show_operator: Callable[[GroundOperator], str] = lambda op: f"{op[0]}{op[1]}",
+    ) -> None:
+        super().__init__(name)
+        self.abstraction = abstraction
+        self.planner = planner
+        self.operators = dict(operators)
+        self.unbuilt = dict(unbuilt or {})
+        self.goal_check = goal_check
+        self.show_atoms = show_atoms
+        self.show_operator = show_operator
+        self._plans: dict[SymbolicState, SymbolicPlan] = {}
+        self._failures: dict[tuple[str, str], Unplannable] = {}
+        #: how many times the planner was asked (once per distinct symbolic state)
+        self.planner_calls = 0
+
+    def children(self) -> tuple[Action, ...]:
+        return tuple(self.operators[k] for k in sorted(self.operators))
+
+    # -- plans -------------------------------------------------------------------
+
+    def plan_for(self, atoms: SymbolicState) -> SymbolicPlan:
+        """The (cached) plan from the symbolic state ``atoms``."""
+        plan = self._plans.get(atoms)
+        if plan is None:
+            self.planner_calls += 1
+            try:
+                plan = self.planner.plan(atoms)
+            except Exception as exc:  # a planner breaking its promise still only fails edges
+                plan = SymbolicPlan(None, f"the planner raised {type(exc).__name__}: {exc}")
+            self._plans[atoms] = plan
+        return plan
+
+    def plan_names(self, state: State) -> list[str] | None:
+        """The plan from ``state`` as action names (``GraspBlock(C)``, ...), None if none."""
+        plan = self.plan_for(self.abstraction(state))
+        return None if plan.steps is None else [self.show_operator(op) for op in plan.steps]
+
+    def _fail(self, kind: str, reason: str, key: SymbolicState) -> list[Step]:
+        action = self._failures.get((kind, reason))
+        if action is None:
+            action = self._failures[(kind, reason)] = Unplannable(kind, reason)
+        return [Call(action, (key, _FAILED))]
+
+    # -- MetaAction ------------------------------------------------------------------
+
+    def begin(self, state: State, ctx: ExpansionContext) -> Hashable:
+        atoms = self.abstraction(state)
+        self.plan_for(atoms)
+        return (atoms, 0)
+
+    def advance(self, data: Hashable, state: State, ctx: ExpansionContext) -> list[Step]:
+        key, index = data  # type: ignore[misc]
+        if index == _FAILED:
+            return []  # only reached if an Unplannable succeeded, which it cannot
+        plan = self.plan_for(key)
+        if plan.steps is None:
+            return self._fail("no_plan", f"{self.name}: no symbolic plan from "
+                                         f"{self.show_atoms(key)}: {plan.reason}", key)
+        if index < len(plan.steps):
+            op = plan.steps[index]
+            action = self.operators.get(op)
+            if action is None:
+                why = self.unbuilt.get(op, "no template for the operator")
+                return self._fail("unbuilt", f"{self.name}: plan step {index + 1} "
+                                             f"{self.show_operator(op)} was not built: {why}", key)
+            return [Call(action, (key, index + 1))]
+        if self.goal_check is not None:
+            why = self.goal_check(self.abstraction(state))
+            if why:
+                return self._fail("goal_check", f"{self.name}: after the plan, {why}", key)
+        return [Done()]
