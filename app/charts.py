@@ -20,6 +20,7 @@ from collections.abc import Sequence
 
 import numpy as np
 import viser
+
 from hcsp_app.session_settings import HistoryPoint
 
 

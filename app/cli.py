@@ -7,9 +7,8 @@ import argparse
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add ``hcsp app`` to the ``hcsp`` subcommands."""
-    from hcsp_app.main import add_arguments, run
-
     from hcsp.cli import one_line_errors
+    from hcsp_app.main import add_arguments, run
 
     parser = sub.add_parser(
         "app",

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import viser
+
 from hcsp_app.session_settings import STRATEGIES, SessionSettings
 
 

@@ -52,9 +52,8 @@ from hcsp.execution.traversal import TreeShape
 from hcsp.scene.frames import Frame, path_frames
 
 if TYPE_CHECKING:
-    from hcsp_app.session import PlanningSession
-
     from hcsp.scene import Scene
+    from hcsp_app.session import PlanningSession
 
 #: The traversal policies of §6.1, as the workbench's dropdown names them.
 POLICIES: tuple[str, ...] = ("conservative", "greedy", "dynamic b", "fixed b")

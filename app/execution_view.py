@@ -35,14 +35,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import viser
-from hcsp_app.executing import POLICIES, ExecutionDriver, RobotPosition, make_policy
 
 from hcsp.core.state import State
+from hcsp_app.executing import POLICIES, ExecutionDriver, RobotPosition, make_policy
 
 if TYPE_CHECKING:
-    from hcsp_app.workbench import Workbench
-
     from hcsp.scene import Scene
+    from hcsp_app.workbench import Workbench
 
 log = logging.getLogger(__name__)
 

@@ -5,9 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from hcsp_app.paths import DEFAULT_SCENE, REPO
-
 from hcsp.cli.parallel_flags import add_schedule_arguments, add_worker_arguments
+from hcsp_app.paths import DEFAULT_SCENE, REPO
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -59,9 +58,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Start the workbench and serve until interrupted."""
-    from hcsp_app.workbench import serve
-
     from hcsp.cli.parallel_flags import refuse_schedule_without_workers, schedule_of
+    from hcsp_app.workbench import serve
 
     if args.workers is None and args.ray is None:
         refuse_schedule_without_workers(args)

@@ -24,16 +24,16 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
 from hcsp_app.controls import StatusLine
 from hcsp_app.inspector import node_markdown, selection_markdown
 from hcsp_app.tree_layout import VIEW_DIRECTION, TreeArrays, TreeSnapshot, screen_axes
 from hcsp_app.tree_view import policy_shading
 
 if TYPE_CHECKING:
-    from hcsp_app.workbench import Workbench
-
     from hcsp.core.state import State
     from hcsp.scene import Scene
+    from hcsp_app.workbench import Workbench
 
 log = logging.getLogger(__name__)
 

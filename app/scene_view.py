@@ -28,7 +28,6 @@ import threading
 import numpy as np
 import trimesh
 import viser
-from hcsp_app.layers import Layer
 from viser.extras import ViserUrdf
 
 from hcsp.core.state import State
@@ -47,6 +46,7 @@ from hcsp.domains.manipulation.transforms import pose_to_matrix
 from hcsp.domains.manipulation.urdf_models import load_urdf
 from hcsp.scene import Scene
 from hcsp.scene.frames import Frame
+from hcsp_app.layers import Layer
 
 #: colours (RGB 0..255) of reached samples, failed samples and the solution path.
 SUCCEEDED_RGB = (46, 160, 67)

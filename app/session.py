@@ -17,14 +17,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from hcsp_app.parallel_run import ParallelRun
-from hcsp_app.session_settings import HistoryPoint, SessionSettings, check_settings
-
 from hcsp.core.events import Event, NodeSelected, StepFinished
 from hcsp.core.policy import Selection
 from hcsp.core.search import Planner
 from hcsp.parallel import EdgeShortened, Schedule, Stop
 from hcsp.scene import Scene, load_scene
+from hcsp_app.parallel_run import ParallelRun
+from hcsp_app.session_settings import HistoryPoint, SessionSettings, check_settings
 
 
 @dataclass

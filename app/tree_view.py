@@ -27,6 +27,8 @@ from typing import Literal
 
 import numpy as np
 import viser
+
+from hcsp.core.policy import Policy
 from hcsp_app.layers import Layer
 from hcsp_app.tree_layout import (
     FAILED,
@@ -40,8 +42,6 @@ from hcsp_app.tree_layout import (
     pick_nearest,
     tidy_layout,
 )
-
-from hcsp.core.policy import Policy
 
 SHADINGS: tuple[str, ...] = ("none", "MCTS mean", "MCTS uncertainty")
 #: How many colours shading uses (each is one point cloud).

@@ -26,6 +26,9 @@ from typing import Any
 
 import numpy as np
 import viser
+
+from hcsp.parallel import Schedule
+from hcsp.scene import SceneError
 from hcsp_app.charts import Charts
 from hcsp_app.controls import Controls, scene_choices
 from hcsp_app.execution_view import ExecutionView
@@ -35,9 +38,6 @@ from hcsp_app.render import RenderLoop
 from hcsp_app.session import PlanningSession
 from hcsp_app.tree_layout import project_to_screen
 from hcsp_app.tree_view import SHADINGS, TreeView
-
-from hcsp.parallel import Schedule
-from hcsp.scene import SceneError
 
 log = logging.getLogger(__name__)
 
@@ -396,9 +396,8 @@ class Workbench:
 
 def serve(args: argparse.Namespace) -> int:
     """``hcsp app``: serve the workbench until Ctrl-C (one line with the URL on stdout)."""
-    from hcsp_app.paths import DEFAULT_SCENE
-
     from hcsp.cli import UserError
+    from hcsp_app.paths import DEFAULT_SCENE
 
     scene = args.scene if args.scene is not None else DEFAULT_SCENE
     try:

@@ -23,9 +23,9 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 import yaml
-from hcsp_app.builder.model import ActionNode, EditError, plain_specs
 
 from hcsp.scene import PREDICATES, ParamSpec, Scene
+from hcsp_app.builder.model import ActionNode, EditError, plain_specs
 
 Widget = Literal["int", "float", "bool", "choice", "text", "number_text", "yaml"]
 #: the dropdown entry meaning "leave it out: the default applies".

@@ -28,6 +28,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import viser
+
+from hcsp.scene import ACTIONS, Scene, SceneError, load_scene
 from hcsp_app.builder.fields import Field, FieldContext, apply_field, starter_params
 from hcsp_app.builder.files import FilePolicy, PathError, rebase_file_refs, save_scene_data
 from hcsp_app.builder.model import EditError, SceneDraft
@@ -35,8 +37,6 @@ from hcsp_app.builder.prompts import DiscardPrompt
 from hcsp_app.builder.sections import SectionsWidget, parse_section
 from hcsp_app.builder.tree_gui import FormWidget, TreeWidget
 from hcsp_app.builder.validate import Validator, Verdict
-
-from hcsp.scene import ACTIONS, Scene, SceneError, load_scene
 
 if TYPE_CHECKING:
     from hcsp_app.workbench import Workbench

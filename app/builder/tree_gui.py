@@ -16,10 +16,10 @@ from collections.abc import Callable
 from typing import Any
 
 import viser
-from hcsp_app.builder.fields import Field, FieldContext, choice_text, fields_for
-from hcsp_app.builder.model import ActionNode, Hierarchy
 
 from hcsp.scene import ACTIONS
+from hcsp_app.builder.fields import Field, FieldContext, choice_text, fields_for
+from hcsp_app.builder.model import ActionNode, Hierarchy
 
 
 def row_label(name: str, type_name: str, *, error: bool) -> str:

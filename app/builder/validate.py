@@ -13,9 +13,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from hcsp_app.builder.model import SceneDraft
-
 from hcsp.scene import BuiltDomain, Scene, SceneError, scene_from_dict
+from hcsp_app.builder.model import SceneDraft
 
 
 @dataclass(frozen=True)

@@ -18,8 +18,9 @@ import pytest
 from tests.app.browser import CHROMIUM_ARGS, VIEWPORT, find_chromium
 
 if TYPE_CHECKING:
-    from hcsp_app.workbench import Workbench
     from playwright.sync_api import BrowserContext, Page, Playwright
+
+    from hcsp_app.workbench import Workbench
 
 REPO = Path(__file__).resolve().parents[2]
 SCENES = REPO / "scenes"

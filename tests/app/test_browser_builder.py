@@ -21,6 +21,8 @@ from hcsp.scene import load_scene
 from tests.app import browser as b
 from tests.app.conftest import REPO, SCENES, WorkbenchFactory
 
+pytestmark = pytest.mark.browser
+
 if TYPE_CHECKING:
     from playwright.sync_api import Page
 

@@ -15,10 +15,13 @@ import time
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from hcsp_app.tree_layout import project_to_screen
+import pytest
 
+from hcsp_app.tree_layout import project_to_screen
 from tests.app import browser as b
 from tests.app.conftest import SCENES, WorkbenchFactory
+
+pytestmark = pytest.mark.browser
 
 if TYPE_CHECKING:
     from playwright.sync_api import Page

@@ -15,6 +15,8 @@ import viser
 
 from tests.app import browser as b
 
+pytestmark = pytest.mark.browser
+
 if TYPE_CHECKING:
     from playwright.sync_api import Page
 

@@ -25,6 +25,8 @@ import yaml
 from tests.app import browser as b
 from tests.app.conftest import SCENES, WorkbenchFactory
 
+pytestmark = pytest.mark.browser
+
 if TYPE_CHECKING:
     from playwright.sync_api import Page
 

@@ -11,14 +11,14 @@ from typing import Any
 
 import pytest
 import yaml
-from hcsp_app.builder.fields import UNSET, FieldContext, apply_field, fields_for, starter_params
-from hcsp_app.builder.files import FilePolicy, PathError, rebase_file_refs, save_scene_data
-from hcsp_app.builder.model import ActionNode, EditError, Hierarchy, SceneDraft
-from hcsp_app.builder.validate import Validator
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from hcsp.scene import load_scene, read_scene_data
+from hcsp_app.builder.fields import UNSET, FieldContext, apply_field, fields_for, starter_params
+from hcsp_app.builder.files import FilePolicy, PathError, rebase_file_refs, save_scene_data
+from hcsp_app.builder.model import ActionNode, EditError, Hierarchy, SceneDraft
+from hcsp_app.builder.validate import Validator
 
 REPO = Path(__file__).resolve().parents[2]
 SCENES = REPO / "scenes"

@@ -15,10 +15,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hcsp_app.executing import POLICIES, ExecutionDriver, RobotPosition, frame_at, make_policy
-from hcsp_app.execution_view import ROBOT_RGB, along
-from hcsp_app.session import PlanningSession
-from hcsp_app.workbench import Workbench
 
 from hcsp.core.state import State
 from hcsp.core.tree import EdgeStatus, TrajectoryTree
@@ -26,6 +22,10 @@ from hcsp.execution import Greedy, MinExpectedTraversals
 from hcsp.execution.interleave import run_interleaved
 from hcsp.scene import load_scene
 from hcsp.scene.frames import Frame
+from hcsp_app.executing import POLICIES, ExecutionDriver, RobotPosition, frame_at, make_policy
+from hcsp_app.execution_view import ROBOT_RGB, along
+from hcsp_app.session import PlanningSession
+from hcsp_app.workbench import Workbench
 
 SCENES = Path(__file__).resolve().parents[2] / "scenes"
 GATES = SCENES / "gates_3.yaml"

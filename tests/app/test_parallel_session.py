@@ -14,16 +14,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from hcsp_app.session import PlanningSession
-from hcsp_app.tree_layout import IN_FLIGHT, TreeArrays
-from hcsp_app.tree_view import LAYER_COLORS, STATUS_COLORS, TreeView, assign_layers, dashed
-from hcsp_app.workbench import Workbench
 
 from hcsp.core.events import NodeAdded
 from hcsp.core.state import State
 from hcsp.core.tree import EdgeStatus, TrajectoryTree
 from hcsp.parallel import ExpansionDispatched
 from hcsp.scene import load_scene
+from hcsp_app.session import PlanningSession
+from hcsp_app.tree_layout import IN_FLIGHT, TreeArrays
+from hcsp_app.tree_view import LAYER_COLORS, STATUS_COLORS, TreeView, assign_layers, dashed
+from hcsp_app.workbench import Workbench
 
 SCENES = Path(__file__).resolve().parents[2] / "scenes"
 GATES = SCENES / "gates_3.yaml"
@@ -127,6 +127,7 @@ def _same_trajectories(a: TrajectoryTree, b: TrajectoryTree) -> bool:
         for x, y in zip(a, b, strict=True))
 
 
+@pytest.mark.slow
 def test_pick_and_place_runs_the_shortening_schedule_the_sequential_tree() -> None:
     """A manipulation scene gets the schedule ``hcsp plan --workers 2`` picks: the
     sequential tree, its expansions in flight one (or two, speculating) at a time, the
@@ -214,6 +215,7 @@ def test_paused_expansions_stay_drawn_in_flight_until_a_step_folds_one(tmp_path:
         PlanningSession(GATES, workers=-1)
 
 
+@pytest.mark.ray
 def test_the_workbench_on_ray_actors_solves_switches_scene_and_stops_its_ray() -> None:
     import ray
 
@@ -254,6 +256,7 @@ def test_the_status_names_ray_actors() -> None:
         schedule="shortening").markdown()
 
 
+@pytest.mark.ray
 def test_an_unreachable_ray_cluster_is_one_line_and_exit_2() -> None:
     import subprocess
     import sys

@@ -9,7 +9,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 import viser
-from hcsp_app.scene_view import WALL_LENGTH, SceneView
 
 from hcsp.core.search import Planner
 from hcsp.domains.manipulation.solution import SPEED, joint_values
@@ -17,6 +16,7 @@ from hcsp.domains.manipulation.transforms import invert, pose_to_matrix
 from hcsp.domains.manipulation.urdf_models import load_urdf
 from hcsp.scene import Scene, load_scene
 from hcsp.scene.frames import GATE_STEP, Frame, path_frames
+from hcsp_app.scene_view import WALL_LENGTH, SceneView
 
 SCENES = Path(__file__).resolve().parents[2] / "scenes"
 

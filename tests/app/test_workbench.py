@@ -14,6 +14,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
+from hcsp.cli import UserError
+from hcsp.core.policy import Candidate, Policy, Selection
+from hcsp.core.state import Attachment, State
+from hcsp.core.trajectory import Trajectory
+from hcsp.core.tree import EdgeStatus, TrajectoryTree
 from hcsp_app.inspector import node_markdown, selection_markdown
 from hcsp_app.tree_layout import FAILED, Edges, Panel, TreeArrays, pick_nearest, project_to_screen
 from hcsp_app.tree_layout import tidy_layout as layout_of
@@ -25,12 +31,6 @@ from hcsp_app.tree_view import (
     node_colors,
 )
 from hcsp_app.workbench import Workbench, serve
-
-from hcsp.cli import UserError
-from hcsp.core.policy import Candidate, Policy, Selection
-from hcsp.core.state import Attachment, State
-from hcsp.core.trajectory import Trajectory
-from hcsp.core.tree import EdgeStatus, TrajectoryTree
 
 SCENES = Path(__file__).resolve().parents[2] / "scenes"
 GATES = SCENES / "gates_3.yaml"

@@ -47,6 +47,7 @@ def cli(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, Path, str]:
     return json.loads((tmp / "il.json").read_text()), tmp / "il.png", res.stdout
 
 
+@pytest.mark.slow
 def test_json_shape(lib: dict, cli) -> None:
     data, _, _ = cli
     for d in (lib, data):
@@ -68,6 +69,7 @@ def test_json_shape(lib: dict, cli) -> None:
     assert (data["workers"], lib["workers"]) == (2, 1)
 
 
+@pytest.mark.slow
 def test_statistics_match_the_samples(lib: dict) -> None:
     assert lib["unsolved"] == 0
     for name, s in lib["strategies"].items():
@@ -88,6 +90,7 @@ def test_statistics_match_the_samples(lib: dict) -> None:
     assert pair["faster"] + pair["equal"] + pair["slower"] == TRIALS
 
 
+@pytest.mark.slow
 def test_the_trees_do_not_depend_on_workers_or_iteration_time(lib: dict, cli) -> None:
     data, _, _ = cli
     for a, b in zip(lib["trials_detail"], data["trials_detail"], strict=True):
@@ -102,6 +105,7 @@ def test_the_trees_do_not_depend_on_workers_or_iteration_time(lib: dict, cli) ->
             assert p["clock_at_planning_end_s"] == pytest.approx(0.5 * t["iterations"])
 
 
+@pytest.mark.slow
 def test_dynamic_b_is_the_average_branching_of_the_tree(lib: dict) -> None:
     obs = lib["strategies"]["dynamic"]["b_observed"]
     used = [v for t in lib["trials_detail"] for v in t["policies"]["dynamic"]["b_used"]]
@@ -127,6 +131,7 @@ def test_parse_b() -> None:
             parse_b(bad)
 
 
+@pytest.mark.slow
 def test_cli_prints_the_table_and_writes_a_png(cli) -> None:
     data, png, stdout = cli
     assert png.read_bytes()[:8] == PNG_MAGIC

@@ -46,6 +46,7 @@ def cli(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, Path, str]:
     return json.loads((tmp / "pick_place.json").read_text()), tmp / "pick_place.png", res.stdout
 
 
+@pytest.mark.slow
 def test_json_shape(lib: dict) -> None:
     assert lib["domain"] == "pick_and_place"
     assert lib["scene"] == "scenes/pick_and_place.yaml"
@@ -62,12 +63,14 @@ def test_json_shape(lib: dict) -> None:
     json.dumps(lib, allow_nan=False)  # plain, finite data
 
 
+@pytest.mark.slow
 def test_same_seeds_for_every_strategy(lib: dict) -> None:
     expected = [planner_seed(0, i) for i in range(TRIALS)]
     for s in lib["strategies"].values():
         assert s["trials"]["seed"] == expected
 
 
+@pytest.mark.slow
 def test_outcomes_and_unsolved_as_budget_plus_one(lib: dict) -> None:
     mcts, norm = lib["strategies"]["mcts"], lib["strategies"]["normalized"]
     assert mcts["trials"]["solved"] == [True, True]
@@ -81,6 +84,7 @@ def test_outcomes_and_unsolved_as_budget_plus_one(lib: dict) -> None:
     assert norm["success_by_budget"][-1] == [BUDGET, 0.0]
 
 
+@pytest.mark.slow
 def test_statistics_match_the_per_trial_columns(lib: dict) -> None:
     for s in lib["strategies"].values():
         t, its = s["trials"], s["iterations"]
@@ -109,6 +113,7 @@ def test_statistics_match_the_per_trial_columns(lib: dict) -> None:
         assert all(0 <= f <= st for f, st in zip(t["failed_edges"], t["steps"], strict=True))
 
 
+@pytest.mark.slow
 def test_z_test(lib: dict) -> None:
     z = lib["z_test"]
     assert (z["a"], z["b"]) == ("mcts", "normalized")
@@ -117,6 +122,7 @@ def test_z_test(lib: dict) -> None:
     assert lib["ratio"] == pytest.approx(means["normalized"] / means["mcts"])
 
 
+@pytest.mark.slow
 def test_collision_rates(lib: dict) -> None:
     r = lib["collision_rate"]
     assert (r["configs"], r["repeats"]) == (200, 2)
@@ -130,6 +136,7 @@ def test_collision_rates(lib: dict) -> None:
         r["group_checker_per_s"] / r["raw_batched_per_s"])
 
 
+@pytest.mark.slow
 def test_results_do_not_depend_on_workers_or_the_run(lib: dict, cli) -> None:
     data, _, _ = cli
     assert data["workers"] == 2
@@ -143,6 +150,7 @@ def test_results_do_not_depend_on_workers_or_the_run(lib: dict, cli) -> None:
     assert lib["z_test"] == data["z_test"]
 
 
+@pytest.mark.slow
 def test_cli_writes_png_and_prints_tables(cli) -> None:
     data, png, stdout = cli
     assert png.read_bytes()[:8] == PNG_MAGIC

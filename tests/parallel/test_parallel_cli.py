@@ -45,8 +45,10 @@ def test_plan_with_workers_in_dispatch_order_is_reproducible(tmp_path: Path) -> 
 
 
 @pytest.mark.parametrize("args,words", [
-    (["--ray", "127.0.0.1:1"], "--ray 127.0.0.1:1: no Ray cluster reachable there"),
-    (["--ray", "nowhere"], "expected HOST:PORT, ray://HOST:PORT or auto"),
+    pytest.param(["--ray", "127.0.0.1:1"], "--ray 127.0.0.1:1: no Ray cluster reachable there",
+                 marks=pytest.mark.ray),
+    pytest.param(["--ray", "nowhere"], "expected HOST:PORT, ray://HOST:PORT or auto",
+                 marks=pytest.mark.ray),
     (["--in-flight", "2"], "--in-flight needs --workers or --ray"),
     (["--parallel", "tree"], "--parallel needs --workers or --ray"),
     (["--workers", "2", "--parallel", "pipeline"], "argument --parallel: invalid choice"),

@@ -61,6 +61,7 @@ def _same(outcome: ExpansionOutcome, sample, result) -> bool:
             and r2.ok == result.ok and r2.reason == result.reason)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scene_file,iterations", [("table_clearing.yaml", 40)])
 def test_jobs_replay_in_any_order_on_a_fresh_build(scene_file: str, iterations: int) -> None:
     """Purity: every expansion of a serial run, re-run as a job on a *separately built*

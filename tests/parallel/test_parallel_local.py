@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from hcsp.core.tree import EdgeStatus
@@ -80,9 +82,10 @@ def test_pending_counts_spread_choices_and_leave_no_trace(gates8, local2) -> Non
     for i in range(len(driver.tree)):
         n = policy.n_children[i]
         assert mu[i] == policy.value[i]
-        assert sigma[i] == (max(mu[i] * (1 - mu[i]), 0.0) / (n + 2.0)) ** 0.5
+        assert sigma[i] == math.sqrt(max(mu[i] * (1 - mu[i]), 0.0) / (n + 2.0))
 
 
+@pytest.mark.slow
 def test_as_completed_mode_solves_a_manipulation_scene() -> None:
     scene = load_scene(SCENES / "table_rearrangement.yaml")  # PDDL files beside the scene
     with LocalBackend(workers=2) as backend:

@@ -11,6 +11,8 @@ from hcsp.core.tree import EdgeStatus
 from hcsp.parallel import FAULT_ENV, LocalBackend, Schedule, scene_driver
 from hcsp.parallel.ray_backend import RayBackend
 
+pytestmark = pytest.mark.ray
+
 
 @pytest.fixture(scope="module")
 def ray_session():

@@ -22,6 +22,8 @@ from hcsp.parallel import (
 from tests.cli_runner import run_hcsp
 from tests.parallel.conftest import SCENES, assert_plan_usage_error, plan_pick
 
+pytestmark = pytest.mark.slow
+
 
 def _shortening(scene, backend, *, seed: int, **run):
     driver = ShorteningDriver(scene.planner(seed=seed), backend, SceneSpec.from_scene(scene))
@@ -60,6 +62,7 @@ def test_tree_and_trajectories_are_the_in_process_ones(pick, pick_local2, seed: 
     assert 0 < result.search_wall_s <= result.wall_s
 
 
+@pytest.mark.ray
 def test_ray_workers_give_the_same_tree_and_trajectories(pick) -> None:
     ray = pytest.importorskip("ray")
     from hcsp.parallel.ray_backend import RayBackend

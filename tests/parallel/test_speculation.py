@@ -168,7 +168,8 @@ def _speculating_driver(pick, backend, *, seed: int):
     return driver, result, events
 
 
-@pytest.mark.parametrize("backend_name", ["local", "ray"])
+@pytest.mark.slow
+@pytest.mark.parametrize("backend_name", ["local", pytest.param("ray", marks=pytest.mark.ray)])
 def test_slow_iterations_are_speculated_on_and_the_tree_is_sequential(pick, monkeypatch,
                                                                       backend_name) -> None:
     """Two iterations held up 1 s in the worker (``slow@N``): the one that fails is
@@ -203,6 +204,7 @@ def test_slow_iterations_are_speculated_on_and_the_tree_is_sequential(pick, monk
     assert result.unshortened == result.shortening_lost == 0
 
 
+@pytest.mark.slow
 def test_no_speculation_when_off(pick, pick_local2, monkeypatch) -> None:
     serial = pick.planner(seed=1)
     serial.run(budget=400, until_solved=True)
@@ -215,6 +217,7 @@ def test_no_speculation_when_off(pick, pick_local2, monkeypatch) -> None:
     assert result.speculated == 0 and driver.tree.signature() == serial.tree.signature()
 
 
+@pytest.mark.slow
 def test_a_time_limit_during_a_speculation_takes_it_back(pick, monkeypatch) -> None:
     """The run stops while a hung iteration is still out: the nodes grown past it go,
     and the tree is the sequential tree up to the iterations folded for real."""
@@ -245,6 +248,7 @@ def test_parse_speculate_after() -> None:
             parse_speculate_after(bad)
 
 
+@pytest.mark.slow
 def test_plan_cli_reports_speculation_and_keeps_the_serial_plan(tmp_path,
                                                                 pick_serial_plan) -> None:
     serial = pick_serial_plan

@@ -11,6 +11,8 @@ import pytest
 
 from tests.cli_runner import REPO, run_hcsp
 
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def pick_run(tmp_path_factory) -> Path:

@@ -91,6 +91,7 @@ def test_truncated_file_replays_its_complete_iterations(gate_run: Path, tmp_path
 
 
 
+@pytest.mark.slow
 def test_killed_run_replays_up_to_nearly_the_kill(tmp_path: Path) -> None:
     path = tmp_path / "killed.rrd"
     proc = subprocess.Popen(
@@ -117,6 +118,7 @@ def test_killed_run_replays_up_to_nearly_the_kill(tmp_path: Path) -> None:
     _one_line_error(run_hcsp("replay", path, "--check"), "cannot verify an incomplete")
 
 
+@pytest.mark.slow
 def test_bad_files_give_one_line(tmp_path: Path, gate_run: Path) -> None:
     import rerun as rr
 

@@ -25,6 +25,8 @@ from hcsp.execution.trace import PlanningTrace, record_trace, replay
 from hcsp.scene import Scene, load_scene
 from tests.cli_runner import run_hcsp
 
+pytestmark = pytest.mark.slow
+
 REPO = Path(__file__).resolve().parents[3]
 SCENE = REPO / "scenes" / "glasses_to_bin.yaml"
 REPLAY = Path(__file__).with_name("replay_solution.py")

@@ -32,6 +32,7 @@ def planned(tmp_path_factory) -> tuple[dict, dict]:
     return json.loads(out.read_text()), json.loads(replay.stdout.strip().splitlines()[-1])
 
 
+@pytest.mark.slow
 def test_the_replay_finds_no_collision_and_no_limit_violation(planned) -> None:
     _, replay = planned
     assert replay["waypoints"] > 50
@@ -40,6 +41,7 @@ def test_the_replay_finds_no_collision_and_no_limit_violation(planned) -> None:
     assert replay["max_step"] <= 0.05 + 1e-9
 
 
+@pytest.mark.slow
 def test_the_glass_ends_upright_on_the_second_table(planned) -> None:
     result, replay = planned
     glass = replay["final"]["glass"]
@@ -54,6 +56,7 @@ def test_the_glass_ends_upright_on_the_second_table(planned) -> None:
     assert np.allclose(first[:3], [0.5, 0.25, 0.626])
 
 
+@pytest.mark.slow
 def test_the_record_names_urdfs_poses_and_segments(planned) -> None:
     result, _ = planned
     sol = result["solution"]
@@ -166,6 +169,7 @@ def test_bad_scene_is_one_line_with_the_key_path(tmp_path, edit, where, message)
     assert f": {where}: " in lines[0] and message in lines[0], lines[0]
 
 
+@pytest.mark.slow
 def test_an_unreachable_goal_fails_edges_not_the_search(tmp_path) -> None:
     # the base may not leave x, y < 1.2: table_2 (x from 1.85) is out of reach
     def fence(d):

@@ -140,6 +140,7 @@ def test_bad_templates_and_names_are_one_line_at_the_key_path(tmp_path, kwargs, 
     assert message in text, text
 
 
+@pytest.mark.slow
 def test_the_command_line_reports_bad_pddl_in_one_line(tmp_path) -> None:
     scene = _copy(tmp_path, domain=DOMAIN.replace("(:requirements", "(:requirements )"))
     proc = run_hcsp("plan", scene, cwd=tmp_path)
