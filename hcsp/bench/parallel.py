@@ -189,6 +189,23 @@ def _parallel_trial(scene: Any, spec: Any, backend: Any, index: int,
                    if result.mode == "shortening" else ()))
 
 
+def add_speedups(backends: dict[str, dict[str, Any]], base: dict[str, Any] | None) -> None:
+    """Add each configuration's speed-ups over its backend's 1 worker (with the paired
+    bootstrap interval) and over the in-process planner ``base`` (if measured)."""
+    for per in backends.values():
+        one = per.get("1")
+        for s in per.values():
+            if one is not None:
+                s["speedup_wall"] = one["median_wall_s"] / s["median_wall_s"]
+                s["speedup_wall_ci95"] = list(median_ratio_ci(
+                    one["trials"]["wall_s"], s["trials"]["wall_s"]))
+                s["speedup_expansions_per_s"] = s["expansions_per_s"] / one["expansions_per_s"]
+                s["speedup_wall_median_per_trial"] = float(np.median(
+                    np.asarray(one["trials"]["wall_s"]) / np.asarray(s["trials"]["wall_s"])))
+            if base is not None:
+                s["speedup_wall_vs_inprocess"] = base["median_wall_s"] / s["median_wall_s"]
+
+
 def run_parallel_bench(config: ParallelConfig, *, progress: ProgressFn | None = None
                        ) -> dict[str, Any]:
     """Run every configuration for every trial; plain JSON-able data.
@@ -252,16 +269,7 @@ def run_parallel_bench(config: ParallelConfig, *, progress: ProgressFn | None = 
     for res in results:
         backends.setdefault(res.backend, {})[str(res.workers)] = res.summary()
     base = baseline.summary() if config.inprocess else None
-    for per in backends.values():
-        one = per.get("1")
-        for s in per.values():
-            if one is not None:
-                s["speedup_wall"] = one["median_wall_s"] / s["median_wall_s"]
-                s["speedup_wall_ci95"] = list(median_ratio_ci(
-                    one["trials"]["wall_s"], s["trials"]["wall_s"]))
-                s["speedup_expansions_per_s"] = s["expansions_per_s"] / one["expansions_per_s"]
-            if base is not None:
-                s["speedup_wall_vs_inprocess"] = base["median_wall_s"] / s["median_wall_s"]
+    add_speedups(backends, base)
     settings = asdict(config)
     settings.update(workers=list(config.workers), backends=list(config.backends), mode=mode)
     return {

@@ -140,18 +140,18 @@ def _print_parallel(data: dict, *, elapsed: float) -> None:
         f"{data['strategy']}, schedule {data['mode']}, seed {data['seed']}",
         caption="wall s med: median wall time to a solution (s; workers started beforehand); "
         "× wall, × exp./s: speed-ups of it and of expansions/s over the same backend's 1 "
-        "worker (95 % CI: bootstrap over seeds); × in-proc.: of the wall time over the "
-        "in-process planner",
+        "worker (95 % CI: bootstrap over seeds); × trial: median of the per-trial speed-ups; "
+        "× in-proc.: of the wall time over the in-process planner",
     )
     cols = ("backend", "workers", "solved", "wall s med", "iter. med", "exp./s",
-            "× wall", "95 % CI", "× exp./s", "× in-proc.", "setup s")
+            "× wall", "95 % CI", "× trial", "× exp./s", "× in-proc.", "setup s")
     for col in cols:
         table.add_column(col, justify="left" if col == "backend" else "right", no_wrap=True)
     base = data.get("inprocess")
     if base:
         table.add_row("in-process", "–", f"{base['solved']}/{base['n']}",
                       fmt(base["median_wall_s"], 2), fmt(base["median_iterations"], 0),
-                      fmt(base["expansions_per_s"], 1), "–", "–", "–", "1.00", "–")
+                      fmt(base["expansions_per_s"], 1), "–", "–", "–", "–", "1.00", "–")
     for name, per in data["backends"].items():
         for n, s in per.items():
             table.add_row(name, n, f"{s['solved']}/{s['n']}", fmt(s["median_wall_s"], 2),
@@ -159,6 +159,7 @@ def _print_parallel(data: dict, *, elapsed: float) -> None:
                           fmt(s.get("speedup_wall"), 2),
                           "–" if "speedup_wall_ci95" not in s else
                           "{:.2f}–{:.2f}".format(*s["speedup_wall_ci95"]),
+                          fmt(s.get("speedup_wall_median_per_trial"), 2),
                           fmt(s.get("speedup_expansions_per_s"), 2),
                           fmt(s.get("speedup_wall_vs_inprocess"), 2), fmt(s["setup_s"], 1))
     out = make_console()
@@ -167,6 +168,61 @@ def _print_parallel(data: dict, *, elapsed: float) -> None:
     out.print(f"{elapsed:.1f} s wall time on {data['cpu_count']} cores; load average "
               f"{lb[0]:.2f} {lb[1]:.2f} {lb[2]:.2f} before, "
               f"{la[0]:.2f} {la[1]:.2f} {la[2]:.2f} after")
+
+
+@benchmark
+def _register_parallel_pool(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "parallel-pool",
+        help="pool the trials of several `hcsp bench parallel` runs (other --seed values, "
+        "same settings) into one table, JSON and plot",
+        description="Pool hcsp bench parallel runs of the same settings into one sample "
+        "(hcsp.bench.parallel_pool): medians, speed-ups and bootstrap intervals over every "
+        "trial.",
+        epilog="example:\n  hcsp bench parallel-pool docs/figures/parallel_table_clearing.json "
+        "docs/figures/parallel_table_clearing_seed1.json \\\n"
+        "      --json pooled.json --plot pooled.png",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    one_line_errors(p)
+    p.add_argument("runs", nargs="+", metavar="RUN.json", help="hcsp bench parallel --json files")
+    p.add_argument("--json", default=None, metavar="FILE", help="write the pooled results")
+    p.add_argument("--plot", default=None, metavar="FILE.png", help="write the pooled PNG")
+    p.set_defaults(func=_run_parallel_pool)
+
+
+def _run_parallel_pool(args: argparse.Namespace) -> int:
+    import json
+
+    from hcsp.bench.parallel_pool import pool_parallel_runs
+
+    json_path = check_output(args.json)
+    plot_path = check_output(args.plot, ".png")
+    runs = []
+    for name in args.runs:
+        try:
+            runs.append(json.loads(open(name, encoding="utf-8").read()))
+        except OSError as exc:
+            raise UserError(f"{name}: cannot read: {exc.strerror or exc}") from None
+        except ValueError as exc:
+            raise UserError(f"{name}: not a JSON file: {exc}") from None
+        if not isinstance(runs[-1], dict) or runs[-1].get("benchmark") != "parallel":
+            raise UserError(f"{name}: not the JSON of hcsp bench parallel")
+    try:
+        data = pool_parallel_runs(runs, args.runs)
+    except (KeyError, ValueError) as exc:
+        raise UserError(str(exc)) from None
+    _print_parallel(data, elapsed=data["wall_time_s"])
+    out = make_console()
+    if json_path is not None:
+        write_json(json_path, data)
+        out.print(f"wrote {json_path}")
+    if plot_path is not None:
+        from hcsp.bench.parallel_plot import plot_parallel
+
+        plot_parallel(data, plot_path)
+        out.print(f"wrote {plot_path}")
+    return 0
 
 
 CHAIN_EPILOG = """\

@@ -131,7 +131,8 @@ def parallel_summary_lines(info: dict[str, Any] | None) -> list[str]:
     if "shortened" in info:
         lines.append(f"shortening  deferred: {info['shortened']} paths shortened on idle "
                      f"workers, {info['kept_unshortened']} kept unshortened (the shortened "
-                     f"failed the re-check), {info['unshortened']} not done by the time limit, "
+                     f"failed the re-check), {info['unshortened']} not waited for (off the "
+                     f"solution, or past the time limit), "
                      f"{info['shortening_lost']} lost; search {info['search_wall_s']:.2f} s "
                      f"of the wall time")
         if info["speculate_after_s"] is not None:

@@ -144,9 +144,10 @@ class DriverResult(RunResult):
         mode: the driver's schedule (``tree``, ``tree-ordered``, ``shortening``).
         wall_s: wall time of the run (s), from the first dispatch to the stop.
         search_wall_s: wall time until the search stopped (s); the shortening
-            driver then waits for the last shortenings.
+            driver then waits for the last shortenings it needs.
         abandoned: expansions dispatched but not folded (the run stopped first).
-        unshortened: shortenings not done when a time limit stopped the run.
+        unshortened: shortenings not done when the run stopped: cut short by a time
+            limit, or of edges off the solution path once it was found.
         shortening_reasons: why shortenings were lost or failed.
         (the other fields: :class:`DriverCounters`, counted over this run.)
     """

@@ -14,12 +14,15 @@ node's trajectory is replaced (:class:`EdgeShortened`).
 Scheduling: a shortening is sent only to a worker that is idle while an
 iteration is in flight (so it never holds up the next iteration: that one goes
 to the worker the last one freed), and to every idle worker once the search
-has stopped. A run ends when the search has stopped *and* every shortening is
-back, so **the tree and every trajectory are the sequential planner's**, node
-for node, whatever the backend or timing (a shortening runs on its own seed).
-Only a time limit can leave edges unshortened; a lost shortening (crashed or
-hung worker) leaves its edge unshortened too, with the reason, and the search
-goes on.
+has stopped. A run that stops at its first solution ends when the edges of the
+solution path are shortened (they go first); the shortenings of other edges
+still out are then dropped, and those edges keep their unshortened — valid —
+paths. A run to a budget ends when every shortening is back. So **the tree and
+the solution's trajectories are the sequential planner's** (every trajectory,
+for a run to a budget), node for node, whatever the backend or timing (a
+shortening runs on its own seed). A time limit can leave edges unshortened; a
+lost shortening (crashed or hung worker) leaves its edge unshortened too, with
+the reason, and the search goes on.
 
 With ``speculate_after_s`` (default 0.15 s), an iteration that has run that
 long while a worker is idle is speculated to fail and the search goes on past
@@ -93,6 +96,18 @@ class Shortenings:
         while self._waiting and self.backend.idle_workers > 0:
             w = self._waiting.popleft()
             self._running[self.backend.submit(w.job)] = w
+
+    def put_first(self, nodes: set[int]) -> None:
+        """Move the waiting shortenings of ``nodes``' edges to the front (in order)."""
+        first = [w for w in self._waiting if w.node_id in nodes]
+        if first:
+            rest = [w for w in self._waiting if w.node_id not in nodes]
+            self._waiting = deque(first + rest)
+
+    def outstanding(self, nodes: set[int]) -> bool:
+        """Whether the shortening of any of ``nodes``' edges is waiting or running."""
+        return (any(w.node_id in nodes for w in self._waiting)
+                or any(w.node_id in nodes for w in self._running.values()))
 
     def accept(self, ticket: int, out: ExpansionOutcome) -> bool:
         """Fold ``out`` if ``ticket`` is a shortening's (else False: not ours)."""
@@ -201,6 +216,9 @@ class ShorteningDriver:
             sent += self._grow_speculation(stop)
         # a shortening never holds up the next iteration: it only takes a worker the
         # search leaves idle (the iteration in flight has its own)
+        solution = self._solution_waited_for(stop)
+        if solution is not None:
+            self.shortenings.put_first(solution)
         self.shortenings.top_up()
         return sent
 
@@ -230,7 +248,20 @@ class ShorteningDriver:
     def finished(self, stop: Stop) -> bool:
         searching = self._iteration is not None or self._spec is not None
         stopped = stop.reached(self.planner) is not None or self.exhausted
-        return not searching and stopped and not self.shortenings
+        if searching or not stopped:
+            return False
+        solution = self._solution_waited_for(stop)
+        if solution is not None:  # the rest of the tree's shortenings are not waited for
+            return not self.shortenings.outstanding(solution)
+        return not self.shortenings
+
+    def _solution_waited_for(self, stop: Stop) -> set[int] | None:
+        """The solution path's nodes once a run that stops at its first solution has
+        found it and stopped searching (only their shortenings are waited for)."""
+        if (stop.reached(self.planner) != "solved" or self._iteration is not None
+                or self._spec is not None):
+            return None
+        return set(self.planner.tree.solution())
 
     def abandon(self) -> tuple[int, int]:
         """Drop the iteration in flight and every shortening left (their edges keep the

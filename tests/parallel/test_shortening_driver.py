@@ -35,13 +35,25 @@ def _shortening(scene, backend, *, seed: int, **run):
     return driver, result, events
 
 
-def _same_trajectories(a: TrajectoryTree, b: TrajectoryTree) -> None:
+def _same_trajectories(a: TrajectoryTree, b: TrajectoryTree, *,
+                       every_edge: bool = False) -> None:
+    """``a``'s trajectories are ``b``'s (the sequential planner's) on the solution path
+    (on every edge with ``every_edge``); an edge off it whose shortening was not waited
+    for keeps its unshortened path: the same group, from the same start to the same end."""
+    exact = set(range(len(a))) if every_edge else set(a.solution())
+    assert exact and exact <= set(range(len(a)))
     for x, y in zip(a, b, strict=True):
         assert (x.trajectory is None) == (y.trajectory is None), x.id
-        if x.trajectory is not None:
-            assert x.trajectory.group == y.trajectory.group
+        if x.trajectory is None:
+            continue
+        assert x.trajectory.group == y.trajectory.group and x.trajectory.virtual == (
+            y.trajectory.virtual)
+        if x.id in exact or np.array_equal(x.trajectory.waypoints, y.trajectory.waypoints):
             assert np.array_equal(x.trajectory.waypoints, y.trajectory.waypoints), x.id
             assert x.trajectory.duration_s == y.trajectory.duration_s
+        else:
+            ends = [x.trajectory.waypoints[[0, -1]], y.trajectory.waypoints[[0, -1]]]
+            assert np.array_equal(*ends), x.id
 
 
 @pytest.mark.parametrize("seed", [1, 2])
@@ -52,14 +64,24 @@ def test_tree_and_trajectories_are_the_in_process_ones(pick, pick_local2, seed: 
     assert result.solved and serial.tree.solved and result.stopped_by == "solved"
     assert driver.tree.signature() == serial.tree.signature()
     _same_trajectories(driver.tree, serial.tree)
-    # arm and base edges were shortened elsewhere, every one of them before the end
+    # arm edges were shortened elsewhere; those off the solution not waited for
     moved = [n for n in driver.tree if n.trajectory is not None and not n.trajectory.virtual]
     assert result.shortened + result.kept_unshortened == len(events) > 0
     assert {e.node_id for e in events} <= {n.id for n in moved}
-    assert result.unshortened == result.shortening_lost == result.lost == 0
+    assert result.shortening_lost == result.lost == 0
     assert result.mode == "shortening"
     assert result.expansions == len(driver.tree) - 1
     assert 0 < result.search_wall_s <= result.wall_s
+
+
+def test_a_run_to_a_budget_waits_for_every_shortening(pick, pick_local2) -> None:
+    serial = pick.planner(seed=2)
+    serial.run(budget=60, until_solved=False)
+    driver, result, events = _shortening(pick, pick_local2, seed=2, budget=60,
+                                         until_solved=False)
+    assert driver.tree.signature() == serial.tree.signature() and result.stopped_by == "budget"
+    _same_trajectories(driver.tree, serial.tree, every_edge=True)
+    assert result.unshortened == 0 and result.shortened + result.kept_unshortened == len(events)
 
 
 @pytest.mark.ray
