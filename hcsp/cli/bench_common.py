@@ -136,3 +136,16 @@ def print_z_test(out, names: list[str], z: float | None, p: float, ratio: float 
     if names[0] in tm and names[1] in tm:
         out.print(f"thesis (N = {thesis[n_key]}): "
                   f"ratio {tm[names[1]] / tm[names[0]]:.2f}, p {thesis['p']}")
+
+
+def write_results(data: dict, json_path: Path | None, plot_path: Path | None,
+                  plot: Callable[[dict, Path], object]) -> None:
+    """Write ``data`` as JSON to ``json_path`` and ``plot(data, plot_path)`` (each when
+    given), saying so on stdout."""
+    out = make_console()
+    if json_path is not None:
+        write_json(json_path, data)
+        out.print(f"wrote {json_path}")
+    if plot_path is not None:
+        plot(data, plot_path)
+        out.print(f"wrote {plot_path}")

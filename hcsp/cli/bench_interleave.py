@@ -17,7 +17,7 @@ from hcsp.cli.bench_common import (
     make_console,
     make_progress,
     validated,
-    write_json,
+    write_results,
 )
 
 INTERLEAVE_EPILOG = """\
@@ -112,15 +112,9 @@ def _run_interleave(args: argparse.Namespace) -> int:
     elapsed = time.perf_counter() - t0
 
     _print_interleave(data, elapsed=elapsed)
-    out = make_console()
-    if json_path:
-        write_json(json_path, data)
-        out.print(f"wrote {json_path}")
-    if plot_path:
-        from hcsp.bench.interleave_plot import plot_interleave
+    from hcsp.bench.interleave_plot import plot_interleave
 
-        plot_interleave(data, plot_path)
-        out.print(f"wrote {plot_path}")
+    write_results(data, json_path, plot_path, plot_interleave)
     return 0
 
 

@@ -20,6 +20,7 @@ from hcsp.cli.bench_common import (
     make_progress,
     validated,
     write_json,
+    write_results,
 )
 from hcsp.cli.parallel_flags import add_schedule_arguments, schedule_of
 
@@ -120,15 +121,9 @@ def _run_parallel(args: argparse.Namespace) -> int:
     elapsed = time.perf_counter() - t0
 
     _print_parallel(data, elapsed=elapsed)
-    out = make_console()
-    if json_path is not None:
-        write_json(json_path, data)
-        out.print(f"wrote {json_path}")
-    if plot_path is not None:
-        from hcsp.bench.parallel_plot import plot_parallel
+    from hcsp.bench.parallel_plot import plot_parallel
 
-        plot_parallel(data, plot_path)
-        out.print(f"wrote {plot_path}")
+    write_results(data, json_path, plot_path, plot_parallel)
     return 0
 
 
@@ -213,15 +208,9 @@ def _run_parallel_pool(args: argparse.Namespace) -> int:
     except (KeyError, ValueError) as exc:
         raise UserError(str(exc)) from None
     _print_parallel(data, elapsed=data["wall_time_s"])
-    out = make_console()
-    if json_path is not None:
-        write_json(json_path, data)
-        out.print(f"wrote {json_path}")
-    if plot_path is not None:
-        from hcsp.bench.parallel_plot import plot_parallel
+    from hcsp.bench.parallel_plot import plot_parallel
 
-        plot_parallel(data, plot_path)
-        out.print(f"wrote {plot_path}")
+    write_results(data, json_path, plot_path, plot_parallel)
     return 0
 
 

@@ -18,7 +18,7 @@ from hcsp.cli.bench_common import (
     make_console,
     make_progress,
     validated,
-    write_json,
+    write_results,
 )
 
 TABLE_CLEARING_EPILOG = """\
@@ -104,15 +104,9 @@ def _run_table_clearing(args: argparse.Namespace) -> int:
     elapsed = time.perf_counter() - t0
 
     _print_table_clearing(data, elapsed=elapsed)
-    out = make_console()
-    if json_path is not None:
-        write_json(json_path, data)
-        out.print(f"wrote {json_path}")
-    if plot_path is not None:
-        from hcsp.bench.table_clearing_plot import plot_table_clearing
+    from hcsp.bench.table_clearing_plot import plot_table_clearing
 
-        plot_table_clearing(data, plot_path)
-        out.print(f"wrote {plot_path}")
+    write_results(data, json_path, plot_path, plot_table_clearing)
     return 0
 
 

@@ -23,7 +23,8 @@ policy) and :meth:`Driver.fold` (add what came back to the tree).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, fields
+from collections import Counter
+from dataclasses import dataclass
 from typing import Protocol
 
 from hcsp.core.action import PlanResult, Sample
@@ -32,6 +33,7 @@ from hcsp.core.search import Expansion, Planner, RunResult
 from hcsp.core.trajectory import Trajectory
 from hcsp.core.tree import Node, TrajectoryTree
 from hcsp.parallel.backend import Backend
+from hcsp.parallel.jobs import ExpansionJob, SceneSpec
 
 # -- events (beside the planner's own) ------------------------------------------------------
 
@@ -91,51 +93,6 @@ class Stop:
         return None
 
 
-@dataclass
-class DriverCounters:
-    """What a driver has done since it was made (a run reports the difference).
-
-    Attributes:
-        expansions: expansions folded into the tree.
-        lost: of those, folded as failed because their worker crashed or timed out.
-        shortened: edges whose trajectory was replaced by the shortened one.
-        kept_unshortened: shortenings that kept the edge's trajectory (the
-            shortened path failed the re-check: the unshortened one is the
-            sequential result).
-        shortening_lost: shortenings lost with their worker, or failed (their edges
-            keep the unshortened trajectory).
-        speculated: iterations speculated to fail while they ran.
-        speculation_held: of those, speculations their outcome confirmed.
-        speculative_dropped: expansions grown past a refuted speculation (done or
-            running, thrown away).
-        reasons: why shortenings were lost, in order.
-    """
-
-    expansions: int = 0
-    lost: int = 0
-    shortened: int = 0
-    kept_unshortened: int = 0
-    shortening_lost: int = 0
-    speculated: int = 0
-    speculation_held: int = 0
-    speculative_dropped: int = 0
-    reasons: list[str] = field(default_factory=list)
-
-    def copy(self) -> DriverCounters:
-        return DriverCounters(**{f.name: getattr(self, f.name) for f in fields(self)}
-                              | {"reasons": list(self.reasons)})
-
-    def since(self, before: DriverCounters) -> dict[str, object]:
-        """The counts since ``before`` (a :meth:`copy`), as :class:`DriverResult` fields."""
-        out: dict[str, object] = {}
-        for f in fields(self):
-            if f.name == "reasons":
-                out["shortening_reasons"] = tuple(self.reasons[len(before.reasons):])
-            else:
-                out[f.name] = getattr(self, f.name) - getattr(before, f.name)
-        return out
-
-
 @dataclass(frozen=True)
 class DriverResult(RunResult):
     """:class:`~hcsp.core.search.RunResult` plus what parallel search adds.
@@ -146,10 +103,21 @@ class DriverResult(RunResult):
         search_wall_s: wall time until the search stopped (s); the shortening
             driver then waits for the last shortenings it needs.
         abandoned: expansions dispatched but not folded (the run stopped first).
+        expansions: expansions folded into the tree.
+        lost: of those, folded as failed because their worker crashed or timed out.
+        shortened: edges whose trajectory was replaced by the shortened one.
+        kept_unshortened: shortenings that kept the edge's trajectory (the
+            shortened path failed the re-check: the unshortened one is the
+            sequential result).
         unshortened: shortenings not done when the run stopped: cut short by a time
             limit, or of edges off the solution path once it was found.
-        shortening_reasons: why shortenings were lost or failed.
-        (the other fields: :class:`DriverCounters`, counted over this run.)
+        shortening_lost: shortenings lost with their worker, or failed (their edges
+            keep the unshortened trajectory).
+        shortening_reasons: why those were lost or failed, in order.
+        speculated: iterations speculated to fail while they ran.
+        speculation_held: of those, speculations their outcome confirmed.
+        speculative_dropped: expansions grown past a refuted speculation (done or
+            running, thrown away).
     """
 
     mode: str = ""
@@ -168,6 +136,13 @@ class DriverResult(RunResult):
     speculative_dropped: int = 0
 
 
+COUNTED: tuple[str, ...] = ("expansions", "lost", "shortened", "kept_unshortened",
+                            "shortening_lost", "speculated", "speculation_held",
+                            "speculative_dropped")
+"""The :class:`DriverResult` fields a driver counts as it goes (:attr:`Driver.counters`);
+a run reports how much each grew."""
+
+
 # -- the protocol -----------------------------------------------------------------------------
 
 
@@ -179,14 +154,16 @@ class Driver(Protocol):
         backend: where expansions run (started on the planner's scene).
         mode: the schedule's name.
         exhausted: nothing was expandable when the driver asked last.
-        counters: what it has done so far.
+        counters: the :data:`COUNTED` counts of what it has done so far.
+        reasons: why shortenings were lost or failed so far.
     """
 
     planner: Planner
     backend: Backend
     mode: str
     exhausted: bool
-    counters: DriverCounters
+    counters: Counter[str]
+    reasons: list[str]
 
     @property
     def tree(self) -> TrajectoryTree: ...
@@ -245,6 +222,53 @@ class Driver(Protocol):
         ...
 
 
+class DriverBase:
+    """What both drivers share: the planner, backend and scene, the counters, the
+    planning clock, jobs for the planner's primitives, and :meth:`run`.
+
+    Args:
+        planner: a fresh planner (e.g. ``scene.planner(seed=...)``); its tree,
+            policy and observers are used as they are.
+        backend: a started backend (:meth:`Backend.start` with ``spec``), or one
+            this driver starts.
+        spec: the scene the backend's workers build (the planner's scene).
+    """
+
+    mode = ""
+
+    def __init__(self, planner: Planner, backend: Backend, spec: SceneSpec) -> None:
+        self.planner, self.backend, self.spec = planner, backend, spec
+        self.exhausted = False
+        self.counters: Counter[str] = Counter()
+        self.reasons: list[str] = []
+        self._index = {id(a): i for i, a in enumerate(planner.root_action.walk())}
+        self._last_fold = time.perf_counter()
+        backend.ensure_started(spec)
+
+    @property
+    def tree(self) -> TrajectoryTree:
+        return self.planner.tree
+
+    def restart_clock(self) -> None:
+        self._last_fold = time.perf_counter()
+
+    def job(self, exp: Expansion, *, node_id: int, phase: str = "full",
+            defer_shortening: bool = False) -> ExpansionJob:
+        """The job finishing ``exp`` from its source node's state (or shortening its
+        edge, ``phase="shorten"``), the new node expected to get ``node_id``."""
+        source = self.planner.tree[exp.selection.node_id].state
+        return ExpansionJob.of(exp, source, node_id=node_id,
+                               action_index=self._index[id(exp.option.primitive)],
+                               scene_key=self.spec.key, phase=phase,
+                               defer_shortening=defer_shortening)
+
+    def run(self, *, budget: int | None = None, time_limit: float | None = None,
+            until_solved: bool = True) -> DriverResult:
+        """:func:`run_driver` on this driver."""
+        return run_driver(self, budget=budget, time_limit=time_limit,  # type: ignore[arg-type]
+                          until_solved=until_solved)
+
+
 def commit_timed(planner: Planner, expansion: Expansion, sample: Sample, result: PlanResult,
                  work_s: float, last_fold: float) -> tuple[Node, float]:
     """Steps 4–5 of an expansion that ran elsewhere, as the in-process planner emits
@@ -275,7 +299,7 @@ def run_driver(driver: Driver, *, budget: int | None = None, time_limit: float |
     planner = driver.planner
     planner.start()
     stop = Stop(until_solved, None if budget is None else planner.iteration + budget)
-    before = driver.counters.copy()
+    before, reasons_before = Counter(driver.counters), len(driver.reasons)
     t0 = time.perf_counter()
     driver.restart_clock()
     timed_out = False
@@ -310,4 +334,5 @@ def run_driver(driver: Driver, *, budget: int | None = None, time_limit: float |
         planning_time_s=planner.planning_time_s, stopped_by=stopped_by,
         solution=tuple(planner.tree.solution()), mode=driver.mode, wall_s=wall,
         search_wall_s=wall if search_wall is None else search_wall, abandoned=abandoned,
-        unshortened=unshortened, **driver.counters.since(before))  # type: ignore[arg-type]
+        unshortened=unshortened, shortening_reasons=tuple(driver.reasons[reasons_before:]),
+        **{name: driver.counters[name] - before[name] for name in COUNTED})

@@ -39,16 +39,13 @@ from dataclasses import dataclass, replace
 
 from hcsp.core.events import SearchExhausted
 from hcsp.core.search import Expansion, Planner
-from hcsp.core.tree import TrajectoryTree
 from hcsp.parallel.backend import Backend
 from hcsp.parallel.driver import (
-    DriverCounters,
-    DriverResult,
+    DriverBase,
     EdgeShortened,
     ExpansionDispatched,
     Stop,
     commit_timed,
-    run_driver,
 )
 from hcsp.parallel.jobs import ExpansionJob, ExpansionOutcome, SceneSpec, decode_trajectory
 from hcsp.parallel.speculation import (
@@ -69,12 +66,12 @@ class _Waiting:
 
 class Shortenings:
     """The deferred shortenings of a driver's tree: queued, sent to idle workers,
-    folded back into the tree (:class:`EdgeShortened`), counted in ``counters``."""
+    folded back into the tree (:class:`EdgeShortened`), counted in the driver's
+    counters."""
 
-    def __init__(self, planner: Planner, backend: Backend, spec: SceneSpec,
-                 counters: DriverCounters) -> None:
-        self.planner, self.backend, self.spec, self.counters = planner, backend, spec, counters
-        self._index = {id(a): i for i, a in enumerate(planner.root_action.walk())}
+    def __init__(self, driver: DriverBase) -> None:
+        self.driver = driver
+        self.planner, self.backend, self.counters = driver.planner, driver.backend, driver.counters
         self._waiting: deque[_Waiting] = deque()
         self._running: dict[int, _Waiting] = {}
 
@@ -84,10 +81,7 @@ class Shortenings:
 
     def add(self, exp: Expansion, node_id: int, shortening: object) -> None:
         """Queue the shortening of node ``node_id``'s edge (added by ``exp``)."""
-        source = self.planner.tree[exp.selection.node_id].state
-        job = replace(ExpansionJob.of(exp, source, node_id=node_id,
-                                      action_index=self._index[id(exp.option.primitive)],
-                                      scene_key=self.spec.key, phase="shorten"),
+        job = replace(self.driver.job(exp, node_id=node_id, phase="shorten"),
                       shortening=shortening)
         self._waiting.append(_Waiting(node_id, exp.iteration, job, time.perf_counter()))
 
@@ -116,15 +110,15 @@ class Shortenings:
             return False
         reason, traj = "", None
         if out.lost or not out.ok:
-            self.counters.shortening_lost += 1
+            self.counters["shortening_lost"] += 1
             reason = out.reason
-            self.counters.reasons.append(reason)
+            self.driver.reasons.append(reason)
         else:
             traj = decode_trajectory(out.trajectory)
             if traj is None:
-                self.counters.kept_unshortened += 1
+                self.counters["kept_unshortened"] += 1
             else:
-                self.counters.shortened += 1
+                self.counters["shortened"] += 1
                 self.planner.tree[w.node_id].trajectory = traj
         self.planner.emit(EdgeShortened(w.iteration, w.node_id, traj,
                                         time.perf_counter() - w.added_at, reason))
@@ -139,13 +133,11 @@ class Shortenings:
         return n
 
 
-class ShorteningDriver:
-    """Grows ``planner``'s tree as the sequential planner does, shortening elsewhere.
+class ShorteningDriver(DriverBase):
+    """Grows ``planner``'s tree as the sequential planner does, shortening elsewhere
+    (``planner``, ``backend``, ``spec``: see :class:`DriverBase`).
 
-    Args:
-        planner: a fresh planner (e.g. ``scene.planner(seed=...)``).
-        backend: a started backend (or one this driver starts on ``spec``).
-        spec: the scene the workers built.
+    Keyword Args:
         speculate_after_s: after this long (s) in flight, with a worker idle, an
             iteration is speculated to fail (:mod:`hcsp.parallel.speculation`);
             None: never.
@@ -155,21 +147,12 @@ class ShorteningDriver:
 
     def __init__(self, planner: Planner, backend: Backend, spec: SceneSpec, *,
                  speculate_after_s: float | None = DEFAULT_SPECULATE_AFTER_S) -> None:
-        self.planner, self.backend, self.spec = planner, backend, spec
         self.speculate_after_s = check_speculate_after(speculate_after_s)
-        self.exhausted = False
-        self.counters = DriverCounters()
-        self.shortenings = Shortenings(planner, backend, spec, self.counters)
-        self._index = {id(a): i for i, a in enumerate(planner.root_action.walk())}
+        super().__init__(planner, backend, spec)
+        self.shortenings = Shortenings(self)
         self._iteration: Flight | None = None  # the (real) iteration in flight
         self._spec: Speculation | None = None
         self._arrived: list[tuple[int, ExpansionOutcome]] = []
-        self._last_fold = time.perf_counter()
-        backend.ensure_started(spec)
-
-    @property
-    def tree(self) -> TrajectoryTree:
-        return self.planner.tree
 
     @property
     def in_flight(self) -> dict[int, int]:
@@ -183,9 +166,6 @@ class ShorteningDriver:
     @property
     def background(self) -> int:
         return len(self.shortenings)
-
-    def restart_clock(self) -> None:
-        self._last_fold = time.perf_counter()
 
     def wake_at(self) -> float | None:
         """When the iteration in flight may be speculated on (a worker is idle)."""
@@ -211,7 +191,7 @@ class ShorteningDriver:
             assert self._iteration is not None
             self._spec, self._last_fold = Speculation.begin(planner, self._iteration[1],
                                                             self._last_fold)
-            self.counters.speculated += 1
+            self.counters["speculated"] += 1
         if self._spec is not None:
             sent += self._grow_speculation(stop)
         # a shortening never holds up the next iteration: it only takes a worker the
@@ -277,16 +257,9 @@ class ShorteningDriver:
         self._iteration = None
         return 1, left
 
-    def run(self, *, budget: int | None = None, time_limit: float | None = None,
-            until_solved: bool = True) -> DriverResult:
-        return run_driver(self, budget=budget, time_limit=time_limit, until_solved=until_solved)
-
     # -- jobs -------------------------------------------------------------------------------
     def _send(self, exp: Expansion) -> Flight:
-        tree = self.planner.tree
-        job = ExpansionJob.of(exp, tree[exp.selection.node_id].state, node_id=len(tree),
-                              action_index=self._index[id(exp.option.primitive)],
-                              scene_key=self.spec.key, defer_shortening=True)
+        job = self.job(exp, node_id=len(self.planner.tree), defer_shortening=True)
         return self.backend.submit(job), exp, time.perf_counter()
 
     def _announce(self, flight: Flight) -> None:
@@ -311,14 +284,14 @@ class ShorteningDriver:
         assert self._iteration is not None
         _, exp, _ = self._iteration
         self._iteration = None
-        self.counters.lost += out.lost
+        self.counters["lost"] += out.lost
         spec, self._spec = self._spec, None
         sample, result = out.results()
         if spec is not None and not result.ok:  # it failed, as speculated
             spec.confirm(self.planner, sample, result, out.plan_time_s)
-            self.counters.speculation_held += 1
-            self.counters.lost += spec.lost
-            self.counters.expansions += 1 + spec.folded
+            self.counters["speculation_held"] += 1
+            self.counters["lost"] += spec.lost
+            self.counters["expansions"] += 1 + spec.folded
             for args in spec.shortenings:
                 self.shortenings.add(*args)
             self._iteration = spec.flight
@@ -327,7 +300,7 @@ class ShorteningDriver:
             self._take_back(spec)
         waiting: list[tuple[Expansion, int, object]] = []
         self._commit(exp, out, waiting)
-        self.counters.expansions += 1
+        self.counters["expansions"] += 1
         for args in waiting:
             self.shortenings.add(*args)
         return 1
@@ -336,7 +309,7 @@ class ShorteningDriver:
         """Refute ``spec``: rewind the planner (keeping the shortenings folded
         meanwhile) and discard its expansion still in flight."""
         spec.refute(self.planner, keep=lambda e: isinstance(e, EdgeShortened))
-        self.counters.speculative_dropped += spec.folded + (spec.flight is not None)
+        self.counters["speculative_dropped"] += spec.folded + (spec.flight is not None)
         if spec.flight is not None:
             self.backend.discard([spec.flight[0]])
 

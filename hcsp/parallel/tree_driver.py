@@ -36,23 +36,20 @@ is the search's wall time.
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 
 from hcsp.core.events import SearchExhausted
 from hcsp.core.search import Expansion, Planner
-from hcsp.core.tree import Node, TrajectoryTree
+from hcsp.core.tree import Node
 from hcsp.parallel.backend import Backend
 from hcsp.parallel.driver import (
-    DriverCounters,
-    DriverResult,
+    DriverBase,
     ExpansionAbandoned,
     ExpansionDispatched,
     Stop,
     commit_timed,
-    run_driver,
 )
-from hcsp.parallel.jobs import ExpansionJob, ExpansionOutcome, SceneSpec
+from hcsp.parallel.jobs import ExpansionOutcome, SceneSpec
 
 
 @dataclass(eq=False)
@@ -64,15 +61,9 @@ class _Flight:
     outcome: ExpansionOutcome | None = None
 
 
-class TreeDriver:
-    """Grows ``planner``'s tree with ``k`` expansions in flight on ``backend``.
-
-    Args:
-        planner: a fresh planner (e.g. ``scene.planner(seed=...)``); its tree,
-            policy and observers are used as they are.
-        backend: a started backend (:meth:`Backend.start` with ``spec``), or
-            one this driver starts.
-        spec: the scene the backend's workers build (the planner's scene).
+class TreeDriver(DriverBase):
+    """Grows ``planner``'s tree with ``k`` expansions in flight on ``backend``
+    (``planner``, ``backend``, ``spec``: see :class:`DriverBase`).
 
     Keyword Args:
         in_flight: k, the most iterations dispatched and not yet folded
@@ -85,22 +76,11 @@ class TreeDriver:
         k = backend.workers if in_flight is None else int(in_flight)
         if k < 1:
             raise ValueError(f"in_flight must be >= 1, got {k}")
-        self.planner = planner
-        self.backend = backend
-        self.spec = spec
         self.k = k
         self.ordered = bool(ordered)
         self.mode = "tree-ordered" if self.ordered else "tree"
-        self.exhausted = False
-        self.counters = DriverCounters()
-        self._index = {id(a): i for i, a in enumerate(planner.root_action.walk())}
         self._flight: dict[int, _Flight] = {}  # by iteration, in dispatch order
-        self._last_fold = time.perf_counter()
-        backend.ensure_started(spec)
-
-    @property
-    def tree(self) -> TrajectoryTree:
-        return self.planner.tree
+        super().__init__(planner, backend, spec)
 
     @property
     def in_flight(self) -> dict[int, int]:
@@ -113,9 +93,6 @@ class TreeDriver:
     @property
     def background(self) -> int:
         return 0
-
-    def restart_clock(self) -> None:
-        self._last_fold = time.perf_counter()
 
     def wake_at(self) -> float | None:
         return None
@@ -166,10 +143,6 @@ class TreeDriver:
         self._flight.clear()
         return n, 0
 
-    def run(self, *, budget: int | None = None, time_limit: float | None = None,
-            until_solved: bool = True) -> DriverResult:
-        return run_driver(self, budget=budget, time_limit=time_limit, until_solved=until_solved)
-
     # -- one dispatch, one fold -------------------------------------------------------------
     def dispatch_one(self) -> bool:
         """Propose the next iteration and send its expansion; False if nothing is
@@ -183,9 +156,7 @@ class TreeDriver:
         if exp is None:
             return False
         source = exp.selection.node_id
-        job = ExpansionJob.of(exp, tree[source].state, node_id=len(tree) + len(self._flight),
-                              action_index=self._index[id(exp.option.primitive)],
-                              scene_key=self.spec.key)
+        job = self.job(exp, node_id=len(tree) + len(self._flight))
         self._flight[exp.iteration] = _Flight(exp, source, self.backend.submit(job))
         self.planner.emit(ExpansionDispatched(exp.iteration, source, exp.option.path))
         return True
@@ -227,8 +198,8 @@ class TreeDriver:
         assert f.outcome is not None
         if f.marked:
             self.planner.policy.remove_pending(self.planner.tree, f.source)
-        self.counters.expansions += 1
-        self.counters.lost += f.outcome.lost
+        self.counters["expansions"] += 1
+        self.counters["lost"] += f.outcome.lost
         sample, result = f.outcome.results()
         node, self._last_fold = commit_timed(self.planner, f.expansion, sample, result,
                                              f.outcome.plan_time_s, self._last_fold)

@@ -4,12 +4,14 @@ settings each schedule takes, and the one protocol both drivers keep."""
 from __future__ import annotations
 
 import inspect
+from dataclasses import fields
 
 import pytest
 
 from hcsp.parallel import (
     MODES,
     Driver,
+    DriverResult,
     LocalBackend,
     SceneSpec,
     Schedule,
@@ -18,6 +20,7 @@ from hcsp.parallel import (
     default_mode,
     make_driver,
 )
+from hcsp.parallel.driver import COUNTED
 from hcsp.parallel.factory import check_mode, defers_shortening
 from hcsp.scene import load_scene
 from tests.parallel.conftest import SCENES
@@ -62,15 +65,16 @@ def test_settings_a_schedule_does_not_take_are_refused(mode, kwargs, words) -> N
         check_mode(mode, **kwargs)
 
 
-def test_both_drivers_keep_the_protocol() -> None:
+def test_both_drivers_keep_the_protocol(gates8, gates8_spec) -> None:
     wanted = {name for name, _ in inspect.getmembers(Driver) if not name.startswith("_")}
     wanted |= set(Driver.__annotations__)
-    for cls in (TreeDriver, ShorteningDriver):
-        have = {name for name, _ in inspect.getmembers(cls) if not name.startswith("_")}
-        init = inspect.getsource(cls.__init__)
-        missing = {n for n in wanted - have
-                   if f"self.{n} " not in init and f"self.{n}," not in init}
-        assert missing == set(), (cls.__name__, missing)
+    with LocalBackend(workers=2) as backend:
+        backend.start(gates8_spec)
+        for cls in (TreeDriver, ShorteningDriver):
+            driver = cls(gates8.planner(seed=1), backend, gates8_spec)
+            assert {n for n in wanted if not hasattr(driver, n)} == set(), cls.__name__
+    counted = set(COUNTED)
+    assert counted <= {f.name for f in fields(DriverResult)}
 
 
 def test_a_spec_of_the_scene_is_what_the_workers_build(gates8, gates8_spec) -> None:
