@@ -90,3 +90,4 @@ defaults:
   seed: 0
   budget: 2000
   time_limit: 60
+  parallel: tree      # hcsp plan --workers N: measured best here (docs: parallel search)

@@ -229,7 +229,7 @@ def run_parallel_bench(config: ParallelConfig, *, progress: ProgressFn | None = 
     t_start = time.perf_counter()
     scene = load_scene(config.scene)
     spec = SceneSpec.from_scene(scene)
-    mode = config.mode or default_mode(scene.planner(strategy=config.strategy))
+    mode = config.mode or default_mode(scene.planner(strategy=config.strategy), spec)
     baseline = ConfigResult("inprocess", 0)
     results: list[ConfigResult] = []
     # one backend after another, each with only its own processes alive (an idle

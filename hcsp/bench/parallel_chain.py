@@ -40,7 +40,7 @@ and everything when it does. This analysis runs the plain sequential planner
   ``"exact"`` allows (deferred shortening together with a pipelined dive);
   ``speculative_2_speedup``: ``background_2_speedup`` with iterations that run
   longer than :data:`~hcsp.parallel.speculation.DEFAULT_SPECULATE_AFTER_S`
-  speculated to fail (what ``--defer-shortening`` does by default).
+  speculated to fail (what the ``shortening`` schedule does by default).
 
 All times are wall seconds on this machine.
 """

@@ -29,13 +29,14 @@ what is measured:
   For each backend (local: spawned processes; ray: Ray actors on a local Ray
   instance) and each worker count N, trial i plans the scene from planner seed
   SeedSequence([seed, i, 1]) with the schedule --parallel names (default: the
-  scene's, as hcsp plan --workers N picks it: shortening where edges are
-  planned motions, tree where they are cheap) until the first solution, the
-  budget or the time limit; with 1 worker the shortening schedule shortens
-  inline. The in-process planner (no worker processes) runs the same seeds as
-  the baseline. The backends run one after the other (Ray is up only for its
-  own trials); within a backend, trials are interleaved over the worker
-  counts; workers are started before timing (setup reported apart).
+  scene's, as hcsp plan --workers N picks it: its defaults.parallel, else
+  shortening where edges are planned motions, tree where they are cheap)
+  until the first solution, the budget or the time limit; with 1 worker the
+  shortening schedule shortens inline. The in-process planner (no worker
+  processes) runs the same seeds as the baseline. The backends run one after
+  the other (Ray is up only for its own trials); within a backend, trials are
+  interleaved over the worker counts; workers are started before timing
+  (setup reported apart).
 
   median wall s     median over trials of the wall time to a solution (s)
   expansions/s      expansions folded into trees / total wall time
@@ -46,8 +47,10 @@ what is measured:
   The load averages before and after are printed and saved.
 
 example:
-  hcsp bench parallel --scene scenes/table_clearing.yaml --workers 1,2 --trials 10 \\
-      --seed 0 --json docs/figures/parallel.json --plot docs/figures/parallel.png
+  hcsp bench parallel --scene scenes/table_clearing.yaml --workers 1,2 --trials 20 \\
+      --seed 0 --time-limit 60 --no-inprocess \\
+      --json docs/figures/parallel_table_clearing.json \\
+      --plot docs/figures/parallel_table_clearing.png
 """
 
 

@@ -17,8 +17,8 @@ SCHEDULE_HELP = (
     "shortening on the others, long iterations speculated to fail: the sequential tree), "
     "tree (one shared tree, --in-flight expansions at once, folded as they arrive) or "
     "tree-ordered (the same folded in dispatch order: the same tree for a seed on any "
-    "backend); default: shortening where the scene's edges are planned motions, tree "
-    "where they are cheap")
+    "backend); default: the scene's defaults.parallel (the schedule measured best for "
+    "it), else shortening where its edges are planned motions, tree where they are cheap")
 
 
 def add_schedule_arguments(group: Any) -> None:

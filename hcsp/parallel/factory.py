@@ -8,13 +8,20 @@ parallel search page of the docs):
 * ``shortening`` — the sequential search one iteration at a time, arm-path
   shortening deferred to idle workers, long iterations speculated to fail
   (:class:`~hcsp.parallel.shortening_driver.ShorteningDriver`). The sequential
-  planner's tree and trajectories. The default where a hierarchy's edges are
-  planned motions whose shortening can be deferred (manipulation scenes).
+  planner's tree and trajectories. Best measured on long manipulation searches
+  (table clearing), and the default where a hierarchy's edges are planned
+  motions whose shortening can be deferred.
 * ``tree`` — one shared tree, k expansions in flight, folded as they arrive
   (:class:`~hcsp.parallel.tree_driver.TreeDriver`): a broader search of its
-  own. The default where edges are cheap and nothing is deferred (gates).
+  own. Best measured on short searches with many good alternatives (pick and
+  place, which names it in its scene file) and on cheap edges (gates), and the
+  default where nothing is deferred.
 * ``tree-ordered`` — the same, folded in dispatch order: the same tree for a
-  seed and k on any backend (k = 1: the in-process planner's tree).
+  seed and k on any backend (k = 1: the in-process planner's tree); the
+  schedule to reproduce a parallel run, not the fastest.
+
+A scene names the schedule measured best for it in ``defaults.parallel``;
+without one, :func:`default_mode` chooses by the hierarchy.
 
 With one worker there is no idle worker to shorten on: the ``shortening``
 schedule then runs as the tree driver with one expansion in flight, each edge
@@ -35,9 +42,10 @@ from hcsp.parallel.jobs import SceneSpec
 from hcsp.parallel.shortening_driver import ShorteningDriver
 from hcsp.parallel.speculation import DEFAULT_SPECULATE_AFTER_S
 from hcsp.parallel.tree_driver import TreeDriver
+from hcsp.scene.loader import PARALLEL_SCHEDULES
 
-MODES: tuple[str, ...] = ("shortening", "tree", "tree-ordered")
-"""The schedules ``--parallel`` names."""
+MODES: tuple[str, ...] = PARALLEL_SCHEDULES
+"""The schedules ``--parallel`` (and a scene's ``defaults.parallel``) names."""
 
 
 @dataclass(frozen=True)
@@ -63,9 +71,12 @@ def defers_shortening(planner: Planner) -> bool:
                for a in planner.root_action.walk())
 
 
-def default_mode(planner: Planner) -> str:
-    """The schedule ``--workers N`` picks for ``planner``'s hierarchy: ``shortening``
-    where edges are planned motions with a shortening to defer, else ``tree``."""
+def default_mode(planner: Planner, spec: SceneSpec | None = None) -> str:
+    """The schedule ``--workers N`` picks: the scene's own (``defaults.parallel``, the
+    one measured best for it), else by ``planner``'s hierarchy: ``shortening`` where
+    edges are planned motions with a shortening to defer, ``tree`` where they are not."""
+    if spec is not None and spec.parallel is not None:
+        return spec.parallel
     return "shortening" if defers_shortening(planner) else "tree"
 
 
@@ -102,7 +113,7 @@ def make_driver(planner: Planner, backend: Backend, spec: SceneSpec, *,
         ValueError: an unknown mode or a setting it does not take.
     """
     check_mode(schedule.mode, in_flight=schedule.in_flight)
-    chosen = default_mode(planner) if schedule.mode is None else schedule.mode
+    chosen = default_mode(planner, spec) if schedule.mode is None else schedule.mode
     if chosen == "shortening":
         if backend.workers < 2:
             return TreeDriver(planner, backend, spec, in_flight=1, ordered=True)

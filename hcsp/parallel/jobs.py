@@ -104,18 +104,21 @@ class SceneSpec:
     Workers build the scene from ``data`` (so a machine of a cluster needs no
     copy of the file); ``source`` resolves files the scene names relative to
     itself (PDDL files) and labels errors. ``key`` identifies it in caches.
+    ``parallel`` is the scene's default schedule (``defaults.parallel``; None:
+    chosen from the hierarchy).
     """
 
     source: str
     data: dict[str, Any]
     key: str
+    parallel: str | None = None
 
     @classmethod
     def from_scene(cls, scene: Any) -> SceneSpec:
         """The spec of a loaded :class:`~hcsp.scene.Scene`."""
         text = json.dumps(scene.data, sort_keys=True, default=repr)
         key = hashlib.blake2b(f"{scene.source}\n{text}".encode(), digest_size=10).hexdigest()
-        return cls(str(scene.source), scene.data, key)
+        return cls(str(scene.source), scene.data, key, scene.defaults.parallel)
 
 
 @dataclass(eq=False)

@@ -29,8 +29,24 @@ RAY_VERSION = "2.61.0"
 """The Ray version pinned in ``pyproject.toml`` (every node of a cluster needs it)."""
 
 
+QUIET_CONTROL_PLANE: dict[str, str] = {
+    "RAY_task_events_report_interval_ms": "0",
+    "RAY_enable_metrics_collection": "0",
+    "RAY_event_stats": "0",
+}
+"""Ray settings hcsp applies unless the environment sets them: no per-task event
+history sent to Ray's control store, none of Ray's own metrics. Every expansion is a
+Ray task, and on a small machine that bookkeeping competes with the search for its
+cores; the dashboard's task list is what is lost (set the variables to re-enable)."""
+
+
 def import_ray() -> Any:
-    """The ``ray`` module, or a one-line :class:`BackendError` saying how to get it."""
+    """The ``ray`` module, or a one-line :class:`BackendError` saying how to get it.
+
+    :data:`QUIET_CONTROL_PLANE` is put into the environment first (Ray reads its
+    settings on import; the processes a local instance starts inherit them)."""
+    for key, value in QUIET_CONTROL_PLANE.items():
+        os.environ.setdefault(key, value)
     try:
         import ray
     except ImportError:

@@ -31,6 +31,8 @@ from hcsp.scene.files import plain_data, read_scene_data
 SCENE_KEYS: tuple[str, ...] = ("name", "description", "domain", "hierarchy", "defaults")
 REQUIRED_SCENE_KEYS: tuple[str, ...] = ("name", "domain", "hierarchy")
 DOMAIN_KEYS: tuple[str, ...] = ("type", "params")
+PARALLEL_SCHEDULES: tuple[str, ...] = ("shortening", "tree", "tree-ordered")
+"""The parallel schedules (:mod:`hcsp.parallel.factory`) a scene may name as its default."""
 
 
 def default_specs() -> tuple[ParamSpec, ...]:
@@ -50,6 +52,15 @@ def default_specs() -> tuple[ParamSpec, ...]:
             exclusive_minimum=True,
             doc="maximum planning seconds (null: no limit)",
         ),
+        ParamSpec(
+            "parallel",
+            "choice",
+            default=None,
+            nullable=True,
+            choices=PARALLEL_SCHEDULES,
+            doc="the schedule `--workers N` uses, measured best for the scene (null: "
+            "shortening where edges are planned motions, tree where they are cheap)",
+        ),
     )
 
 
@@ -61,6 +72,7 @@ class SceneDefaults:
     seed: int = 0
     budget: int = 10000
     time_limit: float | None = None
+    parallel: str | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -79,7 +91,7 @@ class Scene:
         world: the built domain object (e.g. a ``GateWorld``).
         root: the root of the built action hierarchy.
         start_state: where planning starts.
-        defaults: strategy, seed, budget and time limit.
+        defaults: strategy, seed, budget, time limit and parallel schedule.
     """
 
     name: str

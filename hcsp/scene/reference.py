@@ -60,6 +60,8 @@ defaults:                        # optional: how `hcsp plan` runs it
   seed: 0                        #   the planner's seed (not the world's)
   budget: 10000                  #   maximum iterations
   time_limit: null               #   maximum planning seconds, null = none
+  parallel: null                 #   schedule of `--workers N`: shortening | tree |
+                                 #   tree-ordered, null = by the hierarchy
 ```
 
 ## Actions

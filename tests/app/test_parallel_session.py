@@ -18,7 +18,7 @@ import yaml
 from hcsp.core.events import NodeAdded
 from hcsp.core.state import State
 from hcsp.core.tree import EdgeStatus, TrajectoryTree
-from hcsp.parallel import ExpansionDispatched
+from hcsp.parallel import ExpansionDispatched, Schedule
 from hcsp.scene import load_scene
 from hcsp_app.session import PlanningSession
 from hcsp_app.tree_layout import IN_FLIGHT, TreeArrays
@@ -128,14 +128,28 @@ def _same_trajectories(a: TrajectoryTree, b: TrajectoryTree) -> bool:
 
 
 @pytest.mark.slow
-def test_pick_and_place_runs_the_shortening_schedule_the_sequential_tree() -> None:
-    """A manipulation scene gets the schedule ``hcsp plan --workers 2`` picks: the
-    sequential tree, its expansions in flight one (or two, speculating) at a time, the
-    trajectories shortened on the other worker — also while paused after a step."""
+def test_each_scene_gets_the_schedule_hcsp_plan_picks() -> None:
+    """``hcsp app --workers 2`` runs the schedule ``hcsp plan --workers 2`` picks:
+    shortening for table clearing, tree where the scene names it (pick and place)."""
+    for name, want in (("table_clearing.yaml", "shortening"), ("pick_and_place.yaml", "tree")):
+        session = PlanningSession(SCENES / name, seed=1, budget=10, workers=2)
+        try:
+            assert session.schedule == want, name
+        finally:
+            session.close()
+
+
+@pytest.mark.slow
+def test_the_shortening_schedule_grows_the_sequential_tree() -> None:
+    """With the shortening schedule (table clearing's default; named here for pick and
+    place, whose search is shorter): the sequential tree, its expansions in flight one
+    (or two, speculating) at a time, the trajectories shortened on the other worker —
+    also while paused after a step."""
     pick = SCENES / "pick_and_place.yaml"
     serial = load_scene(pick).planner(seed=1)
     serial.run(budget=400)
-    session = PlanningSession(pick, seed=1, budget=400, strategy="mcts", workers=2)
+    session = PlanningSession(pick, seed=1, budget=400, strategy="mcts", workers=2,
+                              schedule=Schedule("shortening"))
     seen: list[int] = []
     session.watchers.append(
         lambda e: seen.append(len(session.in_flight)) if isinstance(e, ExpansionDispatched)

@@ -69,7 +69,7 @@ def test_exact_waits_for_every_earlier_iteration_and_the_oracle_for_the_source_o
         pipelined_wall(steps, rule="fifo")
 
 
-def test_the_deferred_refine_schedules_by_hand() -> None:
+def test_the_deferred_shortening_schedules_by_hand() -> None:
     # iterations without shortening: 1 [0, 2] w0 (4 s, 2 s of it shortening), 2 [2, 3] w1
     # (none), 3 [3, 5] w1 (3 s, 1 s shortening); w0, idle from 2, shortens 1 in [2, 4]
     # (before 3 may start at 3); 3's shortening waits for 3's end: [5, 6] on w0
@@ -126,12 +126,12 @@ def test_the_traced_run_is_the_in_process_tree(scene_path: Path) -> None:
     assert 0.0 <= stats["dive_after_success"] <= 1.0
     seq = stats["expansion_s"]
     assert seq / 2 - 1e-9 <= stats["pipelined_2_s"] <= seq + 0.002 * len(steps) + 1e-9
-    refine = [s.shorten_s for s in steps]
-    assert all(0.0 <= r <= s.plan_s for r, s in zip(refine, steps, strict=True))
+    shorten = [s.shorten_s for s in steps]
+    assert all(0.0 <= r <= s.plan_s for r, s in zip(shorten, steps, strict=True))
     if scene_path == PICK:  # its arm edges are planned with OMPL and shortened
-        assert sum(refine) > 0.0 and 0.0 < stats["shortening_share"] < 1.0
+        assert sum(shorten) > 0.0 and 0.0 < stats["shortening_share"] < 1.0
     else:  # the gate world plans no paths with OMPL
-        assert sum(refine) == 0.0 and stats["background_2_speedup"] == pytest.approx(
+        assert sum(shorten) == 0.0 and stats["background_2_speedup"] == pytest.approx(
             seq / (seq + 0.002 * (len(steps) - 1)))
     for key in ("exact_2_speedup", "oracle_2_speedup", "background_2_speedup",
                 "background_exact_2_speedup"):  # 2 workers: at most twice, and

@@ -27,10 +27,11 @@ def test_the_site_builds_strictly(tmp_path: Path) -> None:
 
 
 def test_every_figure_is_shown_on_a_page() -> None:
-    """Each image in docs/figures/ (the parallel-search figures aside: their page is
-    being rewritten) appears on some page of the site."""
+    """Each image in docs/figures/ appears on some page of the site, and each JSON
+    result there is linked from one (a figure no page shows is deleted)."""
     pages = "\n".join(p.read_text(encoding="utf-8") for p in (REPO / "docs").rglob("*.md"))
-    figures = sorted((REPO / "docs" / "figures").glob("*.png"))
+    figures = sorted((REPO / "docs" / "figures").iterdir())
     unshown = [f.name for f in figures
-               if not f.name.startswith("parallel") and f"figures/{f.name})" not in pages]
+               if f.suffix in (".png", ".json") and f"figures/{f.name})" not in pages]
     assert not unshown, f"figures on no page: {unshown}"
+    assert {f.suffix for f in figures} <= {".png", ".json"}

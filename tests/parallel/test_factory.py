@@ -28,11 +28,26 @@ from tests.parallel.conftest import SCENES
 
 @pytest.mark.parametrize("path", sorted(SCENES.glob("*.yaml")), ids=lambda p: p.stem)
 def test_planned_motions_get_the_shortening_schedule_cheap_edges_the_tree(path) -> None:
+    """Without a scene's own choice, the hierarchy decides; with one, the scene does."""
     scene = load_scene(path)
     planner = scene.planner()
     want = "tree" if scene.data["domain"]["type"] == "gates" else "shortening"
     assert default_mode(planner) == want
     assert defers_shortening(planner) == (want == "shortening")
+    spec = SceneSpec.from_scene(scene)
+    assert spec.parallel == scene.data.get("defaults", {}).get("parallel")
+    assert default_mode(planner, spec) == (spec.parallel or want)
+
+
+def test_pick_and_place_names_the_tree_schedule_measured_best_for_it() -> None:
+    """docs/experiments/parallel-search.md: tree beats shortening on pick and place."""
+    scene = load_scene(SCENES / "pick_and_place.yaml")
+    assert scene.defaults.parallel == "tree"
+    with LocalBackend(workers=2) as backend:
+        spec = SceneSpec.from_scene(scene)
+        backend.start(spec)
+        driver = make_driver(scene.planner(seed=1), backend, spec)
+    assert isinstance(driver, TreeDriver) and driver.mode == "tree"
 
 
 def test_every_mode_makes_its_driver(gates8, gates8_spec) -> None:

@@ -59,3 +59,19 @@ def test_ray_actor_crash_and_hang_cost_one_expansion_each(ray_session, gates8, g
     assert by_it[8].status is EdgeStatus.FAILED
     assert "expansion timed out after 2 s on ray worker" in by_it[8].reason
     assert all("worker" not in n.reason for n in driver.tree if n.iteration not in (3, 8))
+
+
+def test_import_ray_quiets_the_control_plane_unless_told_otherwise(monkeypatch) -> None:
+    """Task-event history and Ray's metrics are off by default (every expansion is a Ray
+    task); a variable the user set stands."""
+    import os
+
+    from hcsp.parallel.ray_backend import QUIET_CONTROL_PLANE, import_ray
+
+    for key in QUIET_CONTROL_PLANE:
+        monkeypatch.delenv(key, raising=False)
+    monkeypatch.setenv("RAY_event_stats", "1")
+    assert import_ray().__name__ == "ray"
+    assert os.environ["RAY_task_events_report_interval_ms"] == "0"
+    assert os.environ["RAY_enable_metrics_collection"] == "0"
+    assert os.environ["RAY_event_stats"] == "1"

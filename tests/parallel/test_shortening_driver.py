@@ -15,6 +15,7 @@ from hcsp.parallel import (
     EdgeShortened,
     LocalBackend,
     SceneSpec,
+    Schedule,
     ShorteningDriver,
     TreeDriver,
     make_driver,
@@ -110,7 +111,8 @@ def test_one_worker_shortens_after_the_search(pick) -> None:
         backend.start(spec)
         driver, result, events = _shortening(pick, backend, seed=1)
         # the factory's one-worker schedule shortens inline instead: the same tree
-        inline = make_driver(pick.planner(seed=1), backend, spec)
+        inline = make_driver(pick.planner(seed=1), backend, spec,
+                             schedule=Schedule("shortening"))
         inline_result = inline.run(budget=400)
     assert driver.tree.signature() == serial.tree.signature()
     _same_trajectories(driver.tree, serial.tree)
@@ -161,9 +163,10 @@ def test_a_hung_shortening_leaves_its_edge_unshortened(pick, monkeypatch) -> Non
     assert len(kept.waypoints) > len(moved[0].trajectory.waypoints)  # the unshortened path
 
 
-def test_plan_cli_picks_the_shortening_schedule_and_matches_the_serial_plan(
+def test_plan_cli_shortening_schedule_matches_the_serial_plan(
         tmp_path, pick_serial_plan) -> None:
-    serial, parallel = pick_serial_plan, plan_pick(tmp_path, "--workers", "2")
+    serial = pick_serial_plan
+    parallel = plan_pick(tmp_path, "--workers", "2", "--parallel", "shortening")
     par = parallel["parallel"]
     assert par["mode"] == "shortening" and par["in_flight"] == 1
     assert par["shortened"] + par["kept_unshortened"] > 0 and par["unshortened"] == 0
@@ -176,9 +179,10 @@ def test_plan_cli_picks_the_shortening_schedule_and_matches_the_serial_plan(
         assert_plan_usage_error(tmp_path, extra, words)
 
 
-def test_bench_parallel_runs_the_scenes_schedule(tmp_path) -> None:
+def test_bench_parallel_runs_the_shortening_schedule(tmp_path) -> None:
     res = run_hcsp("bench", "parallel", "--scene", SCENES / "pick_and_place.yaml", "--workers",
                    "1,2", "--backends", "local", "--trials", "2", "--seed", "1",
+                   "--parallel", "shortening",
                    "--no-inprocess", "-q", "--json", tmp_path / "d.json", cwd=tmp_path)
     assert res.returncode == 0, res.stdout + res.stderr
     data = json.loads((tmp_path / "d.json").read_text())

@@ -252,7 +252,8 @@ def test_parse_speculate_after() -> None:
 def test_plan_cli_reports_speculation_and_keeps_the_serial_plan(tmp_path,
                                                                 pick_serial_plan) -> None:
     serial = pick_serial_plan
-    eager = plan_pick(tmp_path, "--workers", "2", "--speculate-after", "0")
+    eager = plan_pick(tmp_path, "--workers", "2", "--parallel", "shortening",
+                      "--speculate-after", "0")
     par = eager["parallel"]
     assert par["speculate_after_s"] == 0.0 and par["speculated"] > 0
     assert eager["solution"] == serial["solution"]

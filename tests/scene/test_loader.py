@@ -101,6 +101,7 @@ def test_defaults_filled_in_and_auto_names() -> None:
         "seed": 0,
         "budget": 10000,
         "time_limit": None,
+        "parallel": None,
     }
     assert scene.data == data and scene.data is not data
 
@@ -305,3 +306,19 @@ def test_a_world_built_for_a_scene_that_fails_is_closed(monkeypatch) -> None:
     scene = scene_from_dict(data, source="ok.yaml")  # a good one keeps its world open
     assert built[1].world.collision._finalizer.alive
     scene.world.close()
+
+
+def test_a_scene_names_its_parallel_schedule_and_a_wrong_one_is_one_line(tmp_path) -> None:
+    from hcsp.scene import SceneError, load_scene
+
+    base = {"name": "g", "domain": {"type": "gates", "params": {"walls": 1}},
+            "hierarchy": {"type": "gate_move"}}
+    path = tmp_path / "g.yaml"
+    path.write_text(yaml.safe_dump({**base, "defaults": {"parallel": "tree-ordered"}}))
+    assert load_scene(path).defaults.parallel == "tree-ordered"
+    path.write_text(yaml.safe_dump({**base, "defaults": {"parallel": "pipeline"}}))
+    with pytest.raises(SceneError) as err:
+        load_scene(path)
+    message = str(err.value)
+    assert "defaults.parallel" in message and "tree-ordered" in message
+    assert "\n" not in message
