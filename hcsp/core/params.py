@@ -256,3 +256,43 @@ def names_file(value: str) -> bool:
     inline text (PDDL: a string starting with ``(`` or ``;``)."""
     text = value.lstrip()
     return bool(text) and not text.startswith(("(", ";"))
+
+
+def check_fields(specs: tuple[ParamSpec, ...], given: Any, path: str) -> dict[str, Any]:
+    """``given`` checked against ``specs`` (unknown keys, required keys, each value,
+    nested ``record``/``records``), defaults filled in; for data read outside a scene
+    (e.g. a robot description file). Predicates and templates are not looked up.
+
+    Raises:
+        ParamError: at the key path below ``path`` of the first problem.
+    """
+    from hcsp.core.errors import ParamError
+
+    def join(key: str) -> str:
+        return f"{path}.{key}" if path else key
+
+    if not isinstance(given, Mapping):
+        raise ParamError(path, f"expected a mapping, got {_show(given)}")
+    names = [s.name for s in specs]
+    for key in given:
+        if key not in names:
+            raise ParamError(join(str(key)), f"unknown key {key!r} (allowed: "
+                                             f"{', '.join(sorted(names))})")
+    out: dict[str, Any] = {}
+    for spec in specs:
+        if spec.name not in given:
+            if spec.required:
+                raise ParamError(join(spec.name), "missing required key")
+            value = spec.default
+        else:
+            try:
+                value = spec.check(given[spec.name])
+            except ValueError as exc:
+                raise ParamError(join(spec.name), str(exc)) from None
+        if spec.kind == "record" and value is not None:
+            value = check_fields(spec.fields, value, join(spec.name))
+        elif spec.kind == "records" and value is not None:
+            value = [check_fields(spec.fields, item, f"{join(spec.name)}[{i}]")
+                     for i, item in enumerate(value)]
+        out[spec.name] = value
+    return out

@@ -8,13 +8,15 @@ As MoveIt's setup assistant does, robot link pairs are *allowed* to collide
   ``panda_link7`` / ``panda_hand`` adjacent; ``base_link`` / ``panda_link0``
   through the fixed ``base_to_arm``);
 * ``default``: in contact in the default configuration (base at the origin,
-  the model's ``ready_arm``, fingers at 0 = closed, the URDF zero of the
-  gripper). ``ready_arm`` rather than the all-zero arm because this Panda model
-  folds the wrist into ``panda_link5`` at zero (4 cm deep), and allowing those
-  pairs would hide real wrist collisions;
+  the robot's ``acm_configuration`` arm, the gripper closed). For the Panda
+  that is ``ready`` rather than the all-zero arm because its model folds the
+  wrist into ``panda_link5`` at zero (4 cm deep), and allowing those pairs
+  would hide real wrist collisions;
 * ``always``: in contact in at least 95 % of ``samples`` random configurations
-  of the arm and fingers, uniform within the joint limits (base fixed), drawn
-  from ``numpy.random.default_rng(seed)``.
+  of the arm and the gripper drive (the other gripper joints following it),
+  uniform within the joint limits (base fixed), drawn from
+  ``numpy.random.default_rng(seed)``;
+* ``srdf``: disabled by the robot's SRDF (``<disable_collisions>``).
 
 "In contact" means pybullet reports a contact point with distance < 0 between
 the two links (self-collision enabled for every pair except parent/child).
@@ -38,7 +40,7 @@ from hcsp.domains.manipulation.quiet_pybullet import pb
 from hcsp.domains.manipulation.robot import RobotModel, cache_dir, write_if_changed
 
 #: Bump when the computation changes, so cached files are recomputed.
-ACM_VERSION = 1
+ACM_VERSION = 2
 #: Fraction of samples in contact for a pair to be "always" in contact.
 ALWAYS_FRACTION = 0.95
 
@@ -113,7 +115,8 @@ def adjacent_pairs(urdf_text: str) -> set[Pair]:
     return out
 
 
-def _cache_key(urdf_text: str, samples: int, seed: int, default: Mapping[str, float]) -> str:
+def _cache_key(robot: RobotModel, urdf_text: str, samples: int, seed: int,
+               default: Mapping[str, float]) -> str:
     blob = json.dumps(
         {
             "version": ACM_VERSION,
@@ -122,6 +125,8 @@ def _cache_key(urdf_text: str, samples: int, seed: int, default: Mapping[str, fl
             "seed": seed,
             "always": ALWAYS_FRACTION,
             "default": {k: float(v) for k, v in sorted(default.items())},
+            "gripper": [list(m) for m in robot.gripper_map],
+            "srdf": sorted(map(list, robot.disabled_collisions)),
         },
         sort_keys=True,
     )
@@ -129,10 +134,11 @@ def _cache_key(urdf_text: str, samples: int, seed: int, default: Mapping[str, fl
 
 
 def default_config(robot: RobotModel) -> dict[str, float]:
-    """The default configuration: base at 0, ``ready_arm``, fingers closed (0)."""
+    """The default configuration: base at 0, the ``acm_configuration`` arm, gripper closed."""
     out = dict.fromkeys(robot.base_joints, 0.0)
-    out.update(zip(robot.arm_joints, robot.ready_arm, strict=True))
-    out.update(dict.fromkeys(robot.finger_joints, 0.0))
+    arm = robot.configurations[robot.acm_configuration][0]
+    out.update(zip(robot.arm_joints, arm, strict=True))
+    out.update(robot.gripper_values(robot.gripper_closed))
     return out
 
 
@@ -171,16 +177,19 @@ def _sample_contacts(
         )
         in_default = contacts()
 
-        moving = list(robot.arm_joints) + list(robot.finger_joints)
-        lo = np.array([robot.joint_limits[j][0] for j in moving])
-        hi = np.array([robot.joint_limits[j][1] for j in moving])
+        arm = list(robot.arm_joints)
+        g_lo, g_hi = robot.gripper_range
+        lo = np.array([robot.joint_limits[j][0] for j in arm] + [g_lo])
+        hi = np.array([robot.joint_limits[j][1] for j in arm] + [g_hi])
         rng = np.random.default_rng(seed)
-        configs = rng.uniform(lo, hi, size=(samples, len(moving)))
-        idx = [joint_index[j] for j in moving]
+        configs = rng.uniform(lo, hi, size=(samples, len(arm) + 1))
+        idx = [joint_index[j] for j in arm + list(robot.gripper_joints)]
+        a, b = np.array(robot.gripper_map).T
         counts: dict[Pair, int] = {}
         for q in configs:
+            values = q[:-1].tolist() + (a * q[-1] + b).tolist()
             pb.resetJointStatesMultiDof(
-                body, idx, [[v] for v in q.tolist()], physicsClientId=client
+                body, idx, [[v] for v in values], physicsClientId=client
             )
             for p in contacts():
                 counts[p] = counts.get(p, 0) + 1
@@ -204,7 +213,7 @@ def compute_allowed_collisions(
         raise ValueError(f"acm_samples must be >= 1, got {samples}")
     urdf_text = Path(robot.urdf_path).read_text(encoding="utf-8")
     default = default_config(robot)
-    path = cache_dir() / "acm" / f"{_cache_key(urdf_text, samples, seed, default)}.json"
+    path = cache_dir() / "acm" / f"{_cache_key(robot, urdf_text, samples, seed, default)}.json"
     if use_cache:
         try:
             data = json.loads(path.read_text(encoding="utf-8"))
@@ -222,6 +231,8 @@ def compute_allowed_collisions(
     for p, k in counts.items():
         if k >= ALWAYS_FRACTION * samples:
             reasons.setdefault(p, []).append(f"always ({k}/{samples} samples)")
+    for a, b, why in robot.disabled_collisions:
+        reasons.setdefault(pair(a, b), []).append(f"srdf ({why})")
     joined = {p: "; ".join(r) for p, r in sorted(reasons.items())}
     if use_cache:
         data = {

@@ -242,7 +242,7 @@ def asset_urdf(name: str) -> str:
     return str(path)
 
 
-def _pybullet_data_dir() -> Path:
+def pybullet_data_dir() -> Path:
     import pybullet_data
 
     return Path(pybullet_data.getDataPath())
@@ -259,7 +259,7 @@ def resolve_urdf(ref: str, *, repo_root: Path) -> str:
         FileNotFoundError: the referenced file does not exist (one line naming ``ref``).
     """
     if ref.startswith("pybullet_data:"):
-        path = _pybullet_data_dir() / ref.removeprefix("pybullet_data:")
+        path = pybullet_data_dir() / ref.removeprefix("pybullet_data:")
     elif ref.startswith("assets:"):
         name = ref.removeprefix("assets:")
         path = Path(repo_root) / "assets" / "objects" / name / f"{name}.urdf"

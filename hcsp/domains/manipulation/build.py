@@ -24,21 +24,17 @@ from hcsp.domains.manipulation.domain import (
 from hcsp.domains.manipulation.transforms import matrix_to_pose, pose_to_matrix, xyzrpy_to_matrix
 from hcsp.domains.manipulation.tsr import TSR
 
-#: named arm configuration sets a ``plan_configuration`` goal may use.
-NAMED_ARM_GOALS: tuple[str, ...] = ("tuck", "ready", "carry", "carry_side", "carry_top")
-
 
 def named_arm_configs(robot: Any, name: str) -> list[list[float]]:
-    """The arm configurations (rad) of a named goal set of the robot."""
-    table = {
-        "tuck": [robot.tuck_arm],
-        "ready": [robot.ready_arm],
-        "carry": list(robot.carry_arms),
-        "carry_side": [robot.carry_arms[0]],  # an upright object held from the side
-        "carry_top": [robot.carry_arms[1]],  # an upright object held from above
-    }
+    """The arm configurations (rad) of a named goal set of the robot.
+
+    Raises:
+        ParamError: at ``goal``, naming the robot's configurations, for an unknown name.
+    """
+    table = robot.configurations
     if name not in table:
-        raise KeyError(f"unknown arm goal {name!r} (known: {', '.join(table)})")
+        raise ParamError("goal", f"unknown arm goal {name!r} (the robot {robot.name!r} has: "
+                                 f"{', '.join(table)}, or configs)")
     return [list(map(float, q)) for q in table[name]]
 
 
@@ -123,7 +119,7 @@ def build_world(params: Mapping[str, Any]) -> BuiltDomain:
     """The :class:`ManipulationWorld` and start state of a scene's domain parameters."""
     from hcsp.domains.manipulation.kinematics import ArmIK
     from hcsp.domains.manipulation.motion import check_planner_name
-    from hcsp.domains.manipulation.robot import mobile_panda
+    from hcsp.domains.manipulation.robot import load_robot
     from hcsp.domains.manipulation.world import BodySpec, PybulletWorld
 
     motion = params["motion"]
@@ -151,7 +147,11 @@ def build_world(params: Mapping[str, Any]) -> BuiltDomain:
         pose = matrix_to_pose(pose_matrix(entry["pose"], f"bodies[{i}].pose"))
         bodies[name] = BodySpec(name, urdf, tuple(float(v) for v in pose), entry["scale"],
                                 entry["movable"])
-    robot = mobile_panda()
+    rp = params["robot"]
+    if rp["description"] is not None:
+        robot = load_robot(rp["description"], key="robot.description")
+    else:
+        robot = load_robot(rp["model"], key="robot.model")
     try:
         collision = PybulletWorld(robot, list(bodies.values()), acm_samples=params["acm_samples"])
     except FileNotFoundError as exc:
@@ -173,13 +173,20 @@ def build_world(params: Mapping[str, Any]) -> BuiltDomain:
         if workspace[0] >= workspace[1] or workspace[2] >= workspace[3]:
             raise ParamError("workspace", "expected xmin < xmax and ymin < ymax")
     world = ManipulationWorld(robot, bodies, collision, ik, settings, workspace)  # type: ignore[arg-type]
-    rp = params["robot"]
-    start = start_state(
-        world,
-        base=rp["base"],
-        arm=robot.tuck_arm if rp["arm"] is None else rp["arm"],
-        gripper=rp["gripper"],
-    )
+    arm = robot.tuck_arm if rp["arm"] is None else rp["arm"]
+    gripper = robot.gripper_open if rp["gripper"] is None else rp["gripper"]
+    lo, hi = robot.gripper_range
+    problem = None
+    if len(arm) != len(robot.arm_joints):
+        problem = ("robot.arm", f"the arm has {len(robot.arm_joints)} joints "
+                                f"({', '.join(robot.arm_joints)}), got {len(arm)} values")
+    elif not lo - 1e-12 <= gripper <= hi + 1e-12:
+        problem = ("robot.gripper", f"{gripper:g} is outside the gripper's range "
+                                    f"[{lo:g}, {hi:g}] ({robot.gripper_joints[0]})")
+    if problem is not None:
+        world.close()
+        raise ParamError(*problem)
+    start = start_state(world, base=rp["base"], arm=arm, gripper=gripper)
     reason = collision.collision(start)
     if reason is not None:
         world.close()

@@ -7,10 +7,12 @@ pose samplers share. It wraps the pybullet collision world
 
 State layout (the parts of a :class:`~hcsp.core.state.State`):
 
-* ``"base"``: ``(x, y, theta)`` of ``base_link`` in the world, metres and
-  radians; theta is continuous (not wrapped) along a trajectory;
-* ``"arm"``: the 7 arm joints (rad);
-* ``"gripper"``: ``(w,)``, the opening of each finger (m, 0 .. 0.04);
+* ``"base"``: ``(x, y, theta)`` of the planar base link in the world, metres
+  and radians; theta is continuous (not wrapped) along a trajectory; absent
+  for a robot on a fixed base;
+* ``"arm"``: the arm chain's joints (rad, or m for prismatic ones; 7 for the Panda);
+* ``"gripper"``: ``(g,)``, the gripper's drive joint value (the Panda: the opening
+  of each finger, m, 0 .. 0.04); the other gripper joints follow it;
 * one part per movable object: its world pose ``(x, y, z, qx, qy, qz, qw)``
   (of its base frame; for the generated objects the bottom centre). While an
   object is held (a state attachment to the tool link) its part is kept equal
@@ -188,6 +190,8 @@ class ManipulationWorld:
         """The joint space a group is planned in (SE(2) for the base)."""
         r = self.robot
         if group == "base":
+            if r.fixed_base:
+                raise ValueError(f"the robot {r.name!r} has a fixed base: no base group")
             x0, x1, y0, y1 = self.workspace
             return JointSpace(
                 r.base_joints, np.array([x0, y0, -math.pi]), np.array([x1, y1, math.pi]), "se2"
@@ -197,17 +201,22 @@ class ManipulationWorld:
             return JointSpace(r.arm_joints, np.array([a for a, _ in lim]),
                               np.array([b for _, b in lim]))
         if group == "gripper":
-            return JointSpace((r.finger_joints[0],), np.array([0.0]), np.array([r.gripper_max]))
+            lo, hi = r.gripper_range
+            return JointSpace((r.gripper_joints[0],), np.array([lo]), np.array([hi]))
         raise ValueError(f"unknown group {group!r} (known: {', '.join(GROUPS)})")
 
     # -- kinematics -------------------------------------------------------------
 
     def T_world_base(self, state: State) -> np.ndarray:
+        """Pose of the base link in the world: the state's ``base`` part (x, y, theta) for
+        a planar base; the identity for a fixed one (its base frame is the world)."""
+        if self.robot.fixed_base:
+            return np.eye(4)
         x, y, theta = (float(v) for v in state["base"])
         return se2_to_matrix(x, y, theta)
 
     def T_world_arm(self, state: State) -> np.ndarray:
-        """Pose of the arm's base link (``panda_link0``) in the world."""
+        """Pose of the arm's base link (``panda_link0`` for the Panda) in the world."""
         return self.T_world_base(state) @ self.robot.T_base_arm
 
     def T_world_tool(self, state: State) -> np.ndarray:
@@ -322,6 +331,8 @@ def start_state(
         "arm": np.asarray(arm, dtype=float),
         "gripper": np.array([float(gripper)]),
     }
+    if world.robot.fixed_base:
+        del parts["base"]
     for name in world.movable:
         parts[name] = np.asarray(world.bodies[name].pose, dtype=float)
     return State(parts)

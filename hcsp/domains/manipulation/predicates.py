@@ -130,7 +130,8 @@ def base_near(world: ManipulationWorld, state: State, b: str) -> bool:
     """Is the robot's base within :data:`BASE_NEAR_M` of ``b`` (horizontally)?"""
     if b not in world.bodies:
         return False
-    xy = np.asarray(state["base"][:2], dtype=float)
+    xy = (world.T_world_arm(state)[:2, 3] if world.robot.fixed_base
+          else np.asarray(state["base"][:2], dtype=float))
     if b in world.movable:
         return bool(np.linalg.norm(xy - world.object_pose(state, b)[:2]) <= BASE_NEAR_M)
     top = world.surface(b)

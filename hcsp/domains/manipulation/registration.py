@@ -19,6 +19,7 @@ from hcsp.core.registry import (
     register_action,
     register_domain,
 )
+from hcsp.domains.manipulation.robot_fields import DESCRIPTION_FIELDS
 
 DOMAIN = "manipulation"
 
@@ -37,11 +38,18 @@ _BODY_FIELDS = (
     ParamSpec("movable", "bool", default=False, doc="can be grasped (a part of the state)"),
 )
 _ROBOT_FIELDS = (
-    ParamSpec("base", "vector", length=3, default=[0.0, 0.0, 0.0], doc="x y theta (m, rad)"),
-    ParamSpec("arm", "vector", length=7, default=None, nullable=True,
-              doc="arm joints (rad); null: the tuck configuration"),
-    ParamSpec("gripper", "float", default=0.04, minimum=0.0, maximum=0.04,
-              doc="opening of each finger (m)"),
+    ParamSpec("model", "str", default="panda",
+              doc="a built-in robot (assets/robots/<name>.yaml: panda, xarm6, kuka_iiwa) or "
+                  "a robot description .yaml file; ignored when `description` is given"),
+    ParamSpec("description", "record", default=None, nullable=True, fields=DESCRIPTION_FIELDS,
+              doc="the robot described inline: its URDF, and an SRDF or the same facts"),
+    ParamSpec("base", "vector", length=3, default=[0.0, 0.0, 0.0],
+              doc="x y theta (m, rad) of a planar base"),
+    ParamSpec("arm", "vector", default=None, nullable=True,
+              doc="arm joints (rad); null: the robot's tuck configuration"),
+    ParamSpec("gripper", "float", default=None, nullable=True,
+              doc="the gripper drive's value (the Panda: each finger's opening, m); "
+                  "null: open"),
 )
 _MOTION_FIELDS = (
     ParamSpec("planner", "str", default="rrtconnect", ref="planner", doc="OMPL geometric planner"),
@@ -74,7 +82,7 @@ def _load_predicates() -> None:
     DOMAIN,
     params=(
         ParamSpec("robot", "record", fields=_ROBOT_FIELDS, default={},
-                  doc="the mobile manipulator's start configuration"),
+                  doc="the robot (any URDF + SRDF) and its start configuration"),
         ParamSpec("bodies", "records", fields=_BODY_FIELDS, required=True, minimum=1,
                   doc="static bodies and movable objects"),
         ParamSpec("workspace", "vector", length=4, default=None, nullable=True,
@@ -84,7 +92,8 @@ def _load_predicates() -> None:
         ParamSpec("acm_samples", "int", default=1000, minimum=10,
                   doc="configurations sampled for the allowed-collision set"),
     ),
-    doc="§4.1: a mobile Panda among tables and objects, pybullet collisions, OMPL motions.",
+    doc="§4.1: a robot (a mobile Panda by default) among tables and objects, pybullet "
+        "collisions, OMPL motions.",
     load_predicates=_load_predicates,
 )
 def _build_manipulation(params: Mapping[str, Any]) -> BuiltDomain:
@@ -117,9 +126,9 @@ def _settings(ctx: BuildContext, params: Mapping[str, Any]):
     primitive=True,
     params=(
         ParamSpec("group", "choice", choices=("arm", "base"), required=True),
-        ParamSpec("goal", "choice",
-                  choices=("tuck", "ready", "carry", "carry_side", "carry_top", "configs"),
-                  default="configs", doc="a named configuration set of the robot, or `configs`"),
+        ParamSpec("goal", "str", default="configs",
+                  doc="a named configuration set of the robot (the Panda: tuck, ready, carry, "
+                      "carry_side, carry_top), or `configs`"),
         ParamSpec("configs", "vectors", default=None, nullable=True, minimum=1,
                   doc="the goal set when goal is `configs` (one list per configuration)"),
         ParamSpec("jitter", "float", default=0.0, minimum=0.0,

@@ -1,23 +1,14 @@
-"""The mobile manipulator: a Franka Panda on a planar base, composed at run time.
+"""The robot model the planner uses, built from a description of any robot.
 
-The Panda model is read from the installed ``pybullet_data`` package
-(``franka_panda/panda.urdf``), never copied into the repository, and composed
-with :mod:`xml.etree` with a planar base of our own::
-
-    world ─base_x (prismatic, x)─► base_x_link ─base_y (prismatic, y)─► base_y_link
-          ─base_theta (continuous, z)─► base_link ─base_to_arm (fixed)─► panda_link0 ─► …
-          … panda_hand ─hcsp_tool_joint (fixed, z = +0.1034 m)─► hcsp_tool
-
-``base_link`` is a 0.56 × 0.56 × 0.30 m box whose bottom is on the floor (z = 0)
-when the base joints are zero; ``panda_link0`` sits on top of it at
-``(0.12, 0, 0.30)`` in ``base_link``. All Panda links and joints are kept as
-they are, with the ``package://meshes/...`` filenames rewritten to absolute
-paths inside ``pybullet_data/franka_panda``, so both pybullet and yourdfpy (the
-viser workbench) load the same file.
-
-The composed URDF is written to ``$HCSP_CACHE/robots/mobile_panda.urdf``
-(``~/.cache/hcsp`` when ``HCSP_CACHE`` is unset), rewritten only when its
-content changes, atomically.
+A :class:`~hcsp.domains.manipulation.robot_description.RobotDescription`
+(a URDF plus an SRDF or the same facts in YAML) is composed into one URDF
+(:mod:`.robot_compose`: the base, attached parts, the tool frame ``hcsp_tool``)
+written to ``$HCSP_CACHE/robots/<name>.urdf`` (``~/.cache/hcsp`` when
+``HCSP_CACHE`` is unset), rewritten only when its content changes,
+atomically; the arm alone goes to ``<name>_arm.urdf`` for the IK solver.
+:class:`RobotModel` holds the names, limits, frames and named configurations
+the rest of the domain uses. The default robot is ``assets/robots/panda.yaml``:
+pybullet_data's Franka Panda on a planar box base.
 """
 
 from __future__ import annotations
@@ -26,28 +17,10 @@ import math
 import os
 import tempfile
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-
-from hcsp.domains.manipulation.transforms import xyzrpy_to_matrix
-
-#: Tool frame offset along ``panda_hand``'s z axis (metres): the point midway
-#: between the fingertip pads, as MoveIt's ``panda_hand_tcp``.
-TOOL_OFFSET_Z = 0.1034
-#: Base box size (x, y, z) in metres.
-BASE_SIZE = (0.56, 0.56, 0.30)
-#: Position of ``panda_link0`` in ``base_link`` (metres).
-ARM_MOUNT_XYZ = (0.12, 0.0, 0.30)
-#: Mass of the base box (kg).
-BASE_MASS = 40.0
-#: Half-range of the prismatic base joints (metres).
-BASE_RANGE = 10.0
-
-ARM_JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
-BASE_JOINTS = ("base_x", "base_y", "base_theta")
-FINGER_JOINTS = ("panda_finger_joint1", "panda_finger_joint2")
 
 
 def cache_dir() -> Path:
@@ -79,152 +52,6 @@ def write_if_changed(path: Path, text: str) -> None:
         raise
 
 
-def panda_urdf_source() -> Path:
-    """Path of ``franka_panda/panda.urdf`` inside the installed ``pybullet_data``."""
-    import pybullet_data
-
-    path = Path(pybullet_data.getDataPath()) / "franka_panda" / "panda.urdf"
-    if not path.is_file():
-        raise FileNotFoundError(f"pybullet_data has no Panda model: {path} is missing")
-    return path
-
-
-# -- URDF composition --------------------------------------------------------
-
-
-def _fmt(values: tuple[float, ...]) -> str:
-    return " ".join(f"{v:g}" for v in values)
-
-
-def _inertial(
-    parent: ET.Element, mass: float, diag: tuple[float, float, float], xyz=(0.0, 0.0, 0.0)
-) -> None:
-    inertial = ET.SubElement(parent, "inertial")
-    ET.SubElement(inertial, "origin", rpy="0 0 0", xyz=_fmt(xyz))
-    ET.SubElement(inertial, "mass", value=f"{mass:g}")
-    ET.SubElement(
-        inertial,
-        "inertia",
-        ixx=f"{diag[0]:g}",
-        ixy="0",
-        ixz="0",
-        iyy=f"{diag[1]:g}",
-        iyz="0",
-        izz=f"{diag[2]:g}",
-    )
-
-
-def _tiny_link(robot: ET.Element, name: str) -> None:
-    """A link without geometry and with a small inertial (pybullet wants one)."""
-    link = ET.SubElement(robot, "link", name=name)
-    _inertial(link, 0.01, (1e-5, 1e-5, 1e-5))
-
-
-def _joint(
-    robot: ET.Element,
-    name: str,
-    kind: str,
-    parent: str,
-    child: str,
-    *,
-    xyz: tuple[float, float, float] = (0.0, 0.0, 0.0),
-    axis: tuple[float, float, float] | None = None,
-    limits: tuple[float, float] | None = None,
-) -> None:
-    joint = ET.SubElement(robot, "joint", name=name, type=kind)
-    ET.SubElement(joint, "origin", rpy="0 0 0", xyz=_fmt(xyz))
-    ET.SubElement(joint, "parent", link=parent)
-    ET.SubElement(joint, "child", link=child)
-    if axis is not None:
-        ET.SubElement(joint, "axis", xyz=_fmt(axis))
-    if kind == "continuous":
-        ET.SubElement(joint, "limit", effort="1000", velocity="1.0")
-    elif limits is not None:
-        ET.SubElement(
-            joint,
-            "limit",
-            effort="1000",
-            lower=f"{limits[0]:g}",
-            upper=f"{limits[1]:g}",
-            velocity="1.0",
-        )
-
-
-def _base_link(robot: ET.Element) -> None:
-    sx, sy, sz = BASE_SIZE
-    link = ET.SubElement(robot, "link", name="base_link")
-    m = BASE_MASS
-    _inertial(
-        link,
-        m,
-        (m / 12 * (sy * sy + sz * sz), m / 12 * (sx * sx + sz * sz), m / 12 * (sx * sx + sy * sy)),
-        xyz=(0.0, 0.0, sz / 2),
-    )
-    for tag in ("visual", "collision"):
-        el = ET.SubElement(link, tag)
-        ET.SubElement(el, "origin", rpy="0 0 0", xyz=_fmt((0.0, 0.0, sz / 2)))
-        geom = ET.SubElement(el, "geometry")
-        ET.SubElement(geom, "box", size=_fmt(BASE_SIZE))
-        if tag == "visual":
-            mat = ET.SubElement(el, "material", name="hcsp_base_grey")
-            ET.SubElement(mat, "color", rgba="0.35 0.37 0.40 1")
-
-
-def compose_urdf(panda_urdf: Path, *, with_base: bool = True) -> str:
-    """The mobile-Panda URDF text composed from the Panda model at ``panda_urdf``.
-
-    Mesh references ``package://meshes/...`` (and plain relative names) are
-    rewritten to absolute paths relative to the Panda file's directory. With
-    ``with_base=False`` the result is the arm alone (root ``panda_link0``) plus
-    the tool frame, for a fixed-base IK solver.
-    """
-    panda = ET.parse(panda_urdf).getroot()
-    mesh_root = panda_urdf.parent
-    robot = ET.Element("robot", name="mobile_panda" if with_base else "panda_arm")
-    robot.append(ET.Comment(f" composed by hcsp.domains.manipulation.robot from {panda_urdf} "))
-
-    if with_base:
-        _tiny_link(robot, "world")
-        _tiny_link(robot, "base_x_link")
-        _tiny_link(robot, "base_y_link")
-        _base_link(robot)
-        lim = (-BASE_RANGE, BASE_RANGE)
-        _joint(robot, "base_x", "prismatic", "world", "base_x_link", axis=(1, 0, 0), limits=lim)
-        _joint(
-            robot, "base_y", "prismatic", "base_x_link", "base_y_link", axis=(0, 1, 0), limits=lim
-        )
-        _joint(robot, "base_theta", "continuous", "base_y_link", "base_link", axis=(0, 0, 1))
-        _joint(robot, "base_to_arm", "fixed", "base_link", "panda_link0", xyz=ARM_MOUNT_XYZ)
-
-    for el in panda:
-        if el.tag not in ("link", "joint", "material"):
-            continue
-        for mesh in el.iter("mesh"):
-            fname = mesh.get("filename", "")
-            rel = fname.removeprefix("package://")
-            mesh.set("filename", str((mesh_root / rel).resolve()))
-        robot.append(el)
-
-    _tiny_link(robot, "hcsp_tool")
-    _joint(
-        robot, "hcsp_tool_joint", "fixed", "panda_hand", "hcsp_tool", xyz=(0.0, 0.0, TOOL_OFFSET_Z)
-    )
-    ET.indent(robot, space="  ")
-    return '<?xml version="1.0" ?>\n' + ET.tostring(robot, encoding="unicode") + "\n"
-
-
-def build_urdf(*, with_base: bool = True) -> str:
-    """Compose the URDF, write it to the cache if it changed; its absolute path.
-
-    ``robots/mobile_panda.urdf`` (or ``robots/panda_arm.urdf`` without the base).
-    """
-    text = compose_urdf(panda_urdf_source(), with_base=with_base)
-    name = "mobile_panda.urdf" if with_base else "panda_arm.urdf"
-    path = (cache_dir() / "robots" / name).resolve()
-    write_if_changed(path, text)
-    return str(path)
-
-
 def urdf_joint_limits(urdf_text: str) -> dict[str, tuple[float, float]]:
     """Position limits of every movable joint (rad or m); continuous joints ±inf."""
     root = ET.fromstring(urdf_text)
@@ -242,100 +69,192 @@ def urdf_joint_limits(urdf_text: str) -> dict[str, tuple[float, float]]:
     return limits
 
 
-def _frozen(a: np.ndarray) -> np.ndarray:
+def _frozen(a) -> np.ndarray:
     a = np.array(a, dtype=float)
     a.setflags(write=False)
     return a
 
 
-# -- the model -----------------------------------------------------------------
+def _origin(joint: ET.Element) -> np.ndarray:
+    from hcsp.domains.manipulation.transforms import xyzrpy_to_matrix
 
-#: Arm configuration for driving (rad): the arm folded over the base, the hand
-#: above ``panda_link0``; every link within 0.33 m of the base's vertical axis
-#: (the base's own corners are 0.396 m out, so yawing in place sweeps no more
-#: than the base does) and free of self-collision and of the base, fingers open
-#: or closed (checked in the tests).
-TUCK_ARM = (0.0, -1.45, 0.0, -2.65, 0.0, 0.8, 0.785)
-#: A neutral arm configuration (rad): elbow up, hand in front pointing down.
-READY_ARM = (0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785)
-#: Arm configurations (rad) for carrying a held object close to the base: the
-#: first holds the tool at about (0.36, 0, 1.0) m in ``base_link`` with tool z
-#: forward and tool x up (an upright object held from the side); the second is
-#: ``READY_ARM`` (tool pointing down, an object held from above).
-CARRY_ARMS = ((0.0, -1.6, 0.0, -2.87, 0.0, 2.8, 0.785), READY_ARM)
-#: Links that touch a held object: it may be in contact with these.
-GRIPPER_LINKS = (
-    "panda_link7",
-    "panda_link8",
-    "panda_hand",
-    "panda_leftfinger",
-    "panda_rightfinger",
-    "hcsp_tool",
-)
+    origin = joint.find("origin")
+    if origin is None:
+        return np.eye(4)
+    xyz = [float(v) for v in origin.get("xyz", "0 0 0").split()]
+    rpy = [float(v) for v in origin.get("rpy", "0 0 0").split()]
+    return xyzrpy_to_matrix([*xyz, *rpy])
 
 
 @dataclass(frozen=True, eq=False)
 class RobotModel:
-    """Names, limits and canonical configurations of the mobile Panda.
+    """Names, limits, frames and named configurations of the robot.
 
     Attributes:
+        name: the model's name.
         urdf_path: absolute path of the composed URDF.
-        base_joints: ``(x, y, theta)`` joints of the planar base (m, m, rad),
-            the pose of ``base_link`` in the world, about world z.
-        arm_joints: the Panda's seven revolute joints (rad).
-        finger_joints: the two prismatic finger joints; each one's value is
-            that finger's opening in metres, 0 (closed) .. ``gripper_max``.
-        hand_link: the hand link (fingers attach to it).
-        tool_link: the grasp/tool frame, fixed on the hand at z = +0.1034 m:
-            between the fingertip pads, z pointing out of the hand, the fingers
-            closing along its **y** axis (finger 1 moves along +y, finger 2
-            along −y: the finger joint axes are (0, ±1, 0) in ``panda_hand``,
-            whose orientation the tool frame shares).
-        arm_base_link: the arm's first link, fixed on the base.
-        T_base_arm: 4x4 transform of ``arm_base_link`` in ``base_link``.
-        joint_limits: joint name -> (lower, upper) from the URDF (rad or m);
-            ``base_theta`` is (-inf, inf).
-        gripper_max: largest opening of each finger (m).
-        tuck_arm: 7 arm joint values (rad) for driving around.
-        ready_arm: 7 arm joint values (rad) of a neutral pose.
-        carry_arms: arm configurations (rad) for carrying a held object.
-        gripper_links: links a held object may touch (hand, fingers, wrist, tool).
-        arm_urdf: absolute path of the arm alone (root ``panda_link0``, with
-            ``hcsp_tool``), for a fixed-base IK solver.
-        T_hand_tool: 4x4 transform of ``tool_link`` in ``hand_link``.
-        base_half_extent: half the side of the square base (m).
+        base_joints: ``(x, y, theta)`` joints of a planar base (m, m, rad): the
+            base link's pose in the world about world z; empty for a fixed base.
+        arm_joints: the arm chain's joints (rad, or m for prismatic ones).
+        gripper_joints: every gripper joint, the drive first.
+        gripper_map: per gripper joint ``(a, b)``: its value is ``a * g + b`` for
+            the drive value ``g`` (the state's ``gripper`` part).
+        gripper_open, gripper_closed: the drive's open and closed values.
+        hand_link: the arm chain's tip; the tool frame is fixed to it.
+        tool_link: the grasp/tool frame ``hcsp_tool``: z out of the hand, the
+            fingers closing along its y axis.
+        arm_base_link: the arm chain's root link.
+        T_base_arm: 4x4 pose of ``arm_base_link`` in the base link (planar) or
+            in the world (fixed).
+        joint_limits: joint name -> (lower, upper) from the URDF; continuous ±inf.
+        configurations: name -> arm configurations (rad); ``tuck`` is one.
+        acm_configuration: the configuration whose contacts are allowed.
+        disabled_collisions: link pairs an SRDF disables, with reasons.
+        gripper_links: links a held object may touch (the hand, what hangs
+            below it, and the links fixed between it and the arm's last joint).
+        arm_urdf: absolute path of the arm alone (root ``arm_base_link``).
+        T_hand_tool: 4x4 pose of ``tool_link`` in ``hand_link``.
+        base_half_extent: half the larger side of the planar base box (m); 0 without one.
     """
 
+    name: str
     urdf_path: str
-    base_joints: tuple[str, ...] = BASE_JOINTS
-    arm_joints: tuple[str, ...] = ARM_JOINTS
-    finger_joints: tuple[str, ...] = FINGER_JOINTS
-    hand_link: str = "panda_hand"
-    tool_link: str = "hcsp_tool"
-    arm_base_link: str = "panda_link0"
-    T_base_arm: np.ndarray = field(
-        default_factory=lambda: _frozen(xyzrpy_to_matrix((*ARM_MOUNT_XYZ, 0.0, 0.0, 0.0)))
-    )
-    joint_limits: dict[str, tuple[float, float]] = field(default_factory=dict)
-    gripper_max: float = 0.04
-    tuck_arm: tuple[float, ...] = TUCK_ARM
-    ready_arm: tuple[float, ...] = READY_ARM
-    carry_arms: tuple[tuple[float, ...], ...] = CARRY_ARMS
-    gripper_links: tuple[str, ...] = GRIPPER_LINKS
-    arm_urdf: str = ""
-    T_hand_tool: np.ndarray = field(
-        default_factory=lambda: _frozen(xyzrpy_to_matrix((0.0, 0.0, TOOL_OFFSET_Z, 0.0, 0.0, 0.0)))
-    )
-    base_half_extent: float = BASE_SIZE[0] / 2
+    base_joints: tuple[str, ...]
+    arm_joints: tuple[str, ...]
+    gripper_joints: tuple[str, ...]
+    gripper_map: tuple[tuple[float, float], ...]
+    gripper_open: float
+    gripper_closed: float
+    hand_link: str
+    tool_link: str
+    arm_base_link: str
+    T_base_arm: np.ndarray
+    joint_limits: dict[str, tuple[float, float]]
+    configurations: dict[str, tuple[tuple[float, ...], ...]]
+    acm_configuration: str
+    disabled_collisions: tuple[tuple[str, str, str], ...]
+    gripper_links: tuple[str, ...]
+    arm_urdf: str
+    T_hand_tool: np.ndarray
+    base_half_extent: float
 
     @property
     def movable_joints(self) -> tuple[str, ...]:
-        """Base, arm and finger joints, in that order."""
-        return self.base_joints + self.arm_joints + self.finger_joints
+        """Base, arm and gripper joints, in that order."""
+        return self.base_joints + self.arm_joints + self.gripper_joints
+
+    @property
+    def fixed_base(self) -> bool:
+        return not self.base_joints
+
+    @property
+    def tuck_arm(self) -> tuple[float, ...]:
+        """The ``tuck`` configuration (rad): the start arm unless the scene gives one."""
+        return self.configurations["tuck"][0]
+
+    @property
+    def ready_arm(self) -> tuple[float, ...]:
+        """The ``ready`` configuration, else ``tuck``."""
+        return self.configurations.get("ready", self.configurations["tuck"])[0]
+
+    @property
+    def gripper_range(self) -> tuple[float, float]:
+        """(lowest, highest) drive value."""
+        return (min(self.gripper_open, self.gripper_closed),
+                max(self.gripper_open, self.gripper_closed))
+
+    def gripper_values(self, g: float) -> dict[str, float]:
+        """Every gripper joint's value for the drive value ``g``."""
+        return {n: a * g + b for n, (a, b) in zip(self.gripper_joints, self.gripper_map,
+                                                   strict=True)}
+
+
+def _gripper_links(root: ET.Element, hand: str, arm_joints: tuple[str, ...]) -> tuple[str, ...]:
+    by_child = {j.find("child").get("link"): j for j in root.iter("joint")}  # type: ignore[union-attr]
+    children: dict[str, list[str]] = {}
+    for j in root.iter("joint"):
+        children.setdefault(j.find("parent").get("link", ""), []).append(  # type: ignore[union-attr]
+            j.find("child").get("link", ""))  # type: ignore[union-attr]
+    out = [hand]
+    link = hand
+    while link in by_child and by_child[link].get("name") not in arm_joints:
+        link = by_child[link].find("parent").get("link", "")  # type: ignore[union-attr]
+        out.append(link)
+    todo = list(children.get(hand, []))
+    while todo:
+        link = todo.pop(0)
+        out.append(link)
+        todo.extend(children.get(link, []))
+    return tuple(out)
+
+
+def build_robot(desc) -> RobotModel:
+    """Compose (or reuse) the cached URDFs of a description and describe the model.
+
+    Raises:
+        ValueError, FileNotFoundError: the description cannot be composed (a mesh
+            is missing, part names clash): one line.
+    """
+    from hcsp.domains.manipulation.robot_compose import BASE_JOINTS, TOOL_LINK, compose_urdf
+
+    text = compose_urdf(desc)
+    path = (cache_dir() / "robots" / f"{desc.name}.urdf").resolve()
+    write_if_changed(path, text)
+    arm = (cache_dir() / "robots" / f"{desc.name}_arm.urdf").resolve()
+    write_if_changed(arm, compose_urdf(desc, arm_only=True))
+    root = ET.fromstring(text)
+    by_child = {j.find("child").get("link"): j for j in root.iter("joint")}  # type: ignore[union-attr]
+    T_root_arm = np.eye(4)
+    link = desc.arm_base_link
+    while link in by_child and by_child[link].get("name") != "base_to_arm":
+        joint = by_child[link]
+        if joint.get("type") != "fixed":
+            raise ValueError(f"{desc.urdf}: joint {joint.get('name')!r} moves the arm's base "
+                             f"link {desc.arm_base_link!r}: it is neither base nor arm")
+        T_root_arm = _origin(joint) @ T_root_arm
+        link = joint.find("parent").get("link", "")  # type: ignore[union-attr]
+    T_mount = desc.T_base_root if desc.base_type == "planar" else desc.T_world_root
+    box = desc.base_box
+    return RobotModel(
+        name=desc.name,
+        urdf_path=str(path),
+        base_joints=BASE_JOINTS if desc.base_type == "planar" else (),
+        arm_joints=desc.arm_joints,
+        gripper_joints=tuple(g.name for g in desc.gripper),
+        gripper_map=tuple((g.a, g.b) for g in desc.gripper),
+        gripper_open=desc.gripper_open,
+        gripper_closed=desc.gripper_closed,
+        hand_link=desc.tool_parent,
+        tool_link=TOOL_LINK,
+        arm_base_link=desc.arm_base_link,
+        T_base_arm=_frozen(T_mount @ T_root_arm),
+        joint_limits=urdf_joint_limits(text),
+        configurations=dict(desc.configurations),
+        acm_configuration=desc.acm_configuration,
+        disabled_collisions=desc.disabled_collisions,
+        gripper_links=_gripper_links(root, desc.tool_parent, desc.arm_joints),
+        arm_urdf=str(arm),
+        T_hand_tool=_frozen(desc.T_parent_tool),
+        base_half_extent=0.0 if box is None or desc.base_type != "planar" else max(box[:2]) / 2,
+    )
+
+
+def load_robot(ref="panda", *, key: str = "robot.model") -> RobotModel:
+    """The model of a built-in robot name, a description file or an inline mapping.
+
+    Raises:
+        ParamError: at ``key`` (and the key path inside the description).
+    """
+    from hcsp.core.errors import ParamError
+    from hcsp.domains.manipulation.robot_description import load_description
+
+    desc = load_description(ref, key=key)
+    try:
+        return build_robot(desc)
+    except (FileNotFoundError, ValueError) as exc:
+        raise ParamError(key, str(exc)) from None
 
 
 def mobile_panda() -> RobotModel:
-    """Compose (or reuse) the cached mobile-Panda URDF and describe it."""
-    path = build_urdf()
-    limits = urdf_joint_limits(Path(path).read_text(encoding="utf-8"))
-    return RobotModel(urdf_path=path, joint_limits=limits, arm_urdf=build_urdf(with_base=False))
+    """The default robot: the Panda on a planar base (``assets/robots/panda.yaml``)."""
+    return load_robot("panda")

@@ -44,11 +44,10 @@ def joint_values(world: ManipulationWorld, state: State) -> dict[str, float]:
     r = world.robot
     out: dict[str, float] = {}
     for names, part in ((r.base_joints, "base"), (r.arm_joints, "arm")):
-        for name, v in zip(names, state[part], strict=True):
-            out[name] = float(v)
-    w = float(state["gripper"][0])
-    for name in r.finger_joints:
-        out[name] = w
+        if names:
+            for name, v in zip(names, state[part], strict=True):
+                out[name] = float(v)
+    out.update(r.gripper_values(float(state["gripper"][0])))
     return out
 
 

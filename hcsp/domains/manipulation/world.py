@@ -159,11 +159,10 @@ class PybulletWorld:
         self.link_index[root] = -1
         self._link_name = {i: name for name, i in self.link_index.items()}
         limits = robot.joint_limits
-        groups = {
-            "base": list(robot.base_joints),
-            "arm": list(robot.arm_joints),
-            "gripper": [robot.finger_joints[0]],
-        }
+        groups = {"base": list(robot.base_joints), "arm": list(robot.arm_joints)}
+        if not robot.base_joints:  # a fixed base: no base group
+            del groups["base"]
+        self._groups: tuple[str, ...] = (*groups, "gripper")
         self._group_idx: dict[str, list[int]] = {}
         self._group_lo: dict[str, np.ndarray] = {}
         self._group_hi: dict[str, np.ndarray] = {}
@@ -174,8 +173,18 @@ class PybulletWorld:
             self._group_lo[group] = np.array([limits[j][0] for j in joints])
             self._group_hi[group] = np.array([limits[j][1] for j in joints])
             self._group_idx[group] = [self.joint_index[j] for j in joints]
-        self._group_idx["gripper"] = [self.joint_index[j] for j in robot.finger_joints]
-        self._last: dict[str, bytes | None] = dict.fromkeys(GROUPS)
+        # the gripper part is the drive's value; every gripper joint follows it
+        g_lo, g_hi = robot.gripper_range
+        self._group_lo["gripper"], self._group_hi["gripper"] = np.array([g_lo]), np.array([g_hi])
+        missing = [j for j in robot.gripper_joints if j not in self.joint_index]
+        if missing:
+            raise ValueError(f"{robot.urdf_path}: no joints {missing}")
+        self._group_idx["gripper"] = [self.joint_index[j] for j in robot.gripper_joints]
+        self._gripper_a, self._gripper_b = (np.array(v) for v in zip(*robot.gripper_map,
+                                                                     strict=True))
+        self._gripper_identity = bool(np.all(self._gripper_a == 1.0)
+                                      and np.all(self._gripper_b == 0.0))
+        self._last: dict[str, bytes | None] = dict.fromkeys(self._groups)
 
         self.bodies: dict[str, BodySpec] = {}
         #: body name -> (position, orientation) of its COM frame in its URDF frame
@@ -260,7 +269,7 @@ class PybulletWorld:
             [[float(v)] for v in values.values()],
             physicsClientId=self._cid,
         )
-        self._last = dict.fromkeys(GROUPS)
+        self._last = dict.fromkeys(self._groups)
         self._current = None
 
     def _set_group(self, group: str, q: np.ndarray) -> None:
@@ -273,7 +282,10 @@ class PybulletWorld:
                 f"part {group!r} needs {self._group_lo[group].size} numbers, got {len(values)}"
             )
         if group == "gripper":
-            values = values * 2
+            if self._gripper_identity:
+                values = values * len(self._gripper_a)
+            else:
+                values = (self._gripper_a * values[0] + self._gripper_b).tolist()
         pb.resetJointStatesMultiDof(
             self._robot, self._group_idx[group], [[v] for v in values], physicsClientId=self._cid
         )
@@ -283,7 +295,7 @@ class PybulletWorld:
         """Place the robot and the bodies as ``state`` says (missing parts stay as they are)."""
         self._current = None
         parts = state.parts
-        for group in GROUPS:
+        for group in self._groups:
             q = parts.get(group)
             if q is not None:
                 self._set_group(group, q)
@@ -385,7 +397,7 @@ class PybulletWorld:
     def limit_violation(self, state: State) -> str | None:
         """A reason if a robot part of ``state`` is outside the URDF limits, else None."""
         parts = state.parts
-        for group in GROUPS:
+        for group in self._groups:
             q = parts.get(group)
             if q is not None:
                 reason = self._group_limits(group, q)
@@ -458,8 +470,8 @@ class PybulletWorld:
         :meth:`collision` of ``state`` with that part replaced. It is what a
         motion planner calls thousands of times.
         """
-        if group not in GROUPS:
-            raise ValueError(f"unknown group {group!r} (groups: {', '.join(GROUPS)})")
+        if group not in self._groups:
+            raise ValueError(f"unknown group {group!r} (groups: {', '.join(self._groups)})")
         rest = State({k: v for k, v in state.parts.items() if k != group})
         fixed_reason = self.limit_violation(rest)
         atts = state.attachments

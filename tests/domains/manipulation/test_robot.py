@@ -15,7 +15,7 @@ import pytest
 import yourdfpy
 
 from hcsp.core.state import State
-from hcsp.domains.manipulation.robot import RobotModel, build_urdf
+from hcsp.domains.manipulation.robot import RobotModel, mobile_panda
 from hcsp.domains.manipulation.transforms import invert, se2_to_matrix
 from hcsp.domains.manipulation.world import PybulletWorld
 
@@ -42,11 +42,11 @@ def test_urdf_is_written_to_the_cache_and_only_rewritten_when_it_differs(
     assert path.is_absolute()
     before = path.stat().st_mtime_ns
     os.utime(path, ns=(before - 10**9, before - 10**9))  # a rewrite would change mtime
-    assert build_urdf() == str(path)
+    assert mobile_panda().urdf_path == str(path)
     assert path.stat().st_mtime_ns == before - 10**9
     good = path.read_text()
     path.write_text("garbage")
-    assert build_urdf() == str(path)
+    assert mobile_panda().urdf_path == str(path)
     assert path.read_text() == good
     assert not [p for p in path.parent.iterdir() if p.name.endswith(".tmp")]
 
@@ -82,7 +82,7 @@ def test_base_chain_and_joint_types(robot: RobotModel) -> None:
     assert robot.joint_limits["base_x"] == (-10.0, 10.0)
     assert robot.joint_limits["base_theta"] == (-math.inf, math.inf)
     assert robot.joint_limits["panda_joint4"] == (-3.1416, 0.0)
-    assert robot.joint_limits["panda_finger_joint2"] == (0.0, robot.gripper_max)
+    assert robot.joint_limits["panda_finger_joint2"] == (0.0, robot.gripper_range[1])
     assert len(robot.arm_joints) == 7
 
 
@@ -102,7 +102,7 @@ def test_loads_in_pybullet_with_the_base_joints(robot: RobotModel) -> None:
             pb.JOINT_REVOLUTE,
         ]
         assert info["base_theta"][8] > info["base_theta"][9]  # pybullet: no limit
-        for name in robot.arm_joints + robot.finger_joints:
+        for name in robot.arm_joints + robot.gripper_joints:
             assert name in info
         assert info["hcsp_tool_joint"][12].decode() == "hcsp_tool"
     finally:
@@ -116,7 +116,7 @@ def test_yourdfpy_loads_the_same_file_and_agrees_on_kinematics(
     assert len(urdf.scene.geometry) >= 12  # the meshes really loaded
     cfg = {"base_x": 0.4, "base_y": -0.2, "base_theta": 0.7}
     cfg.update(zip(robot.arm_joints, (0.3, -0.5, 0.2, -2.0, 0.1, 1.8, 0.4), strict=True))
-    cfg.update(dict.fromkeys(robot.finger_joints, 0.02))
+    cfg.update(dict.fromkeys(robot.gripper_joints, 0.02))
     urdf.update_cfg(cfg)
     world.set_joints(cfg)
     for link in ("base_link", "panda_link0", "panda_hand", "hcsp_tool", "panda_leftfinger"):
@@ -230,9 +230,9 @@ def test_tuck_arm_is_free_and_compact_at_any_yaw(
 def test_ready_and_carry_arms_are_free_and_within_limits(
     robot: RobotModel, world: PybulletWorld
 ) -> None:
-    for arm in (robot.ready_arm, *robot.carry_arms):
+    for arm in (robot.ready_arm, *robot.configurations["carry"]):
         assert len(arm) == 7
         assert world.collision(full_state(robot, arm=arm)) is None
-    world.apply(full_state(robot, arm=robot.carry_arms[0]))
+    world.apply(full_state(robot, arm=robot.configurations["carry_side"][0]))
     T = world.link_transform("hcsp_tool")
     assert T[0, 2] > 0.99 and T[2, 0] > 0.99  # tool z forward, tool x up

@@ -104,7 +104,7 @@ def test_newton_converges_to_a_reachable_pose(ik: ArmIK) -> None:
 
 
 def test_a_chain_that_is_not_the_named_joints_is_refused(robot: RobotModel) -> None:
-    with pytest.raises(ValueError, match="expected the revolute joints"):
+    with pytest.raises(ValueError, match="expected the revolute or prismatic joints"):
         SerialChain(robot.arm_urdf, "panda_link0", robot.hand_link, robot.arm_joints[:6])
     with pytest.raises(ValueError, match="no link 'nowhere'"):
         SerialChain(robot.arm_urdf, "panda_link0", "nowhere", robot.arm_joints)

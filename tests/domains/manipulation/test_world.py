@@ -111,7 +111,7 @@ def test_second_world_reuses_the_cached_acm(robot: RobotModel, world: PybulletWo
 
 
 def test_start_configurations_are_free(robot: RobotModel, world: PybulletWorld) -> None:
-    for arm in (robot.ready_arm, robot.tuck_arm, *robot.carry_arms):
+    for arm in (robot.ready_arm, robot.tuck_arm, *robot.configurations["carry"]):
         for gripper in (0.0, 0.04):
             assert world.collision(start(robot, arm=arm, gripper=[gripper])) is None
 
