@@ -21,7 +21,13 @@ gripper:
   joints:
     wsg50_left_finger_joint: [0.0, 0.05]     # [open, closed] (m of travel per finger)
 configurations:
+  # driving: folded over the base box, the gripper above its rear half
   tuck: [0.0, -0.35, 0.0, 2.0, 0.0, -1.1, 0.0]
-  ready: [0.0, 0.6, 0.0, -1.2, 0.0, -1.3, 0.0]
-  carry: [0.0, -0.35, 0.0, 2.0, 0.0, -1.1, 0.0]
+  # the gripper pointing down 0.6 m in front of the base centre, 0.9 m up (the
+  # allowed-contact configuration)
+  ready: [-0.207, 0.248, 0.265, -1.372, -0.064, 1.530, 1.624]
+  # carrying an upright object held from above: the gripper pointing down 0.45 m
+  # in front of the base centre, 1.05 m up
+  carry_top: [-0.280, -0.076, 0.252, -1.334, 0.020, 1.881, 1.548]
+  carry: [[-0.280, -0.076, 0.252, -1.334, 0.020, 1.881, 1.548]]
 acm_configuration: ready

@@ -291,17 +291,25 @@ class TSRAction(_PlannedAction):
 
 
 class HandMovementAction(PrimitiveAction):
-    """§3.2.5: move the fingers to an opening (m per finger), collision-checked."""
+    """§3.2.5: move the gripper drive to an opening, collision-checked.
+
+    The path is a straight line of the drive (the other gripper joints follow it),
+    checked every ``resolution`` and cut into steps of at most ``max_step``; both
+    default to fractions of the drive's range (1/20 and 1/8: 2 mm and 5 mm for the
+    Panda's 0.04 m), and the motion takes 0.8 s for the whole range.
+    """
 
     type_name = "hand"
 
     def __init__(self, name: str, world: ManipulationWorld, opening: float, *,
-                 resolution: float = 0.002, max_step: float = 0.005) -> None:
+                 resolution: float | None = None, max_step: float | None = None) -> None:
         super().__init__(name)
         self.world = world
         self.opening = float(opening)
-        self.resolution = resolution
-        self.max_step = max_step
+        lo, hi = world.robot.gripper_range
+        self.resolution = (hi - lo) / 20 if resolution is None else resolution
+        self.max_step = (hi - lo) / 8 if max_step is None else max_step
+        self.speed = (hi - lo) * 1.25
 
     def sample(self, source: State, rng: np.random.Generator, ctx: ExpansionContext) -> Sample:
         return Sample(source.with_parts(gripper=np.array([self.opening])))
@@ -315,7 +323,7 @@ class HandMovementAction(PrimitiveAction):
                                                      resolution=self.resolution)
         if reason is not None:
             return PlanResult(False, reason=reason)
-        return PlanResult(True, Trajectory("gripper", path, duration_s=abs(b - a) / 0.05))
+        return PlanResult(True, Trajectory("gripper", path, duration_s=abs(b - a) / self.speed))
 
 
 class GraspAction(PrimitiveAction):

@@ -148,10 +148,21 @@ def build_world(params: Mapping[str, Any]) -> BuiltDomain:
         bodies[name] = BodySpec(name, urdf, tuple(float(v) for v in pose), entry["scale"],
                                 entry["movable"])
     rp = params["robot"]
-    if rp["description"] is not None:
-        robot = load_robot(rp["description"], key="robot.description")
-    else:
-        robot = load_robot(rp["model"], key="robot.model")
+    base = rp["base"]
+    fixed_pose = None
+    if base is not None and len(base) not in (3, 6):
+        raise ParamError("robot.base", f"expected x y theta (3 numbers) or, for a fixed base, "
+                                       f"x y z roll pitch yaw (6), got {len(base)}")
+    if base is not None and len(base) == 6:
+        fixed_pose = xyzrpy_to_matrix(base)
+    ref, key = ((rp["description"], "robot.description") if rp["description"] is not None
+                else (rp["model"], "robot.model"))
+    robot = load_robot(ref, key=key, fixed_pose=fixed_pose)
+    if robot.fixed_base and base is not None and len(base) == 3:
+        robot = load_robot(ref, key=key, fixed_pose=xyzrpy_to_matrix(
+            [base[0], base[1], 0.0, 0.0, 0.0, base[2]]))
+    if base is None:
+        base = [0.0, 0.0, 0.0]
     try:
         collision = PybulletWorld(robot, list(bodies.values()), acm_samples=params["acm_samples"])
     except FileNotFoundError as exc:
@@ -186,7 +197,7 @@ def build_world(params: Mapping[str, Any]) -> BuiltDomain:
     if problem is not None:
         world.close()
         raise ParamError(*problem)
-    start = start_state(world, base=rp["base"], arm=arm, gripper=gripper)
+    start = start_state(world, base=base, arm=arm, gripper=gripper)
     reason = collision.collision(start)
     if reason is not None:
         world.close()

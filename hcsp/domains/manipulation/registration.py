@@ -43,8 +43,10 @@ _ROBOT_FIELDS = (
                   "a robot description .yaml file; ignored when `description` is given"),
     ParamSpec("description", "record", default=None, nullable=True, fields=DESCRIPTION_FIELDS,
               doc="the robot described inline: its URDF, and an SRDF or the same facts"),
-    ParamSpec("base", "vector", length=3, default=[0.0, 0.0, 0.0],
-              doc="x y theta (m, rad) of a planar base"),
+    ParamSpec("base", "vector", default=None, nullable=True,
+              doc="a planar base's start x y theta (m, rad; null: 0 0 0); a fixed base's "
+                  "place: x y theta on the floor or x y z roll pitch yaw (null: the "
+                  "description's pose)"),
     ParamSpec("arm", "vector", default=None, nullable=True,
               doc="arm joints (rad); null: the robot's tuck configuration"),
     ParamSpec("gripper", "float", default=None, nullable=True,
@@ -269,14 +271,22 @@ def _build_tsr(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Actio
     domain=DOMAIN,
     primitive=True,
     params=(
-        ParamSpec("opening", "float", required=True, minimum=0.0, maximum=0.04,
-                  doc="finger opening (m per finger; 0.04 is fully open)"),
+        ParamSpec("opening", "float", required=True,
+                  doc="the gripper drive's target value, within the robot's open and closed "
+                      "values (the Panda: each finger's opening, m; 0.04 is fully open)"),
     ),
-    doc="§3.2.5: move the fingers to an opening.",
+    doc="§3.2.5: move the gripper to an opening.",
 )
 def _build_hand(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Action:
     from hcsp.domains.manipulation.actions import HandMovementAction
 
+    robot = ctx.world.robot
+    lo, hi = robot.gripper_range
+    if not lo - 1e-12 <= params["opening"] <= hi + 1e-12:
+        raise ParamError("opening", f"{params['opening']:g} is outside the gripper's range "
+                                    f"[{lo:g}, {hi:g}] ({robot.gripper_joints[0]} of "
+                                    f"{robot.name!r}; open {robot.gripper_open:g}, closed "
+                                    f"{robot.gripper_closed:g})")
     return HandMovementAction(name, ctx.world, params["opening"])
 
 

@@ -239,16 +239,31 @@ def build_robot(desc) -> RobotModel:
     )
 
 
-def load_robot(ref="panda", *, key: str = "robot.model") -> RobotModel:
+def load_robot(ref="panda", *, key: str = "robot.model",
+               fixed_pose: np.ndarray | None = None) -> RobotModel:
     """The model of a built-in robot name, a description file or an inline mapping.
+
+    ``fixed_pose`` (4x4, world) places a fixed-base robot's URDF root elsewhere than
+    its description says; the composed files then carry a suffix naming the pose.
 
     Raises:
         ParamError: at ``key`` (and the key path inside the description).
     """
+    import dataclasses
+    import hashlib
+
     from hcsp.core.errors import ParamError
     from hcsp.domains.manipulation.robot_description import load_description
 
     desc = load_description(ref, key=key)
+    if fixed_pose is not None:
+        if desc.base_type != "fixed":
+            raise ParamError("robot.base", f"the robot {desc.name!r} has a planar base: give "
+                                           f"x y theta of its start")
+        pose = np.round(np.asarray(fixed_pose, dtype=float), 9)
+        if not np.allclose(pose, desc.T_world_root):
+            tag = hashlib.sha256(pose.tobytes()).hexdigest()[:8]
+            desc = dataclasses.replace(desc, T_world_root=pose, name=f"{desc.name}-{tag}")
     try:
         return build_robot(desc)
     except (FileNotFoundError, ValueError) as exc:
