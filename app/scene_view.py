@@ -265,8 +265,12 @@ class SceneView:
             self._path_layer.set(path, np.array(SOLUTION_RGB, dtype=np.uint8))
 
     def _sample_xy(self, state: State) -> np.ndarray | None:
-        """The domain's 2-D point of a state: the base's (x, y), the gate point's (x, p)."""
+        """The domain's 2-D point of a state: the base's (x, y) (a fixed-base robot's: the
+        tool's), the gate point's (x, p)."""
         if self.scene.domain == "manipulation":
+            world = self.scene.world
+            if world.robot.fixed_base:
+                return np.asarray(world.T_world_tool(state)[:2, 3], dtype=float)
             return np.asarray(state["base"][:2], dtype=float)
         return gate_point(state)
 
@@ -334,7 +338,9 @@ class SceneView:
         """Unit horizontal direction along which the drawn things spread most."""
         if self.scene.domain == "manipulation":
             pts = [np.asarray(b.pose[:2], dtype=float) for b in self.scene.world.bodies.values()]
-            pts.append(np.asarray(self.scene.start_state["base"][:2], dtype=float))
+            start, world = self.scene.start_state, self.scene.world
+            xy = world.T_world_arm(start)[:2, 3] if world.robot.fixed_base else start["base"][:2]
+            pts.append(np.asarray(xy, dtype=float))
             xy = np.array(pts) - np.mean(pts, axis=0)
             if len(xy) >= 2 and np.abs(xy).max() > 1e-9:
                 _, _, vt = np.linalg.svd(xy, full_matrices=False)

@@ -218,3 +218,35 @@ def test_load_urdf_scales_the_whole_model(pick) -> None:
     two = load_urdf(table, scale=2.0).scene.bounds
     np.testing.assert_allclose(two, 2 * one, atol=1e-6)
     np.testing.assert_allclose(one, [[-0.75, -0.5, 0.0], [0.75, 0.5, 0.625]], atol=1e-6)
+
+
+@pytest.mark.slow
+def test_a_fixed_base_robot_with_mimic_fingers_is_drawn(server) -> None:
+    """The xArm 6 scene: its links are drawn, its fingers close with the drive (the
+    followers through their URDF mimic tags), samples sit at the tool's x, y."""
+    scene = load_scene(SCENES / "pick_and_place_xarm.yaml")
+    planner = scene.planner(seed=0)
+    planner.run(budget=200, until_solved=True)
+    assert planner.tree.solved
+    view = SceneView(server, scene, root="/xarm")
+    try:
+        chain = "world/link_base/link1/link2/link3/link4/link5/link6/xarm_gripper_base_link"
+        finger = server.scene.get_handle_by_name(
+            f"/xarm/robot/visual/{chain}/left_outer_knuckle/left_finger")
+        assert finger is not None
+        start = scene.start_state
+        view.show_state(start)
+        open_wxyz = np.array(finger.wxyz)
+        view.show_state(start.with_parts(gripper=np.array([0.85])))
+        # the finger's frame turns by its mimic joint's 0.85 rad about its axis
+        turned = 2 * np.arccos(min(1.0, abs(float(np.dot(open_wxyz, finger.wxyz)))))
+        assert turned == pytest.approx(0.85, abs=1e-3)
+        view.set_samples(planner.tree)
+        points = server.scene.get_handle_by_name("/xarm/samples/points")
+        tool_xy = [scene.world.T_world_tool(planner.tree[i].state)[:2, 3]
+                   for i in planner.tree.solution()[1:]]
+        for xy in tool_xy:
+            assert np.min(np.linalg.norm(points.points[:, :2] - xy, axis=1)) < 1e-4
+    finally:
+        view.remove()
+        scene.world.close()

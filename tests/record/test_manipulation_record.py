@@ -109,3 +109,26 @@ def test_recorded_link_poses_are_the_robot_forward_kinematics(pick_run: Path) ->
         T = urdf.scene.graph.get(node)[0]
         np.testing.assert_allclose(t, T[:3, 3], atol=1e-5)
         np.testing.assert_allclose(R, T[:3, :3], atol=1e-5)
+
+
+@pytest.mark.slow
+def test_another_robot_is_recorded_and_replays_identically(tmp_path: Path) -> None:
+    """The fixed-base xArm 6: its own links are the recorded meshes; the check re-plans
+    node for node."""
+    import rerun.chunk as rrc
+
+    path = tmp_path / "xarm.rrd"
+    proc = run_hcsp("plan", REPO / "scenes" / "pick_and_place_xarm.yaml", "--seed", "2",
+                    "--record", path)
+    assert proc.returncode == 0, proc.stderr
+    check = run_hcsp("replay", path, "--check")
+    assert check.returncode == 0 and "identical: re-planned" in check.stdout, check.stdout
+    meshes = set()
+    for chunk in rrc.RrdReader(path).stream():
+        entity = chunk.entity_path.lstrip("/")
+        names = chunk.to_record_batch().schema.names
+        if entity.startswith("world/robot/") and any(
+                n.startswith("Mesh3D:vertex_positions") for n in names):
+            meshes.add(entity)
+    assert any("link6" in m for m in meshes) and any("finger" in m for m in meshes), meshes
+    assert not any("panda" in m for m in meshes)

@@ -3,8 +3,12 @@
 :func:`export_solution` turns the path from the root to a goal node into the
 ``"solution"`` record ``hcsp plan --json`` writes for manipulation scenes, so
 an outside program can replay it knowing nothing of hcsp: load
-``robot_urdf`` and every ``world`` body, then set each waypoint's joints
-(URDF joint names; the base's x, y, theta are joints too) and object poses.
+``robot_urdf`` (with a fixed base: its root is the world) and every ``world``
+body, then set each waypoint's joints (URDF joint names, every gripper joint
+included; a planar base's x, y, theta are joints too) and object poses.
+``robot_allowed_pairs`` lists the robot link pairs the planner never checks
+against each other (the allowed-collision set) and ``robot_holding_links``
+the links a held object may touch.
 Poses are ``[x, y, z, qx, qy, qz, qw]`` in the world frame (metres);
 ``t`` is seconds from the start. Consecutive waypoints differ by at most the
 motion settings' ``max_step`` in every joint (0.05 rad or m by default).
@@ -98,8 +102,13 @@ def export_solution(
                 "end": len(waypoints) - 1,
             }
         )
+    collision = world.collision
     return {
         "robot_urdf": _path_text(world.robot.urdf_path),
+        # what the planner allowed, for a replay that knows nothing of the robot: link
+        # pairs never checked against each other (the ACM), links a held object may touch
+        "robot_allowed_pairs": [list(p) for p in sorted(collision.allowed_pairs)],
+        "robot_holding_links": list(world.robot.gripper_links),
         "world": [
             {
                 "name": b.name,

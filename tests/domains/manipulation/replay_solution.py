@@ -8,10 +8,13 @@ prints one JSON line of findings::
      "max_step": x, "final": {"glass": {...}}}
 
 Collision rules (its own, not the planner's): the robot against every body;
-a held object against every body but the robot's hand; a free object against
-the robot and against other movable objects (free objects may only rest on
-static bodies); robot self-collision between links more than two joints apart
-in the kinematic tree. A contact counts when it penetrates more than 1 mm.
+a held object against every body but the robot's holding links (the record's
+``robot_holding_links``; without them, links named like a hand or finger); a
+free object against the robot and against other movable objects (free objects
+may only rest on static bodies); robot self-collision between links more than
+two joints apart in the kinematic tree, unless the record's
+``robot_allowed_pairs`` (the robot's declared allowed-collision set) lists the
+pair. A contact counts when it penetrates more than 1 mm.
 """
 
 from __future__ import annotations
@@ -75,6 +78,8 @@ def main(result_path: str) -> dict:
         common = next(x for x in ca if x in cb)
         return ca.index(common) + cb.index(common)
 
+    allowed = {tuple(sorted(p)) for p in sol.get("robot_allowed_pairs", [])}
+    holding = set(sol.get("robot_holding_links", []))
     limits = _urdf_limits(robot_urdf)
     collisions, violations = [], []
     max_step = 0.0
@@ -102,7 +107,7 @@ def main(result_path: str) -> dict:
             a, b, la, lb = c[1], c[2], c[3], c[4]
             na, nb = names[a], names[b]
             if a == b == robot:
-                if joint_distance(la, lb) <= 2:
+                if joint_distance(la, lb) <= 2 or tuple(sorted((links[la], links[lb]))) in allowed:
                     continue
             elif "robot" not in (na, nb):
                 if not (na in held or nb in held) and not (na in movable and nb in movable):
@@ -110,8 +115,9 @@ def main(result_path: str) -> dict:
             else:
                 other = nb if na == "robot" else na
                 link = links[la if na == "robot" else lb]
-                if other in held and ("finger" in link or "hand" in link or link in (
-                        "panda_link7", "panda_link8", "hcsp_tool")):
+                if other in held and (link in holding or (not holding and (
+                        "finger" in link or "hand" in link or link in (
+                        "panda_link7", "panda_link8", "hcsp_tool")))):
                     continue
             collisions.append(f"waypoint {k}: {na}:{links.get(la, la) if a == robot else la}"
                               f" / {nb}:{links.get(lb, lb) if b == robot else lb} {c[8]:.4f}")
