@@ -40,6 +40,7 @@ nav:
   - Workbench: workbench.md
   - Recording and replaying: recording.md
   - Manipulation domain: manipulation.md
+  - Your own robot: robots.md
   - Experiments:
       - Gate traversal: experiments/gates.md
       - MCTS cost per iteration: experiments/mcts-scaling.md

@@ -281,6 +281,7 @@ def measure_collision_rates(
     best = {k: max(v) for k, v in runs.items()}
     return {
         "configs": configs,
+        "arm_joints": int(space.lower.size),
         "seed": [seed, 2],
         "colliding_fraction": colliding / configs,
         "repeats": repeats,

@@ -153,6 +153,8 @@ def _build_plan_configuration(ctx: BuildContext, name: str, params: Mapping[str,
         from hcsp.domains.manipulation.build import named_arm_configs
 
         goals = named_arm_configs(robot, params["goal"])
+    if params["group"] == "base" and robot.fixed_base:
+        raise ParamError("group", f"the robot {robot.name!r} has a fixed base: no base group")
     dof = len(ctx.world.space(params["group"]).names)
     for i, g in enumerate(goals):
         if len(g) != dof:
@@ -215,6 +217,9 @@ def _build_sampled_pose_set(ctx: BuildContext, name: str, params: Mapping[str, A
         raise ParamError("sampler", f"unknown pose sampler {sname!r} "
                                     f"(known: {', '.join(sorted(SAMPLERS))})")
     stype = SAMPLERS[sname]
+    if stype.kind == "base" and ctx.world.robot.fixed_base:
+        raise ParamError("sampler", f"{sname!r} samples base poses, but the robot "
+                                    f"{ctx.world.robot.name!r} has a fixed base")
     try:
         assert ctx.check_params is not None, "built outside a scene loader"
         args = ctx.check_params(stype.params, params["args"], "args", f"sampler {sname!r}")

@@ -188,8 +188,11 @@ def _gripper_links(root: ET.Element, hand: str, arm_joints: tuple[str, ...]) -> 
     return tuple(out)
 
 
-def build_robot(desc) -> RobotModel:
+def build_robot(desc, *, file_name: str | None = None) -> RobotModel:
     """Compose (or reuse) the cached URDFs of a description and describe the model.
+
+    The files are ``robots/<file_name>.urdf`` and ``robots/<file_name>_arm.urdf`` in
+    the cache (``file_name`` defaults to the description's name).
 
     Raises:
         ValueError, FileNotFoundError: the description cannot be composed (a mesh
@@ -198,9 +201,10 @@ def build_robot(desc) -> RobotModel:
     from hcsp.domains.manipulation.robot_compose import BASE_JOINTS, TOOL_LINK, compose_urdf
 
     text = compose_urdf(desc)
-    path = (cache_dir() / "robots" / f"{desc.name}.urdf").resolve()
+    stem = file_name or desc.name
+    path = (cache_dir() / "robots" / f"{stem}.urdf").resolve()
     write_if_changed(path, text)
-    arm = (cache_dir() / "robots" / f"{desc.name}_arm.urdf").resolve()
+    arm = (cache_dir() / "robots" / f"{stem}_arm.urdf").resolve()
     write_if_changed(arm, compose_urdf(desc, arm_only=True))
     root = ET.fromstring(text)
     by_child = {j.find("child").get("link"): j for j in root.iter("joint")}  # type: ignore[union-attr]
@@ -256,6 +260,7 @@ def load_robot(ref="panda", *, key: str = "robot.model",
     from hcsp.domains.manipulation.robot_description import load_description
 
     desc = load_description(ref, key=key)
+    file_name = None
     if fixed_pose is not None:
         if desc.base_type != "fixed":
             raise ParamError("robot.base", f"the robot {desc.name!r} has a planar base: give "
@@ -263,9 +268,10 @@ def load_robot(ref="panda", *, key: str = "robot.model",
         pose = np.round(np.asarray(fixed_pose, dtype=float), 9)
         if not np.allclose(pose, desc.T_world_root):
             tag = hashlib.sha256(pose.tobytes()).hexdigest()[:8]
-            desc = dataclasses.replace(desc, T_world_root=pose, name=f"{desc.name}-{tag}")
+            desc = dataclasses.replace(desc, T_world_root=pose)
+            file_name = f"{desc.name}-{tag}"
     try:
-        return build_robot(desc)
+        return build_robot(desc, file_name=file_name)
     except (FileNotFoundError, ValueError) as exc:
         raise ParamError(key, str(exc)) from None
 

@@ -252,3 +252,16 @@ def test_the_scene_solves_and_replays_clean(scene: str, tmp_path: Path) -> None:
     assert glass["attached"] is None and glass["tilt_rad"] < 0.05
     assert top["x"][0] < x < top["x"][1] and top["y"][0] < y < top["y"][1]
     assert 0.0 <= z - (top["top"] - 0.001) <= 0.01
+
+
+def test_a_base_sampler_on_a_fixed_base_is_refused_at_load(tmp_path: Path) -> None:
+    def edit(data: dict) -> None:
+        data["hierarchy"]["children"].insert(0, {
+            "type": "sampled_pose_set", "name": "drive",
+            "params": {"sampler": "base_near", "args": {"target": "glass"}}})
+
+    scene = edited_scene(REPO / "scenes" / "pick_and_place_xarm.yaml", tmp_path, edit)
+    proc = run_hcsp("plan", scene)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert "hierarchy.children[0].params.sampler: 'base_near' samples base poses, but the " \
+           "robot 'xarm6' has" in proc.stderr and "has a fixed base" in proc.stderr
