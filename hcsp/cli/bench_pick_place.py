@@ -188,7 +188,8 @@ def _print_rates(out, rates: dict) -> None:
     )
     for col in ("measurement", "checks/s", "÷ raw", "÷ raw batched"):
         table.add_column(col, justify="left" if col == "measurement" else "right", no_wrap=True)
-    rows = ((f"raw (resetJointState × {rates.get('arm_joints', 7)})", "raw"), ("raw batched", "raw_batched"),
+    raw = f"raw (resetJointState × {rates.get('arm_joints', 7)})"
+    rows = ((raw, "raw"), ("raw batched", "raw_batched"),
             ("checked: collision(state)", "checked"), ("group checker (arm)", "group_checker"))
     for label, key in rows:
         rate = rates[f"{key}_per_s"]

@@ -107,8 +107,9 @@ def test_invalid_edits_name_the_action_and_the_problem(pick_scene) -> None:
     h.set_param(hand.uid, "opening", 0.5)
     bad = validator.check(draft)
     assert not bad.ok and bad.node_uid == hand.uid
-    assert bad.message == ("hierarchy.children[1].children[1].params.opening: "
-                           "must be <= 0.04, got 0.5")
+    assert bad.message == ("hierarchy.children[1].children[1].params.opening: 0.5 is outside "
+                           "the gripper's range [0, 0.04] (panda_finger_joint1 of "
+                           "'mobile_panda'; open 0.04, closed 0)")
     h.set_param(hand.uid, "opening", 0.034)
     assert validator.check(draft).ok
 
