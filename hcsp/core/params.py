@@ -46,13 +46,15 @@ class ParamSpec:
         default: the value when not given (plain data, shown in forms).
         doc: one line for humans (form labels, ``--help``).
         choices: the allowed values of a ``choice``.
-        minimum, maximum: inclusive bounds of a number, or of the length of
-            an ``actions`` list.
+        minimum, maximum: inclusive bounds of a number, of every entry of a
+            ``vector``, or of the length of an ``actions`` list.
         exclusive_minimum: the bound ``minimum`` itself is not allowed.
         nullable: ``null`` (None) is an allowed value.
         length: the number of entries of a ``vector`` (of each vector of
             ``vectors``); None: any. ``minimum``/``maximum`` bound the
             number of vectors of ``vectors``.
+        scalar: a ``vector`` that also takes a single number (kept as a
+            number, e.g. a uniform scale; ``minimum``/``maximum`` bound it too).
         ref: what a string names, for forms that offer the choices (the
             builder checks them): ``movable`` (a movable object), ``static``
             (a static body), ``body`` (any body), ``frame`` (``world`` or a
@@ -76,6 +78,7 @@ class ParamSpec:
     exclusive_minimum: bool = False
     nullable: bool = False
     length: int | None = None
+    scalar: bool = False
     #: the keys of a ``record`` / of each entry of ``records``.
     fields: tuple[ParamSpec, ...] = ()
     ref: str = ""
@@ -111,6 +114,7 @@ class ParamSpec:
             "exclusive_minimum": self.exclusive_minimum,
             "nullable": self.nullable,
             "length": self.length,
+            "scalar": self.scalar,
             "fields": [f.to_dict() for f in self.fields],
             "ref": self.ref,
         }
@@ -184,12 +188,27 @@ class ParamSpec:
             self._check_range(len(value), what="number of entries")
         return value
 
-    def _vector(self, value: Any) -> list[float]:
+    def _vector(self, value: Any) -> list[float] | float:
+        if self.scalar and self.kind == "vector" and not isinstance(value, list):
+            try:
+                number = _as_float(value)
+            except ValueError:
+                raise ValueError(f"expected a number or a list of numbers, "
+                                 f"got {_show(value)}") from None
+            self._check_range(number)
+            return number
         if not isinstance(value, list):
             raise ValueError(f"expected a list of numbers, got {_show(value)}")
         if self.length is not None and len(value) != self.length:
             raise ValueError(f"expected {self.length} numbers, got {len(value)}")
-        return [_as_float(v) for v in value]
+        out = [_as_float(v) for v in value]
+        if self.kind == "vector":
+            for i, v in enumerate(out):
+                try:
+                    self._check_range(v)
+                except ValueError as exc:
+                    raise ValueError(f"entry {i}: {exc}") from None
+        return out
 
     def _check_range(self, value: float, *, what: str = "") -> None:
         prefix = f"{what} " if what else ""

@@ -101,7 +101,7 @@ class BuildContext:
 
 ActionBuilder = Callable[[BuildContext, str, Mapping[str, Any]], Action]
 PredicateBuilder = Callable[[BuildContext], Predicate]
-DomainBuilder = Callable[[Mapping[str, Any]], BuiltDomain]
+DomainBuilder = Callable[..., BuiltDomain]  # (params) or (params, *, source)
 
 
 def _schema(params: tuple[ParamSpec, ...]) -> list[dict[str, Any]]:
@@ -153,6 +153,9 @@ class DomainType:
     ``load_predicates``, if given, registers the domain's geometric predicates
     (:func:`register_geometric_predicate`) when first needed: they may import
     the domain's backends, which loading another domain's scene never does.
+    ``wants_source``: the builder is called as ``build(params, source=...)`` with
+    the scene's source (its file path, or a label such as ``"<dict>"``), e.g. to
+    resolve files named relative to the scene file.
     """
 
     name: str
@@ -160,6 +163,7 @@ class DomainType:
     params: tuple[ParamSpec, ...] = ()
     doc: str = ""
     load_predicates: Callable[[], object] | None = None
+    wants_source: bool = False
 
     def schema(self) -> dict[str, Any]:
         return {"name": self.name, "doc": self.doc, "params": _schema(self.params)}
@@ -258,16 +262,18 @@ def register_domain(
     doc: str = "",
     load_predicates: Callable[[], object] | None = None,
     replace: bool = False,
+    wants_source: bool = False,
 ) -> Callable[[DomainBuilder], DomainBuilder]:
     """Decorator registering a domain whose world the decorated function builds
-    (``load_predicates``: see :class:`DomainType`)."""
+    (``load_predicates``, ``wants_source``: see :class:`DomainType`)."""
     _unique_params(name, params)
     if any(p.structural or p.kind == "predicate" for p in params):
         raise ValueError(f"domain {name!r}: parameters must be plain values")
 
     def deco(fn: DomainBuilder) -> DomainBuilder:
         DOMAINS.add(
-            DomainType(name, fn, tuple(params), doc or _first_doc_line(fn), load_predicates),
+            DomainType(name, fn, tuple(params), doc or _first_doc_line(fn), load_predicates,
+                       wants_source),
             replace=replace,
         )
         return fn

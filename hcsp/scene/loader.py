@@ -191,7 +191,8 @@ def scene_from_dict(
     own_world = built is None
     try:
         if built is None:
-            built = dtype.build(dparams)
+            built = (dtype.build(dparams, source=source) if dtype.wants_source
+                     else dtype.build(dparams))
     except ParamError as exc:
         ck.fail(f"domain.params.{exc.key}", exc.message)
     except Exception as exc:

@@ -235,6 +235,8 @@ def _kind(spec: ParamSpec) -> str:
         text = "choice: " + ", ".join(_code(c) for c in spec.choices)
     elif kind in ("vector", "vectors") and spec.length is not None:
         text = f"{kind} of {spec.length}"
+        if spec.scalar and kind == "vector":
+            text = f"number or {text}"
     else:
         text = kind
     if spec.ref:
@@ -258,7 +260,8 @@ def _bounds(spec: ParamSpec) -> str:
     low, high = spec.minimum, spec.maximum
     if low is None and high is None:
         return ""
-    what = {"actions": "entries ", "vectors": "vectors ", "records": "entries "}.get(spec.kind, "")
+    what = {"actions": "entries ", "vectors": "vectors ", "records": "entries ",
+            "vector": "each entry "}.get(spec.kind, "")
     if low is not None and high is not None:
         left = "(" if spec.exclusive_minimum else "["
         return f"{what}in {left}{_num(low)}, {_num(high)}]"

@@ -119,8 +119,25 @@ def _resolve(ref: str, key: str) -> str:
     return path
 
 
-def build_world(params: Mapping[str, Any]) -> BuiltDomain:
-    """The :class:`ManipulationWorld` and start state of a scene's domain parameters."""
+def _body(entry: Mapping[str, Any], key: str, source: str) -> tuple[str, float, Any]:
+    """URDF path, pybullet scaling and shape (None for URDF bodies) of a body entry."""
+    from hcsp.domains.manipulation.bodies import body_kind, check_urdf_entry, shape_from_entry
+    from hcsp.domains.manipulation.body_urdf import write_body_urdf
+
+    kind = body_kind(entry, key)
+    if kind == "urdf":
+        return _resolve(entry["urdf"], f"{key}.urdf"), check_urdf_entry(entry, key), None
+    shape = shape_from_entry(entry, key, kind, source=source)
+    try:
+        urdf, shape = write_body_urdf(entry["name"], shape)
+    except ValueError as exc:
+        raise ParamError(f"{key}.mesh", f"cannot read mesh {shape.mesh_ref!r}: {exc}") from None
+    return urdf, 1.0, shape
+
+
+def build_world(params: Mapping[str, Any], *, source: str = "") -> BuiltDomain:
+    """The :class:`ManipulationWorld` and start state of a scene's domain parameters
+    (``source``: the scene file, which relative mesh paths start from)."""
     from hcsp.domains.manipulation.kinematics import ArmIK
     from hcsp.domains.manipulation.motion import check_planner_name
     from hcsp.domains.manipulation.robot import mobile_panda
@@ -147,10 +164,10 @@ def build_world(params: Mapping[str, Any]) -> BuiltDomain:
             raise ParamError(f"bodies[{i}].name", f"duplicate body name {name!r}")
         if name in ("base", "arm", "gripper", "world"):
             raise ParamError(f"bodies[{i}].name", f"{name!r} is reserved")
-        urdf = _resolve(entry["urdf"], f"bodies[{i}].urdf")
+        urdf, scale, shape = _body(entry, f"bodies[{i}]", source)
         pose = matrix_to_pose(pose_matrix(entry["pose"], f"bodies[{i}].pose"))
-        bodies[name] = BodySpec(name, urdf, tuple(float(v) for v in pose), entry["scale"],
-                                entry["movable"])
+        bodies[name] = BodySpec(name, urdf, tuple(float(v) for v in pose), scale,
+                                entry["movable"], shape)
     robot = mobile_panda()
     try:
         collision = PybulletWorld(robot, list(bodies.values()), acm_samples=params["acm_samples"])

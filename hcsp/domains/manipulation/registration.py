@@ -22,18 +22,49 @@ from hcsp.core.registry import (
 
 DOMAIN = "manipulation"
 
+_POSITIVE = {"minimum": 0.0, "exclusive_minimum": True}
 _BODY_FIELDS = (
     ParamSpec("name", "str", required=True, doc="unique body name"),
     ParamSpec(
         "urdf",
         "str",
-        required=True,
-        doc="pybullet_data:<path>, assets:<object> or a repo-relative path",
+        default=None,
+        nullable=True,
+        doc="pybullet_data:<path>, assets:<object> or a repo-relative path (a body gives "
+            "exactly one of urdf, box, cylinder, sphere, mesh)",
     ),
+    ParamSpec("box", "vector", length=3, default=None, nullable=True, **_POSITIVE,
+              doc="a box primitive: full sizes x y z (m); origin at its bottom centre"),
+    ParamSpec("cylinder", "record", default=None, nullable=True,
+              fields=(ParamSpec("radius", "float", required=True, **_POSITIVE, doc="m"),
+                      ParamSpec("length", "float", required=True, **_POSITIVE,
+                                doc="along z (m)")),
+              doc="a cylinder primitive, axis along z; origin at the centre of its bottom face"),
+    ParamSpec("sphere", "record", default=None, nullable=True,
+              fields=(ParamSpec("radius", "float", required=True, **_POSITIVE, doc="m"),),
+              doc="a sphere primitive; origin at its lowest point"),
+    ParamSpec("mesh", "str", default=None, nullable=True,
+              doc="a mesh file (.obj, .stl, .dae) relative to the scene file's folder or the "
+                  "repository, absolute, pybullet_data:<path> or assets:<object>; origin: the "
+                  "mesh's own frame (after scale)"),
+    ParamSpec("collision", "choice", choices=("hull", "decomposition", "mesh"), default=None,
+              nullable=True,
+              doc="a mesh's collision shape: its convex hull, a V-HACD convex decomposition, "
+                  "or the triangles as they are (static bodies only); null: mesh when "
+                  "static, hull when movable"),
+    ParamSpec("color", "vector", length=4, default=None, nullable=True, minimum=0.0,
+              maximum=1.0,
+              doc="r g b a (0..1) of a primitive or mesh; null: grey for primitives, the "
+                  "file's materials for meshes"),
+    ParamSpec("mass", "float", default=None, nullable=True, minimum=0.0,
+              doc="kg of a primitive or mesh; null: 1000 kg/m³ times its volume when "
+                  "movable, 0 when static"),
     ParamSpec(
         "pose", "vector", required=True, doc="x y z roll pitch yaw, or x y z qx qy qz qw"
     ),
-    ParamSpec("scale", "float", default=1.0, minimum=0.0, exclusive_minimum=True),
+    ParamSpec("scale", "vector", length=3, scalar=True, default=1.0, **_POSITIVE,
+              doc="URDF: one number (pybullet globalScaling); mesh: one number or x y z "
+                  "factors; primitives: 1"),
     ParamSpec("movable", "bool", default=False, doc="can be grasped (a part of the state)"),
 )
 _ROBOT_FIELDS = (
@@ -86,11 +117,12 @@ def _load_predicates() -> None:
     ),
     doc="§4.1: a mobile Panda among tables and objects, pybullet collisions, OMPL motions.",
     load_predicates=_load_predicates,
+    wants_source=True,
 )
-def _build_manipulation(params: Mapping[str, Any]) -> BuiltDomain:
+def _build_manipulation(params: Mapping[str, Any], *, source: str = "") -> BuiltDomain:
     from hcsp.domains.manipulation.build import build_world
 
-    return build_world(params)
+    return build_world(params, source=source)
 
 
 # -- motion overrides shared by the planned actions ----------------------------------

@@ -3,7 +3,10 @@
 :func:`export_solution` turns the path from the root to a goal node into the
 ``"solution"`` record ``hcsp plan --json`` writes for manipulation scenes, so
 an outside program can replay it knowing nothing of hcsp: load
-``robot_urdf`` and every ``world`` body, then set each waypoint's joints
+``robot_urdf`` and every ``world`` body (a URDF body's ``urdf`` and ``scale``; a
+primitive or mesh body's ``shape``: kind, sizes or mesh file and scale, colour,
+mass, collision kind and the generated ``collision_file`` of a mesh, see
+:func:`~hcsp.domains.manipulation.bodies.shape_record`), then set each waypoint's joints
 (URDF joint names; the base's x, y, theta are joints too) and object poses.
 Poses are ``[x, y, z, qx, qy, qz, qw]`` in the world frame (metres);
 ``t`` is seconds from the start. Consecutive waypoints differ by at most the
@@ -21,8 +24,11 @@ from hcsp.core.state import State
 from hcsp.core.tree import TrajectoryTree
 from hcsp.domains.manipulation.assets import REPO_ROOT
 
+from hcsp.domains.manipulation.bodies import shape_record
+
 if TYPE_CHECKING:
     from hcsp.domains.manipulation.domain import ManipulationWorld
+    from hcsp.domains.manipulation.world import BodySpec
 
 #: joint speed (rad/s or m/s) used to time waypoints.
 SPEED = 0.5
@@ -64,6 +70,21 @@ def _waypoint(world: ManipulationWorld, state: State, t: float) -> dict[str, Any
     }
 
 
+def _body_record(body: BodySpec) -> dict[str, Any]:
+    """A ``world`` entry: ``urdf`` and ``scale`` for a URDF body, ``shape`` (see
+    :func:`~hcsp.domains.manipulation.bodies.shape_record`) for a primitive or mesh."""
+    out: dict[str, Any] = {"name": body.name}
+    if body.shape is None:
+        out["urdf"] = _path_text(body.urdf)
+    else:
+        out["shape"] = shape_record(body.shape, _path_text)
+    out["pose"] = [float(v) for v in body.pose]
+    if body.shape is None:
+        out["scale"] = float(body.scale)
+    out["movable"] = bool(body.movable)
+    return out
+
+
 def export_solution(
     world: ManipulationWorld, tree: TrajectoryTree, node_ids: list[int]
 ) -> dict[str, Any]:
@@ -101,16 +122,7 @@ def export_solution(
         )
     return {
         "robot_urdf": _path_text(world.robot.urdf_path),
-        "world": [
-            {
-                "name": b.name,
-                "urdf": _path_text(b.urdf),
-                "pose": [float(v) for v in b.pose],
-                "scale": float(b.scale),
-                "movable": bool(b.movable),
-            }
-            for b in world.bodies.values()
-        ],
+        "world": [_body_record(b) for b in world.bodies.values()],
         "waypoints": waypoints,
         "segments": segments,
     }

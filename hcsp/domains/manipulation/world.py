@@ -41,6 +41,7 @@ import numpy as np
 
 from hcsp.core.state import Attachment, State
 from hcsp.domains.manipulation.acm import ContactFilters, compute_allowed_collisions
+from hcsp.domains.manipulation.bodies import ShapeSpec
 from hcsp.domains.manipulation.assets import urdf_mesh_files
 from hcsp.domains.manipulation.edges import check_path
 from hcsp.domains.manipulation.quiet_pybullet import pb
@@ -63,6 +64,9 @@ class BodySpec:
         movable: movable objects can be grasped and are state parts; they are
             loaded as free bodies (pybullet never lets two fixed bodies
             collide, and a held object must collide with tables) and teleported.
+        shape: a primitive or mesh body's description
+            (:class:`~hcsp.domains.manipulation.bodies.ShapeSpec`; ``urdf`` is
+            then the URDF generated for it); None for a URDF body.
     """
 
     name: str
@@ -70,6 +74,7 @@ class BodySpec:
     pose: tuple[float, ...]
     scale: float = 1.0
     movable: bool = False
+    shape: ShapeSpec | None = None
 
 
 def _disconnect(client: int) -> None:
