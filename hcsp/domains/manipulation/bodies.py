@@ -119,7 +119,8 @@ def check_urdf_entry(entry: Mapping[str, Any], key: str) -> float:
     for field in ("color", "mass", "collision"):
         if entry.get(field) is not None:
             raise ParamError(f"{key}.{field}", "applies to primitive and mesh bodies; a URDF "
-                                               "body's colours, masses and collision are its URDF's")
+                                               "body's colours, masses and collision are in "
+                                               "its URDF")
     scale = entry["scale"]
     if isinstance(scale, list):
         if len(set(scale)) != 1:

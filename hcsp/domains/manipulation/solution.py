@@ -23,7 +23,6 @@ import numpy as np
 from hcsp.core.state import State
 from hcsp.core.tree import TrajectoryTree
 from hcsp.domains.manipulation.assets import REPO_ROOT
-
 from hcsp.domains.manipulation.bodies import shape_record
 
 if TYPE_CHECKING:
