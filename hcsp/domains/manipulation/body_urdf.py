@@ -74,7 +74,8 @@ def load_mesh(path: str | Path, scale: tuple[float, float, float]) -> trimesh.Tr
     try:
         mesh = trimesh.load(str(path), force="mesh", process=True)
     except Exception as exc:  # trimesh raises many kinds on corrupt files
-        raise ValueError(f"{type(exc).__name__}: {exc}".splitlines()[0]) from None
+        raise ValueError(f"not a readable mesh file ({type(exc).__name__}: {exc})"
+                         .splitlines()[0]) from None
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise ValueError("the file holds no triangles")
     vertices = np.asarray(mesh.vertices, dtype=float)

@@ -7,6 +7,16 @@ prints one JSON line of findings::
     {"waypoints": N, "collisions": [...], "limit_violations": [...],
      "max_step": x, "final": {"glass": {...}}}
 
+Bodies: a URDF body from its ``urdf``; a primitive or mesh body (``shape``) is
+built here with ``createCollisionShape``/``createMultiBody`` from its description:
+a box, cylinder or sphere of the given sizes whose origin is its bottom centre,
+or a mesh's ``collision_file`` (the collision geometry the planner checked: a
+convex hull, a compound of convex parts, or a concave triangle mesh for
+``collision: mesh``). Each shape body's bounds are compared with what its
+description implies (primitive sizes; an OBJ mesh's vertices times ``scale``),
+listed under ``shape_mismatches``. Movable bodies are dynamic (mass > 0) so that
+pybullet reports their contacts with the static bodies.
+
 Collision rules (its own, not the planner's): the robot against every body;
 a held object against every body but the robot's hand; a free object against
 the robot and against other movable objects (free objects may only rest on
@@ -41,6 +51,80 @@ def _urdf_limits(urdf: str) -> dict[str, tuple[float, float]]:
     return out
 
 
+def _shape_body(b: dict, cid: int) -> int:
+    """A primitive or mesh body built from its description, placed at its pose."""
+    shape = b["shape"]
+    kind = shape["kind"]
+    if kind == "box":
+        sx, sy, sz = shape["size"]
+        col = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[sx / 2, sy / 2, sz / 2],
+                                      collisionFramePosition=[0, 0, sz / 2], physicsClientId=cid)
+    elif kind == "cylinder":
+        r, h = shape["radius"], shape["length"]
+        col = pb.createCollisionShape(pb.GEOM_CYLINDER, radius=r, height=h,
+                                      collisionFramePosition=[0, 0, h / 2], physicsClientId=cid)
+    elif kind == "sphere":
+        r = shape["radius"]
+        col = pb.createCollisionShape(pb.GEOM_SPHERE, radius=r, collisionFramePosition=[0, 0, r],
+                                      physicsClientId=cid)
+    else:  # the planner's collision mesh: metres, scale already applied
+        flags = pb.GEOM_FORCE_CONCAVE_TRIMESH if shape["collision"] == "mesh" else 0
+        col = pb.createCollisionShape(pb.GEOM_MESH, fileName=_path(shape["collision_file"]),
+                                      flags=flags, physicsClientId=cid)
+    mass = shape["mass"] if b["movable"] else 0.0
+    if b["movable"] and not mass > 0:
+        raise ValueError(f"movable body {b['name']!r} has mass {mass}")
+    return pb.createMultiBody(baseMass=mass, baseCollisionShapeIndex=col,
+                              basePosition=b["pose"][:3], baseOrientation=b["pose"][3:],
+                              physicsClientId=cid)
+
+
+def _obj_vertices(path: str) -> list[tuple[float, float, float]]:
+    out = []
+    for line in Path(path).read_text(errors="replace").splitlines():
+        if line.startswith("v "):
+            x, y, z = (float(v) for v in line.split()[1:4])
+            out.append((x, y, z))
+    return out
+
+
+def _shape_mismatches(b: dict, body: int, cid: int) -> list[str]:
+    """Differences (> 2 mm for primitives, 5 mm for meshes: pybullet's bounds of convex
+    meshes include its collision margin; 1 cm for a decomposition) between the body's bounds in its
+    own frame and the bounds its description implies."""
+    shape = b["shape"]
+    kind = shape["kind"]
+    if kind == "box":
+        sx, sy, sz = shape["size"]
+        lo, hi = [-sx / 2, -sy / 2, 0.0], [sx / 2, sy / 2, sz]
+    elif kind == "cylinder":
+        r, h = shape["radius"], shape["length"]
+        lo, hi = [-r, -r, 0.0], [r, r, h]
+    elif kind == "sphere":
+        r = shape["radius"]
+        lo, hi = [-r, -r, 0.0], [r, r, 2 * r]
+    elif shape["mesh"].lower().endswith(".obj"):
+        scaled = [[v[i] * shape["scale"][i] for i in range(3)]
+                  for v in _obj_vertices(_path(shape["mesh"]))]
+        lo = [min(v[i] for v in scaled) for i in range(3)]
+        hi = [max(v[i] for v in scaled) for i in range(3)]
+    else:
+        return []  # .stl / .dae: not parsed here
+    # bounds in the body frame: place the body at the origin for a moment
+    pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=cid)
+    pb.resetBasePositionAndOrientation(body, [0, 0, 0], [0, 0, 0, 1], physicsClientId=cid)
+    got_lo, got_hi = pb.getAABB(body, physicsClientId=cid)
+    pb.resetBasePositionAndOrientation(body, pos, orn, physicsClientId=cid)
+    tol = {"decomposition": 0.01, "primitive": 0.002}.get(shape["collision"], 0.005)
+    out = []
+    for axis in range(3):
+        for want, got, side in ((lo, got_lo, "min"), (hi, got_hi, "max")):
+            if abs(want[axis] - got[axis]) > tol:
+                out.append(f"{b['name']}: {side} {'xyz'[axis]} {got[axis]:.4f} "
+                           f"!= {want[axis]:.4f} from its description")
+    return out
+
+
 def main(result_path: str) -> dict:
     sol = json.loads(Path(result_path).read_text())["solution"]
     cid = pb.connect(pb.DIRECT)
@@ -53,12 +137,16 @@ def main(result_path: str) -> dict:
         joints[info[1].decode()] = i
         links[i] = info[12].decode()
         parent[i] = info[16]
-    bodies = {}
+    bodies, mismatches = {}, []
     for b in sol["world"]:
-        bodies[b["name"]] = pb.loadURDF(
-            _path(b["urdf"]), b["pose"][:3], b["pose"][3:], useFixedBase=True,
-            globalScaling=b["scale"], physicsClientId=cid,
-        )
+        if "shape" in b:
+            bodies[b["name"]] = _shape_body(b, cid)
+            mismatches += _shape_mismatches(b, bodies[b["name"]], cid)
+        else:
+            bodies[b["name"]] = pb.loadURDF(
+                _path(b["urdf"]), b["pose"][:3], b["pose"][3:], useFixedBase=not b["movable"],
+                globalScaling=b["scale"], physicsClientId=cid,
+            )
     names = {v: k for k, v in bodies.items()}
     names[robot] = "robot"
     movable = {b["name"] for b in sol["world"] if b["movable"]}
@@ -139,6 +227,7 @@ def main(result_path: str) -> dict:
         "max_step": max_step,
         "final": final,
         "tops": tops,
+        "shape_mismatches": mismatches,
     }
 
 
