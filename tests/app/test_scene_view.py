@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import io
 import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
+import trimesh
 import viser
 
 from hcsp.core.search import Planner
@@ -218,3 +220,28 @@ def test_load_urdf_scales_the_whole_model(pick) -> None:
     two = load_urdf(table, scale=2.0).scene.bounds
     np.testing.assert_allclose(two, 2 * one, atol=1e-6)
     np.testing.assert_allclose(one, [[-0.75, -0.5, 0.0], [0.75, 0.5, 0.625]], atol=1e-6)
+
+
+def test_primitive_and_mesh_bodies_are_drawn(server) -> None:
+    """scenes/pick_and_place_primitives.yaml: box tables, a cylinder, two meshes."""
+    scene = load_scene(SCENES / "pick_and_place_primitives.yaml")
+    view = SceneView(server, scene, root="/prims")
+    try:
+        lo, hi = view.bounds()
+        for table in ("table_1", "table_2"):  # 1.5 x 1.0 m boxes, 0.625 m high
+            x, y = scene.world.bodies[table].pose[:2]
+            assert np.all(lo <= [x - 0.75, y - 0.5, 0.0])
+            assert np.all(hi >= [x + 0.75, y + 0.5, 0.62])
+        for name, spec in scene.world.bodies.items():
+            mesh = server.scene.get_handle_by_name(f"/prims/bodies/{name}/visual/geometry_0")
+            assert mesh is not None, name
+            glb = trimesh.load(io.BytesIO(mesh.glb_data), file_type="glb", force="mesh")
+            assert len(glb.faces) > 0
+            visual = glb.visual
+            colour = (visual.to_color() if visual.kind == "texture" else visual).vertex_colors[0]
+            np.testing.assert_allclose(colour, np.array(spec.shape.rgba) * 255, atol=1.5)
+        glass = server.scene.get_handle_by_name("/prims/bodies/glass")
+        np.testing.assert_allclose(glass.position, [0.5, 0.25, 0.626], atol=1e-9)
+    finally:
+        view.remove()
+        scene.world.close()

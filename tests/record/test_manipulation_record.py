@@ -109,3 +109,30 @@ def test_recorded_link_poses_are_the_robot_forward_kinematics(pick_run: Path) ->
         T = urdf.scene.graph.get(node)[0]
         np.testing.assert_allclose(t, T[:3, 3], atol=1e-5)
         np.testing.assert_allclose(R, T[:3, :3], atol=1e-5)
+
+
+def test_primitive_and_mesh_bodies_are_recorded_in_their_colours(tmp_path: Path) -> None:
+    """scenes/pick_and_place_primitives.yaml: every body's static mesh, coloured."""
+    import rerun.chunk as rrc
+
+    path = tmp_path / "primitives.rrd"
+    proc = run_hcsp("plan", REPO / "scenes" / "pick_and_place_primitives.yaml", "--seed", "0",
+                    "--record", path)
+    assert proc.returncode == 0, proc.stderr
+    colours: dict[str, int] = {}
+    for chunk in rrc.RrdReader(path).stream():
+        entity = chunk.entity_path.lstrip("/")
+        batch = chunk.to_record_batch()
+        if entity.startswith("world/bodies/") and chunk.is_static and (
+                "Mesh3D:vertex_colors" in batch.schema.names):
+            body = entity.split("/")[2]
+            colours[body] = batch.column("Mesh3D:vertex_colors").to_pylist()[0][0]
+    assert sorted(colours) == ["bin", "glass", "plate", "table_1", "table_2"]
+    rgba = {name: tuple(c >> s & 0xFF for s in (24, 16, 8, 0)) for name, c in colours.items()}
+    def near(got: tuple[int, ...], want: tuple[float, ...]) -> bool:
+        return all(abs(g - 255 * w) <= 1 for g, w in zip(got, want, strict=True))
+
+    assert near(rgba["table_1"], (0.62, 0.45, 0.30, 1.0))
+    assert near(rgba["glass"][:3], (0.70, 0.85, 0.95))
+    assert near(rgba["bin"], (0.30, 0.45, 0.65, 1.0))
+    assert near(rgba["plate"], (0.95, 0.95, 0.92, 1.0))
