@@ -65,11 +65,14 @@ nodes, edges, failed, succeeded, solution: [{node, action_path, state}, ...]}
 (the solution runs from the root, node 0, to the goal node).
 
 For manipulation scenes `solution` is instead a record an outside program can
-replay: {robot_urdf, world: [{name, urdf, pose, scale, movable}], waypoints:
+replay: {robot_urdf, world: [{name, urdf, pose, scale, movable} for URDF bodies,
+{name, shape, pose, movable} for primitive and mesh bodies], waypoints:
 [{t, joints: {urdf joint: value}, objects: {name: pose}, attached: {name:
 link or null}}], segments: [{action, action_path, node, start, end}]} (poses
 [x, y, z, qx, qy, qz, qw] in the world frame; paths repo-relative, or absolute
-for generated files), and the node list moves to `solution_nodes`.
+for generated files; a shape is {kind: box|cylinder|sphere|mesh, size | radius,
+length | mesh, scale, origin, color, mass, collision, collision_file}), and the node
+list moves to `solution_nodes`.
 """
 
 

@@ -291,8 +291,8 @@ def test_a_world_built_for_a_scene_that_fails_is_closed(monkeypatch) -> None:
     kind = DOMAINS.get("manipulation")
     built: list = []
 
-    def build(params):
-        out = kind.build(params)
+    def build(params, **kwargs):  # kwargs: the scene's source (DomainType.wants_source)
+        out = kind.build(params, **kwargs)
         built.append(out)
         return out
 
