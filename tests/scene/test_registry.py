@@ -91,11 +91,28 @@ def test_param_check_accepts(spec: ParamSpec, value: Any, result: Any) -> None:
         (ParamSpec("b", "bool"), 1, "expected true or false"),
         (ParamSpec("s", "choice", choices=("a", "b")), "c", "unknown s 'c' (known: a, b)"),
         (ParamSpec("p", "predicate"), 3, "expected a predicate name"),
+        (ParamSpec("v", "vector", minimum=0, exclusive_minimum=True), [1, 0],
+         "entry 1: must be > 0"),
+        (ParamSpec("v", "vector", maximum=1), [0.5, 2], "entry 1: must be <= 1, got 2.0"),
+        (ParamSpec("v", "vector", length=3), 2.0, "expected a list of numbers, got number 2.0"),
+        (ParamSpec("v", "vector", length=3, scalar=True), "x", "a number or a list of numbers"),
+        (ParamSpec("v", "vector", length=3, scalar=True, minimum=0, exclusive_minimum=True),
+         -1, "must be > 0, got -1.0"),
+        (ParamSpec("v", "vector", length=3, scalar=True), [1, 2], "expected 3 numbers, got 2"),
     ],
 )
 def test_param_check_rejects(spec: ParamSpec, value: Any, message: str) -> None:
     with pytest.raises(ValueError, match=re.escape(message)):
         spec.check(value)
+
+
+def test_a_scalar_vector_keeps_a_number_or_a_list() -> None:
+    spec = ParamSpec("scale", "vector", length=3, scalar=True, minimum=0, exclusive_minimum=True)
+    assert spec.check(2) == 2.0 and type(spec.check(2)) is float
+    assert spec.check([1, 2, 3]) == [1.0, 2.0, 3.0]
+    assert spec.to_dict()["scalar"] is True
+    # ``vectors`` keep bounding the number of vectors, not their entries
+    assert ParamSpec("vs", "vectors", minimum=1).check([[-1.0]]) == [[-1.0]]
 
 
 def test_bad_param_specs_are_refused() -> None:
