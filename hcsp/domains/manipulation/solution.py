@@ -4,11 +4,15 @@
 ``"solution"`` record ``hcsp plan --json`` writes for manipulation scenes, so
 an outside program can replay it knowing nothing of hcsp: load
 ``robot_urdf`` (with a fixed base: its root is the world) and every ``world``
-body, then set each waypoint's joints (URDF joint names, every gripper joint
-included; a planar base's x, y, theta are joints too) and object poses.
-``robot_allowed_pairs`` lists the robot link pairs the planner never checks
-against each other (the allowed-collision set) and ``robot_holding_links``
-the links a held object may touch.
+body (a URDF body's ``urdf`` and ``scale``; a primitive or mesh body's
+``shape``: kind, sizes or mesh file and scale, colour, mass, collision kind and
+the generated ``collision_file`` of a mesh, see
+:func:`~hcsp.domains.manipulation.bodies.shape_record`), then set each
+waypoint's joints (URDF joint names, every gripper joint included; a planar
+base's x, y, theta are joints too) and object poses. ``robot_allowed_pairs``
+lists the robot link pairs the planner never checks against each other (the
+allowed-collision set) and ``robot_holding_links`` the links a held object may
+touch.
 Poses are ``[x, y, z, qx, qy, qz, qw]`` in the world frame (metres);
 ``t`` is seconds from the start. Consecutive waypoints differ by at most the
 motion settings' ``max_step`` in every joint (0.05 rad or m by default).
@@ -24,9 +28,11 @@ import numpy as np
 from hcsp.core.state import State
 from hcsp.core.tree import TrajectoryTree
 from hcsp.domains.manipulation.assets import REPO_ROOT
+from hcsp.domains.manipulation.bodies import shape_record
 
 if TYPE_CHECKING:
     from hcsp.domains.manipulation.domain import ManipulationWorld
+    from hcsp.domains.manipulation.world import BodySpec
 
 #: joint speed (rad/s or m/s) used to time waypoints.
 SPEED = 0.5
@@ -65,6 +71,21 @@ def _waypoint(world: ManipulationWorld, state: State, t: float) -> dict[str, Any
             for n in world.movable
         },
     }
+
+
+def _body_record(body: BodySpec) -> dict[str, Any]:
+    """A ``world`` entry: ``urdf`` and ``scale`` for a URDF body, ``shape`` (see
+    :func:`~hcsp.domains.manipulation.bodies.shape_record`) for a primitive or mesh."""
+    out: dict[str, Any] = {"name": body.name}
+    if body.shape is None:
+        out["urdf"] = _path_text(body.urdf)
+    else:
+        out["shape"] = shape_record(body.shape, _path_text)
+    out["pose"] = [float(v) for v in body.pose]
+    if body.shape is None:
+        out["scale"] = float(body.scale)
+    out["movable"] = bool(body.movable)
+    return out
 
 
 def export_solution(
@@ -109,16 +130,7 @@ def export_solution(
         # pairs never checked against each other (the ACM), links a held object may touch
         "robot_allowed_pairs": [list(p) for p in sorted(collision.allowed_pairs)],
         "robot_holding_links": list(world.robot.gripper_links),
-        "world": [
-            {
-                "name": b.name,
-                "urdf": _path_text(b.urdf),
-                "pose": [float(v) for v in b.pose],
-                "scale": float(b.scale),
-                "movable": bool(b.movable),
-            }
-            for b in world.bodies.values()
-        ],
+        "world": [_body_record(b) for b in world.bodies.values()],
         "waypoints": waypoints,
         "segments": segments,
     }
