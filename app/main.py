@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from hcsp.cli.arguments import add_plugin_argument
 from hcsp.cli.parallel_flags import add_schedule_arguments, add_worker_arguments
 from hcsp_app.paths import DEFAULT_SCENE, REPO
 
@@ -49,6 +50,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_worker_arguments(par, ray_workers_help="default: plan in the workbench itself; "
                          "with --ray, one per CPU")
     add_schedule_arguments(par)
+    add_plugin_argument(parser)
     parser.add_argument(
         "--allow-save-anywhere",
         action="store_true",

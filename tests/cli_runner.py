@@ -10,15 +10,18 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def run_hcsp(
-    *args: str | Path, cwd: Path = REPO, timeout: float = 300
+    *args: str | Path, cwd: Path = REPO, timeout: float = 300,
+    env: dict[str, str] | None = None,
 ) -> subprocess.CompletedProcess[str]:
-    """``python -m hcsp ARGS`` with captured text output."""
+    """``python -m hcsp ARGS`` with captured text output (``env``: the whole environment
+    of the command; None: this process's)."""
     return subprocess.run(
         [sys.executable, "-m", "hcsp", *map(str, args)],
         capture_output=True,
         text=True,
         cwd=cwd,
         timeout=timeout,
+        env=env,
     )
 
 

@@ -1,7 +1,8 @@
 """Running benchmark jobs in-process or on spawned worker processes.
 
 ``spawn`` processes, never ``fork``: pybullet and OMPL keep native state that
-must not be copied into a child. Each worker runs ``initializer(*initargs)``
+must not be copied into a child. Each worker loads the plugins this process
+loaded (:func:`hcsp.scene.plugins.plugin_targets`), runs ``initializer(*initargs)``
 once (e.g. loads the scene) and then many jobs.
 """
 
@@ -13,6 +14,16 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any, TypeVar
 
 R = TypeVar("R")
+
+
+def start_worker(plugins: tuple[str, ...], initializer: Callable[..., Any] | None,
+                 initargs: tuple[Any, ...]) -> None:
+    """A worker process's start: load ``plugins``, then ``initializer(*initargs)``."""
+    from hcsp.scene.plugins import load_plugins
+
+    load_plugins(plugins)
+    if initializer is not None:
+        initializer(*initargs)
 
 
 def run_jobs(
@@ -45,10 +56,12 @@ def run_jobs(
                 done(job, result)
             out.append(result)
         return out
+    from hcsp.scene.plugins import plugin_targets
+
     ctx = multiprocessing.get_context("spawn")
     results: dict[int, R] = {}
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=initializer,
-                             initargs=tuple(initargs)) as pool:
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=start_worker,
+                             initargs=(plugin_targets(), initializer, tuple(initargs))) as pool:
         futures = {pool.submit(fn, *job): k for k, job in enumerate(jobs)}
         try:
             for fut in as_completed(futures):

@@ -2,8 +2,12 @@
 
 Each subcommand lives in its own module exposing ``register(subparsers)``;
 it sets ``func`` on its parser, a callable ``(args) -> int`` exit code.
-Errors a user can fix (bad scene, bad flag) are :class:`UserError`: one line
-on stderr, exit 2, no traceback.
+Errors a user can fix (bad scene, bad flag, a plugin that does not load) are
+:class:`UserError`: one line on stderr, exit 2, no traceback.
+
+Before a command runs, :func:`main` loads the plugins (:mod:`hcsp.scene.plugins`):
+every installed ``hcsp.plugins`` entry point (unless ``HCSP_NO_PLUGINS=1``), then
+each ``--plugin MODULE`` of the commands that load scenes.
 """
 
 from __future__ import annotations
@@ -58,6 +62,19 @@ def _plugin_commands() -> list:
     return sorted(entry_points(group="hcsp.commands"), key=lambda e: e.name)
 
 
+def load_plugins(names: Sequence[str]) -> None:
+    """Load the entry-point plugins, then ``names`` (``--plugin``); UserError naming the
+    plugin that fails."""
+    from hcsp.scene.plugins import PluginError, load_entry_point_plugins
+    from hcsp.scene.plugins import load_plugins as load_named
+
+    try:
+        load_entry_point_plugins()
+        load_named(names)
+    except PluginError as exc:
+        raise UserError(str(exc)) from None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -65,6 +82,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
+        load_plugins(getattr(args, "plugins", None) or ())
         return int(args.func(args) or 0)
     except UserError as exc:
         print(f"hcsp: error: {exc}", file=sys.stderr)

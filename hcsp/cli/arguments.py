@@ -38,3 +38,18 @@ def positive_seconds(text: str) -> float:
     if not math.isfinite(value) or value <= 0:
         raise argparse.ArgumentTypeError(f"must be a positive number of seconds, got {text}")
     return value
+
+
+def add_plugin_argument(parser: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    """``--plugin MODULE`` (repeatable): plugins :func:`hcsp.cli.main` loads before the
+    command runs (after the installed ``hcsp.plugins`` entry points)."""
+    parser.add_argument(
+        "--plugin",
+        dest="plugins",
+        action="append",
+        default=[],
+        metavar="MODULE",
+        help="import MODULE (or call MODULE:FUNCTION) first: a plugin registering action "
+        "types, predicates, domains or pose samplers (repeatable; installed hcsp.plugins "
+        "entry points load anyway unless HCSP_NO_PLUGINS=1)",
+    )

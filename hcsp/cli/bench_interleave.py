@@ -10,6 +10,7 @@ import argparse
 import time
 
 from hcsp.cli import UserError, one_line_errors
+from hcsp.cli.arguments import add_plugin_argument
 from hcsp.cli.bench_common import (
     benchmark,
     check_output,
@@ -79,6 +80,7 @@ def _register_interleave(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--iteration-time", type=float, default=None, metavar="S",
                    help="model every planning iteration as S seconds (default: the measured "
                    "durations)")
+    add_plugin_argument(p)
     p.add_argument("--scene", default=None, metavar="FILE",
                    help="the scene file (default: the repository's scenes/glasses_to_bin.yaml)")
     p.add_argument("--workers", type=int, default=None, metavar="N",

@@ -10,6 +10,7 @@ import argparse
 import time
 
 from hcsp.cli import UserError, one_line_errors
+from hcsp.cli.arguments import add_plugin_argument
 from hcsp.cli.bench_common import (
     benchmark,
     check_output,
@@ -58,6 +59,7 @@ def _add_search_arguments(p: argparse.ArgumentParser) -> None:
     """The flags ``bench parallel`` and ``bench parallel-chain`` share (same seeds)."""
     p.add_argument("--scene", default=None, metavar="FILE",
                    help="the scene (default: hcsp's scenes/table_clearing.yaml)")
+    add_plugin_argument(p)
     p.add_argument("--trials", type=int, default=10, metavar="N",
                    help="trials per configuration (default 10)")
     p.add_argument("--seed", type=int, default=0, metavar="N",

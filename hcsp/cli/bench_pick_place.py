@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 from hcsp.cli import UserError, one_line_errors
+from hcsp.cli.arguments import add_plugin_argument
 from hcsp.cli.bench_common import (
     add_strategies,
     benchmark,
@@ -81,6 +82,7 @@ def _register_pick_place(sub: argparse._SubParsersAction) -> None:
                    "from (default 0)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="worker processes (default: all cores; 1 runs in-process)")
+    add_plugin_argument(p)
     p.add_argument("--scene", default=None, metavar="FILE",
                    help="the scene file (default: the repository's scenes/pick_and_place.yaml)")
     p.add_argument("--out", default=".", metavar="DIR",

@@ -13,6 +13,7 @@ import time
 from pathlib import Path
 
 from hcsp.cli import UserError, one_line_errors
+from hcsp.cli.arguments import add_plugin_argument
 from hcsp.cli.bench_common import (
     benchmark,
     check_output,
@@ -66,6 +67,7 @@ def _register_record(sub: argparse._SubParsersAction) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     one_line_errors(p)
+    add_plugin_argument(p)
     p.add_argument("--seed", type=int, default=0, metavar="N",
                    help="planner seed of every run (default 0)")
     p.add_argument("--gate-iterations", type=int, default=2000, metavar="N",

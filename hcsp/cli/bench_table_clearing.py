@@ -10,6 +10,7 @@ import argparse
 import time
 
 from hcsp.cli import UserError, one_line_errors
+from hcsp.cli.arguments import add_plugin_argument
 from hcsp.cli.bench_common import (
     benchmark,
     check_output,
@@ -57,6 +58,7 @@ def _register_table_clearing(sub: argparse._SubParsersAction) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     one_line_errors(p)
+    add_plugin_argument(p)
     p.add_argument("--trials", type=int, default=10, metavar="N",
                    help="trials per layout (default 10)")
     p.add_argument("--variants", default="0,1,2", metavar="A,B,...",

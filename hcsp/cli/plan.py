@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from hcsp.cli import UserError, one_line_errors
-from hcsp.cli.arguments import positive_int, positive_seconds, seed_int
+from hcsp.cli.arguments import add_plugin_argument, positive_int, positive_seconds, seed_int
 from hcsp.cli.parallel_flags import (
     add_schedule_arguments,
     add_worker_arguments,
@@ -40,6 +40,7 @@ examples:
   hcsp plan scenes/gates_8.yaml --workers 2 --parallel tree-ordered   # reproducible tree
   hcsp plan scenes/table_clearing.yaml --ray         # on Ray actors (a local Ray instance)
   hcsp plan scenes/table_clearing.yaml --ray HOST:6379 --workers 16   # on a Ray cluster
+  hcsp plan examples/plugin/scenes/lift_glass.yaml --plugin hcsp_example_plugin
 
 parallel search (thesis §7.1.1): with --workers N or --ray, expansions (sample
 a state, plan its edge) run as plain-data jobs on workers that built the scene
@@ -114,6 +115,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     par = parser.add_argument_group("parallel search (thesis §7.1.1)")
     add_worker_arguments(par, ray_workers_help="default with --ray: the cluster's CPUs")
     add_schedule_arguments(par)
+    add_plugin_argument(parser)
     parser.add_argument(
         "--record",
         metavar="FILE.rrd",

@@ -41,7 +41,7 @@ verified (an incomplete recording).
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    from hcsp.cli.arguments import int_at_least
+    from hcsp.cli.arguments import add_plugin_argument, int_at_least
 
     parser = sub.add_parser(
         "replay",
@@ -58,6 +58,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     parser.add_argument("--seed", type=int_at_least(0), metavar="N",
                         help="with --check: re-plan with this seed instead of the recorded one")
     parser.add_argument("--json", type=Path, metavar="FILE", help="also write the summary as JSON")
+    add_plugin_argument(parser)
     one_line_errors(parser)
     parser.set_defaults(func=run)
 

@@ -168,6 +168,11 @@ class DomainType:
 T = TypeVar("T", ActionType, PredicateType, DomainType)
 
 
+class DuplicateRegistration(ValueError):
+    """A name registered twice without ``replace=True`` (every registry raises it:
+    action types, predicates, domains, pose samplers, geometric predicates)."""
+
+
 @dataclass
 class Registry(Generic[T]):
     """Entries by name. ``kind`` names them in messages (``"action type"``)."""
@@ -178,7 +183,7 @@ class Registry(Generic[T]):
     def add(self, entry: T, *, replace: bool = False) -> T:
         """Register ``entry``; a second entry of the same name needs ``replace``."""
         if entry.name in self._entries and not replace:
-            raise ValueError(f"{self.kind} {entry.name!r} is already registered")
+            raise DuplicateRegistration(f"{self.kind} {entry.name!r} is already registered")
         self._entries[entry.name] = entry
         return entry
 
@@ -319,7 +324,8 @@ def register_geometric_predicate(
     def deco(fn: PredicateFn) -> PredicateFn:
         key = (domain, name.lower())
         if key in GEOMETRIC_PREDICATES:
-            raise ValueError(f"geometric predicate {name!r} of {domain!r} is already registered")
+            raise DuplicateRegistration(
+                f"geometric predicate {name!r} of {domain!r} is already registered")
         GEOMETRIC_PREDICATES[key] = GeometricPredicate(name, arity, fn, domain, doc)
         return fn
 
@@ -365,6 +371,7 @@ __all__ = [
     "BuiltDomain",
     "DomainBuilder",
     "DomainType",
+    "DuplicateRegistration",
     "GeometricPredicate",
     "ParamChecker",
     "ParamKind",

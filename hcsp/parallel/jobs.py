@@ -105,20 +105,26 @@ class SceneSpec:
     copy of the file); ``source`` resolves files the scene names relative to
     itself (PDDL files) and labels errors. ``key`` identifies it in caches.
     ``parallel`` is the scene's default schedule (``defaults.parallel``; None:
-    chosen from the hierarchy).
+    chosen from the hierarchy). ``plugins`` are the plugin targets loaded where
+    the spec was made (:func:`hcsp.scene.plugins.plugin_targets`): a worker loads
+    them before it builds the scene, so plugin types build there too.
     """
 
     source: str
     data: dict[str, Any]
     key: str
     parallel: str | None = None
+    plugins: tuple[str, ...] = ()
 
     @classmethod
     def from_scene(cls, scene: Any) -> SceneSpec:
         """The spec of a loaded :class:`~hcsp.scene.Scene`."""
         text = json.dumps(scene.data, sort_keys=True, default=repr)
         key = hashlib.blake2b(f"{scene.source}\n{text}".encode(), digest_size=10).hexdigest()
-        return cls(str(scene.source), scene.data, key, scene.defaults.parallel)
+        from hcsp.scene.plugins import plugin_targets
+
+        return cls(str(scene.source), scene.data, key, scene.defaults.parallel,
+                   plugin_targets())
 
 
 @dataclass(eq=False)
@@ -137,11 +143,14 @@ def worker_scene(spec: SceneSpec) -> WorkerScene:
 
     Raises:
         SceneError: the scene does not build here.
+        PluginError: one of its plugins does not load here.
     """
     ws = _SCENES.get(spec.key)
     if ws is None:
         from hcsp.scene import scene_from_dict
+        from hcsp.scene.plugins import load_plugins
 
+        load_plugins(spec.plugins)
         scene = scene_from_dict(spec.data, source=spec.source)
         ws = WorkerScene(scene, scene.root.walk())
         _SCENES[spec.key] = ws

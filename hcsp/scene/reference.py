@@ -4,7 +4,9 @@
 domain, action type, predicate, pose sampler and geometric predicate with its
 parameters (name, kind, required or default, bounds, doc). The documentation
 site's build hook (``docs/hooks/reference.py``) calls it, so the page is made from
-the code each time the site is built and cannot drift from it.
+the code each time the site is built and cannot drift from it. Whatever plugins
+loaded (:mod:`hcsp.scene.plugins`) registered is listed like the built-in types,
+marked *from plugin `name`*.
 
 Rendering the pose samplers and geometric predicates imports the manipulation
 domain's sampler modules and its predicates (which import pybullet); nothing is
@@ -26,6 +28,7 @@ from hcsp.core.registry import (
     PREDICATES,
     GeometricPredicate,
 )
+from hcsp.scene.plugins import registered_by
 
 FORMAT = """\
 A scene is a YAML file holding plain data: the world to build, the action
@@ -128,25 +131,30 @@ def scene_reference() -> str:
         "`domain.type` names one of these; `domain.params` holds its parameters.\n",
     ]
     for domain in DOMAINS:
-        parts.append(_entry(domain.name, domain.doc, domain.params))
+        parts.append(_entry(domain.name, domain.doc, domain.params,
+                            note=_plugin_note("domain", domain.name)))
     parts.append("## Action types\n")
     parts.append("`type` of an action mapping. *Meta* actions decide what comes next "
                  "from a state; *primitive* ones sample a state and plan the edge to it.\n")
     for action in ACTIONS:
         scope = f"domain `{action.domain}`" if action.domain else "every domain"
         role = "primitive" if action.primitive else "meta action"
-        parts.append(_entry(action.name, action.doc, action.params, note=f"{role}, {scope}"))
+        parts.append(_entry(action.name, action.doc, action.params,
+                            note=f"{role}, {scope}" + _plugin_note("action type", action.name,
+                                                                  ", ")))
     parts.append("## Predicates\n")
     parts.append("Named goal tests, for `repetition`'s `until` and `automata` rules.\n")
     parts.append(_table(("predicate", "domain", "what it tests"),
                         ((_code(p.name), _code(p.domain) if p.domain else "every domain",
-                          _text(p.doc)) for p in PREDICATES)))
+                          _text(p.doc + _plugin_note("predicate", p.name, " ")))
+                         for p in PREDICATES)))
     parts.append("## Pose samplers\n")
     parts.append("For `sampled_pose_set` (`sampler:` and its `args:`). A *hand* sampler "
                  "proposes a tool pose, a *base* sampler a planar base pose (x, y, θ).\n")
     for sampler in samplers:
         parts.append(_entry(sampler.name, sampler.doc, sampler.params,
-                            note=f"{sampler.kind} sampler, domain `manipulation`",
+                            note=f"{sampler.kind} sampler, domain `manipulation`"
+                            + _plugin_note("pose sampler", sampler.name, ", "),
                             heading="`args`"))
     parts.append("## Geometric predicates\n")
     parts.append("They decide PDDL predicates (`pddl` action) and atoms such as "
@@ -204,6 +212,12 @@ def param_paths(specs: Iterable[ParamSpec], prefix: str = "") -> Iterator[tuple[
 
 
 # -- rendering --------------------------------------------------------------
+
+
+def _plugin_note(kind: str, name: str, sep: str = "") -> str:
+    """``"{sep}from plugin `x`"`` when plugin ``x`` registered ``name``, else ""."""
+    plugin = registered_by(kind, name)
+    return f"{sep}from plugin `{plugin}`" if plugin else ""
 
 
 def _entry(name: str, doc: str, params: Iterable[ParamSpec], *, note: str = "",

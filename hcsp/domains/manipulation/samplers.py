@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 
 from hcsp.core.params import ParamSpec
+from hcsp.core.registry import DuplicateRegistration
 from hcsp.core.state import State
 from hcsp.domains.manipulation.transforms import (
     invert,
@@ -70,7 +71,7 @@ def register_sampler(
 
     def deco(fn: SamplerFn) -> SamplerFn:
         if name in SAMPLERS:
-            raise ValueError(f"pose sampler {name!r} is already registered")
+            raise DuplicateRegistration(f"pose sampler {name!r} is already registered")
         SAMPLERS[name] = SamplerType(name, kind, fn, tuple(params), doc)
         return fn
 
