@@ -13,6 +13,7 @@ import os
 import shutil
 import subprocess
 import sys
+from collections.abc import Iterator
 from importlib.metadata import PackageNotFoundError, distribution
 from pathlib import Path
 
@@ -51,3 +52,17 @@ def example_plugin_site(tmp_path_factory: pytest.TempPathFactory) -> Path | None
     assert out.returncode == 0, out.stdout + out.stderr
     assert list(site.glob("hcsp_example_plugin-*.dist-info/entry_points.txt"))
     return site
+
+
+def example_plugin_loaded() -> Iterator[None]:
+    """A fixture's body: the example plugin loaded in this process by name, from its
+    source folder, and taken back after (the registries as they were)."""
+    from hcsp.scene.plugins import load_plugin, unload_plugin
+
+    sys.path.insert(0, str(PLUGIN_SRC))
+    try:
+        load_plugin("hcsp_example_plugin")
+        yield
+    finally:
+        unload_plugin("hcsp_example_plugin")
+        sys.path.remove(str(PLUGIN_SRC))
