@@ -61,9 +61,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Start the workbench and serve until interrupted."""
     from hcsp.cli.parallel_flags import refuse_schedule_without_workers, schedule_of
-    from hcsp_app.workbench import serve
+    from hcsp_app.serving import serve_command
 
     if args.workers is None and args.ray is None:
         refuse_schedule_without_workers(args)
     args.schedule = schedule_of(args)
-    return serve(args)
+    return serve_command(args)

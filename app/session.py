@@ -54,6 +54,11 @@ class PlanningSession:
             ``hcsp plan --workers N`` picks it).
         expansion_timeout_s: a worker taking longer over one expansion is
             replaced and the expansion counts as failed.
+        scene: the scene of ``scene_path`` already loaded (None: load the file).
+        planner: a planner of ``scene`` built elsewhere (e.g. in a script, see
+            :func:`hcsp_app.serve`), possibly stepped already: the session steps it
+            on (its strategy and seed become the settings; its observers stay). A
+            reset makes a fresh planner as usual.
 
     :attr:`watchers` are called with every planner event (on the planner's
     thread, :attr:`lock` held), whichever planner a reset makes; e.g.
@@ -73,7 +78,13 @@ class PlanningSession:
         ray: str | None = None,
         schedule: Schedule | None = None,
         expansion_timeout_s: float = 300.0,
+        scene: Scene | None = None,
+        planner: Planner | None = None,
     ) -> None:
+        if planner is not None:
+            if scene is None:
+                raise ValueError("a planner needs its scene (scene=...)")
+            strategy, seed = planner.policy.name, planner.seed
         if isinstance(workers, bool) or int(workers) != workers or workers < 0:
             raise ValueError(f"workers must be an integer >= 0, got {workers}")
         self._parallel = (ParallelRun(int(workers), ray=ray, schedule=schedule,
@@ -97,7 +108,7 @@ class PlanningSession:
         self.planner: Planner
         self.settings: SessionSettings
         try:
-            self._load(Path(scene_path), strategy, seed, budget)
+            self._load(Path(scene_path), strategy, seed, budget, reuse=scene, adopt=planner)
         except BaseException:
             if self._parallel is not None:
                 self._parallel.close()
@@ -258,7 +269,10 @@ class PlanningSession:
         budget: int | None,
         *,
         reuse: Scene | None = None,
+        adopt: Planner | None = None,
     ) -> None:
+        """Make ``path``'s scene (or ``reuse``) current with a fresh planner (or the
+        planner ``adopt`` of that scene)."""
         check_settings(strategy, seed, budget)
         scene = reuse if reuse is not None else load_scene(path)  # may raise SceneError
         spec_backend = self._parallel.prepare(scene) if self._parallel is not None else None
@@ -272,9 +286,13 @@ class PlanningSession:
         with self.lock:
             stale = [getattr(self, "scene", None), self._shelved]
             self._shelved = None
-            planner = scene.planner(
-                strategy=settings.strategy, seed=settings.seed, observers=[self._observe]
-            )
+            if adopt is not None:
+                planner = adopt
+                planner.subscribe(self._observe)
+            else:
+                planner = scene.planner(
+                    strategy=settings.strategy, seed=settings.seed, observers=[self._observe]
+                )
             if self._parallel is not None and spec_backend is not None:
                 self._parallel.attach(planner, *spec_backend)
             self.scene, self.planner, self.settings = scene, planner, settings

@@ -13,7 +13,6 @@ camera. A tab closing mid-run only drops its websocket.
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import errno
 import io
@@ -27,8 +26,9 @@ from typing import Any
 import numpy as np
 import viser
 
+from hcsp.core.search import Planner
 from hcsp.parallel import Schedule
-from hcsp.scene import SceneError
+from hcsp.scene import Scene, SceneError
 from hcsp_app.charts import Charts
 from hcsp_app.controls import Controls, scene_choices
 from hcsp_app.execution_view import ExecutionView
@@ -100,6 +100,9 @@ class Workbench:
             ``hcsp plan --workers N`` picks it).
         expansion_timeout_s: a worker taking longer over one expansion is
             replaced and the expansion counts as failed.
+        scene, planner: the scene of ``scene_path`` already loaded, and a planner
+            of it to step on (see :class:`~hcsp_app.session.PlanningSession`;
+            :func:`hcsp_app.serve` passes them).
 
     Raises:
         hcsp.scene.SceneError: the scene file has errors.
@@ -124,6 +127,8 @@ class Workbench:
         ray: str | None = None,
         schedule: Schedule | None = None,
         expansion_timeout_s: float = 300.0,
+        scene: Scene | None = None,
+        planner: Planner | None = None,
     ) -> None:
         scene_path = Path(scene_path)
         self.notices: list[str] = []
@@ -134,7 +139,7 @@ class Workbench:
         self.session = PlanningSession(
             scene_path, strategy=strategy, seed=seed, on_error=self.notify, on_change=wake.set,
             workers=workers, ray=ray, schedule=schedule,
-            expansion_timeout_s=expansion_timeout_s,
+            expansion_timeout_s=expansion_timeout_s, scene=scene, planner=planner,
         )
         try:
             _check_listen(host, port)
@@ -387,36 +392,19 @@ class Workbench:
         self.session.close()
         _quietly(self.server.stop)
 
+    def serve_forever(self) -> None:
+        """Block until Ctrl-C (KeyboardInterrupt), then :meth:`close`."""
+        try:
+            while not self._closed:
+                time.sleep(0.5)
+        except KeyboardInterrupt:
+            pass
+        finally:
+            self.close()
+
     def __enter__(self) -> Workbench:
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-
-def serve(args: argparse.Namespace) -> int:
-    """``hcsp app``: serve the workbench until Ctrl-C (one line with the URL on stdout)."""
-    from hcsp.cli import UserError
-    from hcsp_app.paths import DEFAULT_SCENE
-
-    scene = args.scene if args.scene is not None else DEFAULT_SCENE
-    try:
-        bench = Workbench(scene, host=args.host, port=args.port, seed=args.seed,
-                          strategy=args.strategy, scenes_dir=args.scenes,
-                          allow_save_anywhere=getattr(args, "allow_save_anywhere", False),
-                          replay=getattr(args, "replay", None),
-                          workers=getattr(args, "workers", None) or 0,
-                          ray=getattr(args, "ray", None),
-                          schedule=getattr(args, "schedule", None),
-                          expansion_timeout_s=getattr(args, "expansion_timeout", 300.0))
-    except (SceneError, ValueError, OSError) as exc:
-        raise UserError(str(exc).splitlines()[0] if str(exc) else type(exc).__name__) from None
-    print(f"hcsp workbench: {bench.url}", flush=True)
-    try:
-        while True:
-            time.sleep(3600)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        bench.close()
-    return 0
