@@ -40,6 +40,8 @@ nav:
   - Workbench: workbench.md
   - Recording and replaying: recording.md
   - Manipulation domain: manipulation.md
+  - Plugins: plugins.md
+  - Python API: python-api.md
   - Experiments:
       - Gate traversal: experiments/gates.md
       - MCTS cost per iteration: experiments/mcts-scaling.md
