@@ -21,6 +21,7 @@ from hcsp.core.state import Attachment, State
 from hcsp.core.trajectory import Trajectory
 from hcsp.core.tree import EdgeStatus, TrajectoryTree
 from hcsp_app.inspector import node_markdown, selection_markdown
+from hcsp_app.serving import serve_command as serve
 from hcsp_app.tree_layout import FAILED, Edges, Panel, TreeArrays, pick_nearest, project_to_screen
 from hcsp_app.tree_layout import tidy_layout as layout_of
 from hcsp_app.tree_view import (
@@ -30,7 +31,7 @@ from hcsp_app.tree_view import (
     assign_layers,
     node_colors,
 )
-from hcsp_app.workbench import Workbench, serve
+from hcsp_app.workbench import Workbench
 
 SCENES = Path(__file__).resolve().parents[2] / "scenes"
 GATES = SCENES / "gates_3.yaml"
