@@ -41,6 +41,8 @@ nav:
   - Recording and replaying: recording.md
   - Manipulation domain: manipulation.md
   - Your own robot: robots.md
+  - Plugins: plugins.md
+  - Python API: python-api.md
   - Experiments:
       - Gate traversal: experiments/gates.md
       - MCTS cost per iteration: experiments/mcts-scaling.md
