@@ -144,7 +144,7 @@ ASSET_NAMES: tuple[str, ...] = ("bin", "block", "glass", "plate")
 # -- writing ---------------------------------------------------------------------
 
 
-def _num(v: float) -> str:
+def num_text(v: float) -> str:
     """A fixed, platform-independent spelling of a float (no ``-0``)."""
     text = f"{round(float(v), 9) + 0.0:.9g}"
     return "0" if text in ("-0", "0") else text
@@ -179,8 +179,8 @@ def urdf_text(name: str, model: _Model) -> str:
     link = ET.SubElement(robot, "link", name="base_link")
     com, inertia = _inertia(model)
     inertial = ET.SubElement(link, "inertial")
-    ET.SubElement(inertial, "origin", rpy="0 0 0", xyz=" ".join(_num(v) for v in com))
-    ET.SubElement(inertial, "mass", value=_num(model.mass))
+    ET.SubElement(inertial, "origin", rpy="0 0 0", xyz=" ".join(num_text(v) for v in com))
+    ET.SubElement(inertial, "mass", value=num_text(model.mass))
     keys = {
         "ixx": (0, 0),
         "ixy": (0, 1),
@@ -189,21 +189,21 @@ def urdf_text(name: str, model: _Model) -> str:
         "iyz": (1, 2),
         "izz": (2, 2),
     }
-    ET.SubElement(inertial, "inertia", {k: _num(inertia[i, j]) for k, (i, j) in keys.items()})
+    ET.SubElement(inertial, "inertia", {k: num_text(inertia[i, j]) for k, (i, j) in keys.items()})
     visual = ET.SubElement(link, "visual")
     ET.SubElement(visual, "origin", rpy="0 0 0", xyz="0 0 0")
     ET.SubElement(ET.SubElement(visual, "geometry"), "mesh", filename=f"{name}.obj")
     material = ET.SubElement(visual, "material", name=f"{name}_color")
-    ET.SubElement(material, "color", rgba=" ".join(_num(v) for v in model.rgba))
+    ET.SubElement(material, "color", rgba=" ".join(num_text(v) for v in model.rgba))
     for prim in model.collision:
         collision = ET.SubElement(link, "collision")
-        ET.SubElement(collision, "origin", rpy="0 0 0", xyz=" ".join(_num(v) for v in prim.xyz))
+        ET.SubElement(collision, "origin", rpy="0 0 0", xyz=" ".join(num_text(v) for v in prim.xyz))
         geometry = ET.SubElement(collision, "geometry")
         if prim.kind == "box":
-            ET.SubElement(geometry, "box", size=" ".join(_num(v) for v in prim.dims))
+            ET.SubElement(geometry, "box", size=" ".join(num_text(v) for v in prim.dims))
         else:
             ET.SubElement(
-                geometry, "cylinder", radius=_num(prim.dims[0]), length=_num(prim.dims[1])
+                geometry, "cylinder", radius=num_text(prim.dims[0]), length=num_text(prim.dims[1])
             )
     ET.indent(robot, space="  ")
     return '<?xml version="1.0" ?>\n' + ET.tostring(robot, encoding="unicode") + "\n"

@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from hcsp.domains.manipulation.assets import _num, obj_text
+from hcsp.domains.manipulation.assets import num_text, obj_text
 from hcsp.domains.manipulation.bodies import DEFAULT_DENSITY, ShapeSpec
 
 #: V-HACD settings of ``collision: decomposition`` (part of the cache key).
@@ -173,18 +173,18 @@ def _geometry(parent: ET.Element, shape: ShapeSpec, mesh_file: str | None = None
     if mesh_file is not None:
         attrs = {"filename": mesh_file}
         if scale is not None:
-            attrs["scale"] = " ".join(_num(v) for v in scale)
+            attrs["scale"] = " ".join(num_text(v) for v in scale)
         ET.SubElement(geometry, "mesh", attrs)
     elif shape.kind == "box":
-        ET.SubElement(geometry, "box", size=" ".join(_num(v) for v in shape.size))
+        ET.SubElement(geometry, "box", size=" ".join(num_text(v) for v in shape.size))
     elif shape.kind == "cylinder":
-        ET.SubElement(geometry, "cylinder", radius=_num(shape.size[0]), length=_num(shape.size[1]))
+        ET.SubElement(geometry, "cylinder", radius=num_text(shape.size[0]), length=num_text(shape.size[1]))
     else:
-        ET.SubElement(geometry, "sphere", radius=_num(shape.size[0]))
+        ET.SubElement(geometry, "sphere", radius=num_text(shape.size[0]))
 
 
 def _xyz(v: np.ndarray | tuple[float, ...]) -> str:
-    return " ".join(_num(x) for x in v)
+    return " ".join(num_text(x) for x in v)
 
 
 def urdf_text(name: str, shape: ShapeSpec, com: np.ndarray, inertia: np.ndarray) -> str:
@@ -196,11 +196,11 @@ def urdf_text(name: str, shape: ShapeSpec, com: np.ndarray, inertia: np.ndarray)
     link = ET.SubElement(robot, "link", name="base_link")
     inertial = ET.SubElement(link, "inertial")
     ET.SubElement(inertial, "origin", rpy="0 0 0", xyz=_xyz(com))
-    ET.SubElement(inertial, "mass", value=_num(shape.mass or 0.0))
+    ET.SubElement(inertial, "mass", value=num_text(shape.mass or 0.0))
     keys = {"ixx": (0, 0), "ixy": (0, 1), "ixz": (0, 2), "iyy": (1, 1), "iyz": (1, 2),
             "izz": (2, 2)}
-    ET.SubElement(inertial, "inertia", {k: _num(inertia[i, j]) for k, (i, j) in keys.items()})
-    centre = "0 0 0" if shape.kind == "mesh" else f"0 0 {_num(shape.height / 2)}"
+    ET.SubElement(inertial, "inertia", {k: num_text(inertia[i, j]) for k, (i, j) in keys.items()})
+    centre = "0 0 0" if shape.kind == "mesh" else f"0 0 {num_text(shape.height / 2)}"
     visual = ET.SubElement(link, "visual")
     ET.SubElement(visual, "origin", rpy="0 0 0", xyz=centre)
     if shape.kind == "mesh":
