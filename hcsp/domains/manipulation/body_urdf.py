@@ -178,7 +178,8 @@ def _geometry(parent: ET.Element, shape: ShapeSpec, mesh_file: str | None = None
     elif shape.kind == "box":
         ET.SubElement(geometry, "box", size=" ".join(num_text(v) for v in shape.size))
     elif shape.kind == "cylinder":
-        ET.SubElement(geometry, "cylinder", radius=num_text(shape.size[0]), length=num_text(shape.size[1]))
+        ET.SubElement(geometry, "cylinder", radius=num_text(shape.size[0]),
+                      length=num_text(shape.size[1]))
     else:
         ET.SubElement(geometry, "sphere", radius=num_text(shape.size[0]))
 
