@@ -102,7 +102,7 @@ def convex_hull(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
 
 def _decomposition(mesh_text: str) -> Path:
     """The cached V-HACD decomposition (OBJ, one ``o`` group per convex part) of a mesh."""
-    from hcsp.domains.manipulation.quiet_pybullet import pb
+    from hcsp.domains.manipulation.quiet_pybullet import pb, silenced
 
     key = _digest(mesh_text + repr(sorted(VHACD_ARGS.items())))
     out = bodies_cache_dir() / f"decomposition-{key}.obj"
@@ -112,30 +112,12 @@ def _decomposition(mesh_text: str) -> Path:
     with tempfile.TemporaryDirectory(dir=out.parent) as tmp:
         src, dst, log = (os.path.join(tmp, n) for n in ("in.obj", "out.obj", "log.txt"))
         Path(src).write_text(mesh_text, encoding="utf-8")
-        _quietly(lambda: pb.vhacd(src, dst, log, **VHACD_ARGS))
+        with silenced():
+            pb.vhacd(src, dst, log, **VHACD_ARGS)
         if not os.path.isfile(dst) or os.path.getsize(dst) == 0:
             raise ValueError("the convex decomposition (V-HACD) produced nothing")
         os.replace(dst, out)
     return out
-
-
-def _quietly(fn) -> None:  # type: ignore[no-untyped-def]
-    """Run ``fn`` with file descriptors 1 and 2 on /dev/null (V-HACD prints progress)."""
-    import sys
-
-    sys.stdout.flush()
-    sys.stderr.flush()
-    saved = [os.dup(1), os.dup(2)]
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(devnull, 1)
-        os.dup2(devnull, 2)
-        fn()
-    finally:
-        os.dup2(saved[0], 1)
-        os.dup2(saved[1], 2)
-        for fd in (*saved, devnull):
-            os.close(fd)
 
 
 def _mesh_mass(shape: ShapeSpec, mesh: trimesh.Trimesh) -> tuple[float, np.ndarray, np.ndarray]:
