@@ -5,8 +5,8 @@
 per-type code: the kind (``int``, ``float``, ``bool``, ``choice``,
 ``predicate``, ``str``, vectors, mappings, ...) picks the widget, and a
 string's ``ref`` (``movable``, ``static``, ``body``, ``frame``, ``sampler``,
-``planner``) fills a dropdown with the world's bodies or the registered
-samplers and planners. A ``mapping`` whose ``ref`` is ``args:<param>`` is
+``planner``, ``configuration``) fills a dropdown with the world's bodies, the
+registered samplers and planners, or the robot's named configurations. A ``mapping`` whose ``ref`` is ``args:<param>`` is
 expanded into the fields of the sampler its sibling ``<param>`` names
 (``args.target``, ``args.distance_min``, ...). Kinds without a natural widget
 (vectors, records, templates) are edited as one line of YAML (flow style),
@@ -42,6 +42,8 @@ class FieldContext:
     samplers: dict[str, tuple[ParamSpec, ...]] | None = None
     planners: tuple[str, ...] = ()
     predicates: tuple[str, ...] = ()
+    #: the robot's named configurations, then ``configs`` (an explicit list)
+    configurations: tuple[str, ...] = ()
 
     @classmethod
     def of(cls, scene: Scene) -> FieldContext:
@@ -51,6 +53,7 @@ class FieldContext:
         movable = tuple(getattr(world, "movable", ()) or ())
         samplers: dict[str, tuple[ParamSpec, ...]] = {}
         planners: tuple[str, ...] = ()
+        configurations: tuple[str, ...] = ()
         if scene.domain == "manipulation":
             from hcsp.domains.manipulation import samplers_blocks  # noqa: F401 (registers samplers)
             from hcsp.domains.manipulation.motion import planner_table
@@ -58,8 +61,9 @@ class FieldContext:
 
             samplers = {n: SAMPLERS[n].params for n in sorted(SAMPLERS)}
             planners = tuple(sorted(planner_table()))
+            configurations = (*world.robot.configurations, "configs")
         preds = tuple(p.name for p in PREDICATES if p.domain in (None, scene.domain))
-        return cls(scene.domain, bodies, movable, samplers, planners, preds)
+        return cls(scene.domain, bodies, movable, samplers, planners, preds, configurations)
 
     def choices(self, ref: str) -> tuple[str, ...] | None:
         """The names a ``ref`` string may take (None: not a reference)."""
@@ -71,6 +75,7 @@ class FieldContext:
             "frame": ("world", *self.bodies),
             "sampler": tuple(self.samplers or ()),
             "planner": self.planners,
+            "configuration": self.configurations,
         }
         return table.get(ref)
 

@@ -59,7 +59,8 @@ class ParamSpec:
             builder checks them): ``movable`` (a movable object), ``static``
             (a static body), ``body`` (any body), ``frame`` (``world`` or a
             body), ``sampler`` (a registered pose sampler), ``planner`` (a
-            motion planner), ``file`` (a file relative to the scene file's
+            motion planner), ``configuration`` (a named configuration of the
+            robot, or ``configs``), ``file`` (a file relative to the scene file's
             folder unless the string is inline text, see
             :func:`hcsp.scene.files.names_file`; the builder rebases it when it
             saves the scene elsewhere); for a ``mapping``, ``args:<param>``:

@@ -273,7 +273,7 @@ def test_an_invalid_edit_marks_the_action_and_is_not_planned(
     planned = bench.session.scene
     b.set_number(page, "opening", 0.5)
     b.wait_for_text(page, r"✖ close_hand: hierarchy\.children\[1\]\.children\[1\]\.params"
-                          r"\.opening: must be <= 0\.04, got 0\.5")
+                          r"\.opening: 0\.5 is outside the gripper's range \[0, 0\.04\]")
     tree_button(page, "close_hand").wait_for()
     assert tree_button(page, "close_hand").inner_text().startswith("✖ ")
     assert bench.session.scene is planned  # the session keeps the last valid hierarchy

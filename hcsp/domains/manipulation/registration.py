@@ -160,7 +160,7 @@ def _settings(ctx: BuildContext, params: Mapping[str, Any]):
     primitive=True,
     params=(
         ParamSpec("group", "choice", choices=("arm", "base"), required=True),
-        ParamSpec("goal", "str", default="configs",
+        ParamSpec("goal", "str", default="configs", ref="configuration",
                   doc="a named configuration set of the robot (the Panda: tuck, ready, carry, "
                       "carry_side, carry_top), or `configs`"),
         ParamSpec("configs", "vectors", default=None, nullable=True, minimum=1,
