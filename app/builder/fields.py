@@ -8,8 +8,9 @@ string's ``ref`` (``movable``, ``static``, ``body``, ``frame``, ``sampler``,
 ``planner``, ``configuration``) fills a dropdown with the world's bodies, the
 registered samplers and planners, or the robot's named configurations. A
 ``mapping`` whose ``ref`` is ``args:<param>`` is expanded into the fields of
-the sampler its sibling ``<param>`` names (``args.target``, ``args.distance_min``, ...). Kinds without a natural widget
-(vectors, records, templates) are edited as one line of YAML (flow style),
+the sampler its sibling ``<param>`` names (``args.target``,
+``args.distance_min``, ...). Kinds without a natural widget (vectors, records,
+templates) are edited as one line of YAML (flow style),
 read with :func:`yaml.safe_load`, so only plain data gets in.
 
 Nothing here imports viser: :mod:`hcsp_app.builder.panel` renders the fields.
