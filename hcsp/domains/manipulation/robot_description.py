@@ -38,6 +38,7 @@ from hcsp.domains.manipulation.assets import REPO_ROOT, pybullet_data_dir
 from hcsp.domains.manipulation.robot_fields import DESCRIPTION_FIELDS
 from hcsp.domains.manipulation.srdf import Srdf, check_against_urdf, read_srdf
 from hcsp.domains.manipulation.transforms import xyzrpy_to_matrix
+from hcsp.domains.manipulation.urdf_facts import UrdfFacts, parse_robot_xml
 
 ROBOTS_DIR = REPO_ROOT / "assets" / "robots"
 
@@ -118,64 +119,6 @@ def resolve_path(ref: str, base_dir: Path) -> Path:
     return path.resolve()
 
 
-@dataclass
-class UrdfFacts:
-    """Links and joints of a URDF tree (the robot and its parts), for checking names."""
-
-    links: set[str]
-    joints: dict[str, ET.Element]
-    by_child: dict[str, ET.Element]
-
-    @classmethod
-    def of(cls, roots: list[ET.Element]) -> UrdfFacts:
-        links = {link.get("name", "") for r in roots for link in r.findall("link")}
-        joints = {j.get("name", ""): j for r in roots for j in r.findall("joint")}
-        by_child = {}
-        for j in joints.values():
-            child = j.find("child")
-            if child is not None:
-                by_child[child.get("link", "")] = j
-        return cls(links, joints, by_child)
-
-    def movable(self, name: str) -> bool:
-        return self.joints[name].get("type") not in ("fixed", None)
-
-    def chain(self, base: str, tip: str) -> tuple[str, ...]:
-        """Movable joints from ``base`` to ``tip`` in order; ValueError if not serial."""
-        for link in (base, tip):
-            if link not in self.links:
-                raise ValueError(f"the URDF has no link {link!r}")
-        path: list[str] = []
-        link = tip
-        while link != base:
-            joint = self.by_child.get(link)
-            if joint is None:
-                raise ValueError(f"not a serial chain: {tip!r} does not descend from {base!r}")
-            path.append(joint.get("name", ""))
-            parent = joint.find("parent")
-            link = "" if parent is None else parent.get("link", "")
-        return tuple(j for j in reversed(path) if self.movable(j))
-
-    def limits(self, name: str) -> tuple[float, float]:
-        joint = self.joints[name]
-        if joint.get("type") == "continuous":
-            return (-np.inf, np.inf)
-        lim = joint.find("limit")
-        if lim is None:
-            raise ValueError(f"joint {name!r} has no <limit>")
-        return float(lim.get("lower", "0")), float(lim.get("upper", "0"))
-
-
-def _parse_xml(path: Path, what: str) -> ET.Element:
-    try:
-        root = ET.parse(path).getroot()
-    except ET.ParseError as exc:
-        raise ValueError(f"{path}: not a readable {what}: {exc}") from None
-    if root.tag != "robot":
-        raise ValueError(f"{path}: not a {what} (root element <{root.tag}>)")
-    return root
-
-
 def load_description(ref: Any, *, key: str) -> RobotDescription:
     """The description a scene names: a built-in name, a ``.yaml`` path, or a mapping.
 
@@ -215,7 +158,7 @@ def describe(raw: Any, *, base_dir: Path, source: str) -> RobotDescription:
     d = check_fields(DESCRIPTION_FIELDS, raw, "")
     try:
         urdf = resolve_path(d["urdf"], base_dir)
-        root = _parse_xml(urdf, "URDF")
+        root = parse_robot_xml(urdf, "URDF")
     except (FileNotFoundError, ValueError) as exc:
         raise ParamError("urdf", str(exc)) from None
     srdf: Srdf | None = None
@@ -228,10 +171,19 @@ def describe(raw: Any, *, base_dir: Path, source: str) -> RobotDescription:
     for i, entry in enumerate(d["attach"]):
         try:
             part_path = resolve_path(entry["urdf"], base_dir)
-            roots.append(_parse_xml(part_path, "URDF"))
+            roots.append(parse_robot_xml(part_path, "URDF"))
         except (FileNotFoundError, ValueError) as exc:
             raise ParamError(f"attach[{i}].urdf", str(exc)) from None
         parts.append(Part(str(part_path), entry["parent"], xyzrpy_to_matrix(entry["pose"])))
+        # the fixed joint the composition adds, so chains may run into the part
+        children = {c.get("link") for c in roots[-1].iter("child")}
+        part_root = next((k.get("name", "") for k in roots[-1].findall("link")
+                          if k.get("name") not in children), "")
+        joint = ET.SubElement(ET.Element("robot"), "joint", name=f"hcsp_attach_{i}", type="fixed")
+        ET.SubElement(joint, "parent", link=entry["parent"])
+        ET.SubElement(joint, "child", link=part_root)
+        roots.append(ET.Element("robot"))
+        roots[-1].append(joint)
     facts = UrdfFacts.of(roots)
     for i, part in enumerate(parts):
         if part.parent not in facts.links:
@@ -245,16 +197,13 @@ def describe(raw: Any, *, base_dir: Path, source: str) -> RobotDescription:
     arm_base, arm_tip, arm_joints = _arm(d["arm"], srdf, facts)
     tool_parent = d["tool"]["link"]
     if tool_parent is None:
-        ee = [e for e in srdf.end_effectors] if srdf is not None else []
-        tool_parent = ee[0][1] if ee else arm_tip
-    elif tool_parent not in facts.links:
-        raise ParamError("tool.link", f"the URDF has no link {tool_parent!r}")
-    if facts.by_child.get(tool_parent) is not None or tool_parent == arm_tip:
+        tool_parent = srdf.end_effectors[0][1] if srdf and srdf.end_effectors else arm_tip
+    if tool_parent != arm_tip:
         try:
-            up = facts.chain(arm_tip, tool_parent) if tool_parent != arm_tip else ()
+            moving = facts.chain(arm_tip, tool_parent)
         except ValueError:
-            up = None
-        if up is None or up:
+            moving = None
+        if moving is None or moving:
             raise ParamError("tool.link", f"{tool_parent!r} must be {arm_tip!r} or fixed "
                                           f"below it (no joint may move it relative to the arm)")
     gripper, g_open, g_closed = _gripper(d["gripper"], srdf, facts, arm_joints)

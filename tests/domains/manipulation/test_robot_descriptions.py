@@ -265,3 +265,10 @@ def test_a_base_sampler_on_a_fixed_base_is_refused_at_load(tmp_path: Path) -> No
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
     assert "hierarchy.children[0].params.sampler: 'base_near' samples base poses, but the " \
            "robot 'xarm6' has" in proc.stderr and "has a fixed base" in proc.stderr
+
+
+def test_a_tool_link_the_arm_does_not_carry_is_refused() -> None:
+    with pytest.raises(ParamError) as info:
+        load_description(_xarm_inline(tool={"link": "left_finger"}), key="robot.description")
+    assert info.value.key == "robot.description.tool.link"
+    assert "must be 'link6' or fixed below it" in info.value.message
