@@ -40,22 +40,40 @@ def grow(scene, strategy: str, budget: int):
     return planner.tree
 
 
-def record() -> dict[str, dict[str, dict[str, object]]]:
+def scene_signatures(path: Path) -> dict[str, dict[str, object]]:
+    """Strategy -> the signature record of ``path``'s tree under it."""
     from hcsp.scene import load_scene
 
-    out: dict[str, dict[str, dict[str, object]]] = {}
-    for path in scene_files():
-        scene = load_scene(path)
-        budget = BUDGETS.get(path.stem, DEFAULT_BUDGET)
-        out[path.stem] = {}
+    scene = load_scene(path)
+    budget = BUDGETS.get(path.stem, DEFAULT_BUDGET)
+    out: dict[str, dict[str, object]] = {}
+    try:
         for strategy in STRATEGIES:
             tree = grow(scene, strategy, budget)
-            out[path.stem][strategy] = {
+            out[strategy] = {
                 "budget": budget, "nodes": len(tree), "solved": tree.solved,
                 "failed": sum(n.status.value == "failed" for n in tree),
                 "sha256": signature_digest(tree)}
             print(path.stem, strategy, len(tree), file=sys.stderr)
+    finally:
+        close = getattr(scene.world, "close", None)
+        if close is not None:
+            close()
     return out
+
+
+def record(*, workers: int = 2) -> dict[str, dict[str, dict[str, object]]]:
+    """Every scene's signatures, one scene per task on ``workers`` spawned processes
+    (the trees do not depend on the process: each scene is loaded afresh)."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    paths = scene_files()
+    if workers <= 1:
+        return {p.stem: scene_signatures(p) for p in paths}
+    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        return dict(zip((p.stem for p in paths), pool.map(scene_signatures, paths),
+                        strict=True))
 
 
 if __name__ == "__main__":

@@ -12,16 +12,14 @@ import json
 import pytest
 
 from hcsp.policies import POLICIES
-from hcsp.scene import load_scene
 from tests.record_signatures import (
     BUDGETS,
     DEFAULT_BUDGET,
     OUT,
     SEED,
     STRATEGIES,
-    grow,
+    record,
     scene_files,
-    signature_digest,
 )
 
 RECORDED = json.loads(OUT.read_text())
@@ -35,14 +33,20 @@ def test_every_scene_and_strategy_is_recorded() -> None:
         assert sorted(per) == sorted(STRATEGIES)
 
 
+@pytest.fixture(scope="module")
+def grown() -> dict[str, dict[str, dict[str, object]]]:
+    """Every scene's trees, grown on two processes (as ``record_signatures`` does)."""
+    return record(workers=2)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("path", scene_files(), ids=lambda p: p.stem)
-def test_scene_grows_the_recorded_trees(path) -> None:
-    scene = load_scene(path)
+def test_scene_grows_the_recorded_trees(path, grown) -> None:
     budget = BUDGETS.get(path.stem, DEFAULT_BUDGET)
     for strategy in STRATEGIES:
         want = RECORDED["scenes"][path.stem][strategy]
         assert want["budget"] == budget
-        tree = grow(scene, strategy, budget)
-        assert (len(tree), signature_digest(tree)) == (want["nodes"], want["sha256"]), (
+        got = grown[path.stem][strategy]
+        assert (got["budget"], got["nodes"], got["sha256"]) == (
+            budget, want["nodes"], want["sha256"]), (
             f"{path.stem} / {strategy}: the tree differs from the recorded one")
