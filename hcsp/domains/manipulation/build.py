@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -174,9 +175,10 @@ def build_world(params: Mapping[str, Any], *, source: str = "") -> BuiltDomain:
         fixed_pose = xyzrpy_to_matrix(base)
     ref, key = ((rp["description"], "robot.description") if rp["description"] is not None
                 else (rp["model"], "robot.model"))
-    robot = load_robot(ref, key=key, fixed_pose=fixed_pose)
+    scene_dir = Path(source).resolve().parent if source and Path(source).is_file() else None
+    robot = load_robot(ref, key=key, fixed_pose=fixed_pose, scene_dir=scene_dir)
     if robot.fixed_base and base is not None and len(base) == 3:
-        robot = load_robot(ref, key=key, fixed_pose=xyzrpy_to_matrix(
+        robot = load_robot(ref, key=key, scene_dir=scene_dir, fixed_pose=xyzrpy_to_matrix(
             [base[0], base[1], 0.0, 0.0, 0.0, base[2]]))
     if base is None:
         base = [0.0, 0.0, 0.0]

@@ -244,11 +244,13 @@ def build_robot(desc, *, file_name: str | None = None) -> RobotModel:
 
 
 def load_robot(ref="panda", *, key: str = "robot.model",
-               fixed_pose: np.ndarray | None = None) -> RobotModel:
+               fixed_pose: np.ndarray | None = None,
+               scene_dir: Path | None = None) -> RobotModel:
     """The model of a built-in robot name, a description file or an inline mapping.
 
     ``fixed_pose`` (4x4, world) places a fixed-base robot's URDF root elsewhere than
     its description says; the composed files then carry a suffix naming the pose.
+    ``scene_dir``: where the scene's relative paths start (else the repository root).
 
     Raises:
         ParamError: at ``key`` (and the key path inside the description).
@@ -259,7 +261,7 @@ def load_robot(ref="panda", *, key: str = "robot.model",
     from hcsp.core.errors import ParamError
     from hcsp.domains.manipulation.robot_description import load_description
 
-    desc = load_description(ref, key=key)
+    desc = load_description(ref, key=key, scene_dir=scene_dir)
     file_name = None
     if fixed_pose is not None:
         if desc.base_type != "fixed":

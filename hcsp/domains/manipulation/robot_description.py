@@ -19,7 +19,8 @@ Built-in descriptions live in ``assets/robots/<name>.yaml``; a scene names one
 (``robot.model: panda``), a description file of its own, or gives one inline
 (``robot.description``). Paths in a description are ``pybullet_data:<path>``,
 ``assets:<path>`` (below ``assets/``), absolute, or relative to the file that
-holds the description (the repository root for an inline one).
+holds the description (for an inline one or a scene's description file: the
+scene file's folder, else the repository root).
 """
 
 from __future__ import annotations
@@ -106,30 +107,42 @@ class RobotDescription:
     disabled_collisions: tuple[tuple[str, str, str], ...]
 
 
-def resolve_path(ref: str, base_dir: Path) -> Path:
-    """The file a description names (see the module docstring); it must exist."""
+def resolve_path(ref: str, base_dir: Path | tuple[Path, ...]) -> Path:
+    """The file a description names (see the module docstring); it must exist.
+
+    ``base_dir``: the folder a relative path starts from, or folders tried in turn.
+    """
     if ref.startswith("pybullet_data:"):
-        path = pybullet_data_dir() / ref.removeprefix("pybullet_data:")
+        candidates = [pybullet_data_dir() / ref.removeprefix("pybullet_data:")]
     elif ref.startswith("assets:"):
-        path = REPO_ROOT / "assets" / ref.removeprefix("assets:")
+        candidates = [REPO_ROOT / "assets" / ref.removeprefix("assets:")]
+    elif Path(ref).is_absolute():
+        candidates = [Path(ref)]
     else:
-        path = Path(ref) if Path(ref).is_absolute() else Path(base_dir) / ref
-    if not path.is_file():
-        raise FileNotFoundError(f"{ref!r} not found: {path} does not exist")
-    return path.resolve()
+        dirs = base_dir if isinstance(base_dir, tuple) else (base_dir,)
+        candidates = [Path(d) / ref for d in dict.fromkeys(dirs)]
+    for path in candidates:
+        if path.is_file():
+            return path.resolve()
+    tried = " or ".join(str(c) for c in candidates)
+    raise FileNotFoundError(f"{ref!r} not found: {tried} does not exist")
 
 
-def load_description(ref: Any, *, key: str) -> RobotDescription:
+def load_description(ref: Any, *, key: str, scene_dir: Path | None = None
+                     ) -> RobotDescription:
     """The description a scene names: a built-in name, a ``.yaml`` path, or a mapping.
 
     ``key`` is the key path of ``ref`` below the domain's params (for errors).
+    Relative paths (of a description file; inside an inline description) start
+    from ``scene_dir``, the scene file's folder, else the repository root.
     """
+    dirs = (REPO_ROOT,) if scene_dir is None else (Path(scene_dir), REPO_ROOT)
     if isinstance(ref, str):
         path = ROBOTS_DIR / f"{ref}.yaml" if "/" not in ref and not ref.endswith(
             (".yaml", ".yml")) else None
         if path is None or not path.is_file():
             try:
-                path = resolve_path(ref, REPO_ROOT)
+                path = resolve_path(ref, dirs)
             except FileNotFoundError:
                 known = ", ".join(sorted(p.stem for p in ROBOTS_DIR.glob("*.yaml")))
                 raise ParamError(key, f"unknown robot model {ref!r} (built in: {known}; "
@@ -144,12 +157,13 @@ def load_description(ref: Any, *, key: str) -> RobotDescription:
         except ParamError as exc:
             raise ParamError(key, f"{path}: {exc.key}: {exc.message}") from None
     try:
-        return describe(ref, base_dir=REPO_ROOT, source="inline")
+        return describe(ref, base_dir=dirs, source="inline")
     except ParamError as exc:
         raise ParamError(f"{key}.{exc.key}", exc.message) from None
 
 
-def describe(raw: Any, *, base_dir: Path, source: str) -> RobotDescription:
+def describe(raw: Any, *, base_dir: Path | tuple[Path, ...], source: str
+             ) -> RobotDescription:
     """Check a description mapping against :data:`DESCRIPTION_FIELDS`, its URDF and SRDF.
 
     Raises:

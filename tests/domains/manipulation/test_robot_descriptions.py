@@ -272,3 +272,26 @@ def test_a_tool_link_the_arm_does_not_carry_is_refused() -> None:
         load_description(_xarm_inline(tool={"link": "left_finger"}), key="robot.description")
     assert info.value.key == "robot.description.tool.link"
     assert "must be 'link6' or fixed below it" in info.value.message
+
+
+def test_a_description_file_next_to_the_scene_is_found(tmp_path: Path) -> None:
+    """A user's own robot: a description file and its gripper URDF in the scene's
+    folder, paths relative to them (the run starts elsewhere)."""
+    import shutil
+
+    shutil.copytree(REPO / "assets" / "robots" / "wsg50", tmp_path / "parts" / "wsg50")
+    text = (REPO / "assets" / "robots" / "kuka_iiwa.yaml").read_text()
+    assert "urdf: wsg50/wsg50.urdf" in text
+    (tmp_path / "my_iiwa.yaml").write_text(
+        text.replace("urdf: wsg50/wsg50.urdf", "urdf: parts/wsg50/wsg50.urdf")
+            .replace("name: mobile_iiwa", "name: my_iiwa"))
+
+    def edit(data: dict) -> None:
+        data["domain"]["params"]["robot"]["model"] = "my_iiwa.yaml"
+
+    scene = edited_scene(REPO / "scenes" / "pick_and_place_iiwa.yaml", tmp_path, edit)
+    proc = run_hcsp("plan", scene, "--seed", "0", "--json", tmp_path / "out.json",
+                    cwd=tmp_path.parent)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    result = json.loads((tmp_path / "out.json").read_text())
+    assert result["solved"] and Path(result["solution"]["robot_urdf"]).name == "my_iiwa.urdf"
