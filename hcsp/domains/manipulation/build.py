@@ -166,22 +166,11 @@ def build_world(params: Mapping[str, Any], *, source: str = "") -> BuiltDomain:
         bodies[name] = BodySpec(name, urdf, tuple(float(v) for v in pose), scale,
                                 entry["movable"], shape)
     rp = params["robot"]
-    base = rp["base"]
-    fixed_pose = None
-    if base is not None and len(base) not in (3, 6):
-        raise ParamError("robot.base", f"expected x y theta (3 numbers) or, for a fixed base, "
-                                       f"x y z roll pitch yaw (6), got {len(base)}")
-    if base is not None and len(base) == 6:
-        fixed_pose = xyzrpy_to_matrix(base)
     ref, key = ((rp["description"], "robot.description") if rp["description"] is not None
                 else (rp["model"], "robot.model"))
     scene_dir = Path(source).resolve().parent if source and Path(source).is_file() else None
-    robot = load_robot(ref, key=key, fixed_pose=fixed_pose, scene_dir=scene_dir)
-    if robot.fixed_base and base is not None and len(base) == 3:
-        robot = load_robot(ref, key=key, scene_dir=scene_dir, fixed_pose=xyzrpy_to_matrix(
-            [base[0], base[1], 0.0, 0.0, 0.0, base[2]]))
-    if base is None:
-        base = [0.0, 0.0, 0.0]
+    robot = load_robot(ref, key=key, base=rp["base"], scene_dir=scene_dir)
+    base = [0.0, 0.0, 0.0] if rp["base"] is None else rp["base"]
     try:
         collision = PybulletWorld(robot, list(bodies.values()), acm_samples=params["acm_samples"])
     except FileNotFoundError as exc:
@@ -205,14 +194,12 @@ def build_world(params: Mapping[str, Any], *, source: str = "") -> BuiltDomain:
     world = ManipulationWorld(robot, bodies, collision, ik, settings, workspace)  # type: ignore[arg-type]
     arm = robot.tuck_arm if rp["arm"] is None else rp["arm"]
     gripper = robot.gripper_open if rp["gripper"] is None else rp["gripper"]
-    lo, hi = robot.gripper_range
     problem = None
     if len(arm) != len(robot.arm_joints):
         problem = ("robot.arm", f"the arm has {len(robot.arm_joints)} joints "
                                 f"({', '.join(robot.arm_joints)}), got {len(arm)} values")
-    elif not lo - 1e-12 <= gripper <= hi + 1e-12:
-        problem = ("robot.gripper", f"{gripper:g} is outside the gripper's range "
-                                    f"[{lo:g}, {hi:g}] ({robot.gripper_joints[0]})")
+    elif robot.gripper_problem(gripper) is not None:
+        problem = ("robot.gripper", robot.gripper_problem(gripper))
     if problem is not None:
         world.close()
         raise ParamError(*problem)

@@ -317,13 +317,9 @@ def _build_tsr(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Actio
 def _build_hand(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Action:
     from hcsp.domains.manipulation.actions import HandMovementAction
 
-    robot = ctx.world.robot
-    lo, hi = robot.gripper_range
-    if not lo - 1e-12 <= params["opening"] <= hi + 1e-12:
-        raise ParamError("opening", f"{params['opening']:g} is outside the gripper's range "
-                                    f"[{lo:g}, {hi:g}] ({robot.gripper_joints[0]} of "
-                                    f"{robot.name!r}; open {robot.gripper_open:g}, closed "
-                                    f"{robot.gripper_closed:g})")
+    problem = ctx.world.robot.gripper_problem(params["opening"])
+    if problem is not None:
+        raise ParamError("opening", problem)
     return HandMovementAction(name, ctx.world, params["opening"])
 
 

@@ -13,7 +13,6 @@ pybullet_data's Franka Panda on a planar box base.
 
 from __future__ import annotations
 
-import math
 import os
 import tempfile
 import xml.etree.ElementTree as ET
@@ -21,6 +20,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from hcsp.domains.manipulation.transforms import xyzrpy_to_matrix
 
 
 def cache_dir() -> Path:
@@ -52,23 +53,6 @@ def write_if_changed(path: Path, text: str) -> None:
         raise
 
 
-def urdf_joint_limits(urdf_text: str) -> dict[str, tuple[float, float]]:
-    """Position limits of every movable joint (rad or m); continuous joints ±inf."""
-    root = ET.fromstring(urdf_text)
-    limits: dict[str, tuple[float, float]] = {}
-    for joint in root.iter("joint"):
-        kind = joint.get("type")
-        name = joint.get("name", "")
-        if kind == "continuous":
-            limits[name] = (-math.inf, math.inf)
-        elif kind in ("revolute", "prismatic"):
-            lim = joint.find("limit")
-            if lim is None:
-                raise ValueError(f"joint {name} of type {kind} has no <limit>")
-            limits[name] = (float(lim.get("lower", "0")), float(lim.get("upper", "0")))
-    return limits
-
-
 def _frozen(a) -> np.ndarray:
     a = np.array(a, dtype=float)
     a.setflags(write=False)
@@ -76,8 +60,6 @@ def _frozen(a) -> np.ndarray:
 
 
 def _origin(joint: ET.Element) -> np.ndarray:
-    from hcsp.domains.manipulation.transforms import xyzrpy_to_matrix
-
     origin = joint.find("origin")
     if origin is None:
         return np.eye(4)
@@ -163,23 +145,29 @@ class RobotModel:
         return (min(self.gripper_open, self.gripper_closed),
                 max(self.gripper_open, self.gripper_closed))
 
+    def gripper_problem(self, g: float) -> str | None:
+        """Why the drive value ``g`` is outside the gripper's range, or None."""
+        lo, hi = self.gripper_range
+        if lo - 1e-12 <= g <= hi + 1e-12:
+            return None
+        return (f"{g:g} is outside the gripper's range [{lo:g}, {hi:g}] "
+                f"({self.gripper_joints[0]} of {self.name!r}; open {self.gripper_open:g}, "
+                f"closed {self.gripper_closed:g})")
+
     def gripper_values(self, g: float) -> dict[str, float]:
         """Every gripper joint's value for the drive value ``g``."""
         return {n: a * g + b for n, (a, b) in zip(self.gripper_joints, self.gripper_map,
                                                    strict=True)}
 
 
-def _gripper_links(root: ET.Element, hand: str, arm_joints: tuple[str, ...]) -> tuple[str, ...]:
-    by_child = {j.find("child").get("link"): j for j in root.iter("joint")}  # type: ignore[union-attr]
-    children: dict[str, list[str]] = {}
-    for j in root.iter("joint"):
-        children.setdefault(j.find("parent").get("link", ""), []).append(  # type: ignore[union-attr]
-            j.find("child").get("link", ""))  # type: ignore[union-attr]
+def _gripper_links(facts, hand: str, arm_joints: tuple[str, ...]) -> tuple[str, ...]:
+    """``hand``, the links fixed between it and the arm's last joint, and all below it."""
     out = [hand]
     link = hand
-    while link in by_child and by_child[link].get("name") not in arm_joints:
-        link = by_child[link].find("parent").get("link", "")  # type: ignore[union-attr]
+    while link in facts.by_child and facts.by_child[link].get("name") not in arm_joints:
+        link = facts.by_child[link].find("parent").get("link", "")
         out.append(link)
+    children = facts.children()
     todo = list(children.get(hand, []))
     while todo:
         link = todo.pop(0)
@@ -199,6 +187,7 @@ def build_robot(desc, *, file_name: str | None = None) -> RobotModel:
             is missing, part names clash): one line.
     """
     from hcsp.domains.manipulation.robot_compose import BASE_JOINTS, TOOL_LINK, compose_urdf
+    from hcsp.domains.manipulation.urdf_facts import UrdfFacts
 
     text = compose_urdf(desc)
     stem = file_name or desc.name
@@ -206,12 +195,11 @@ def build_robot(desc, *, file_name: str | None = None) -> RobotModel:
     write_if_changed(path, text)
     arm = (cache_dir() / "robots" / f"{stem}_arm.urdf").resolve()
     write_if_changed(arm, compose_urdf(desc, arm_only=True))
-    root = ET.fromstring(text)
-    by_child = {j.find("child").get("link"): j for j in root.iter("joint")}  # type: ignore[union-attr]
+    facts = UrdfFacts.of([ET.fromstring(text)])
     T_root_arm = np.eye(4)
     link = desc.arm_base_link
-    while link in by_child and by_child[link].get("name") != "base_to_arm":
-        joint = by_child[link]
+    while link in facts.by_child and facts.by_child[link].get("name") != "base_to_arm":
+        joint = facts.by_child[link]
         if joint.get("type") != "fixed":
             raise ValueError(f"{desc.urdf}: joint {joint.get('name')!r} moves the arm's base "
                              f"link {desc.arm_base_link!r}: it is neither base nor arm")
@@ -232,11 +220,11 @@ def build_robot(desc, *, file_name: str | None = None) -> RobotModel:
         tool_link=TOOL_LINK,
         arm_base_link=desc.arm_base_link,
         T_base_arm=_frozen(T_mount @ T_root_arm),
-        joint_limits=urdf_joint_limits(text),
+        joint_limits=facts.joint_limits(),
         configurations=dict(desc.configurations),
         acm_configuration=desc.acm_configuration,
         disabled_collisions=desc.disabled_collisions,
-        gripper_links=_gripper_links(root, desc.tool_parent, desc.arm_joints),
+        gripper_links=_gripper_links(facts, desc.tool_parent, desc.arm_joints),
         arm_urdf=str(arm),
         T_hand_tool=_frozen(desc.T_parent_tool),
         base_half_extent=0.0 if box is None or desc.base_type != "planar" else max(box[:2]) / 2,
@@ -244,30 +232,36 @@ def build_robot(desc, *, file_name: str | None = None) -> RobotModel:
 
 
 def load_robot(ref="panda", *, key: str = "robot.model",
-               fixed_pose: np.ndarray | None = None,
+               base: list[float] | None = None,
                scene_dir: Path | None = None) -> RobotModel:
     """The model of a built-in robot name, a description file or an inline mapping.
 
-    ``fixed_pose`` (4x4, world) places a fixed-base robot's URDF root elsewhere than
-    its description says; the composed files then carry a suffix naming the pose.
+    ``base`` is the scene's ``robot.base``: for a fixed base, where its URDF root
+    stands instead of where the description says (x y theta on the floor, or x y z
+    roll pitch yaw; the composed files then carry a suffix naming the pose); a
+    planar base's start is x y theta and leaves the model alone.
     ``scene_dir``: where the scene's relative paths start (else the repository root).
 
     Raises:
-        ParamError: at ``key`` (and the key path inside the description).
+        ParamError: at ``key`` (and the key path inside the description), or at
+            ``robot.base``.
     """
     import dataclasses
     import hashlib
 
     from hcsp.core.errors import ParamError
     from hcsp.domains.manipulation.robot_description import load_description
-
+    if base is not None and len(base) not in (3, 6):
+        raise ParamError("robot.base", f"expected x y theta (3 numbers) or, for a fixed base, "
+                                       f"x y z roll pitch yaw (6), got {len(base)}")
     desc = load_description(ref, key=key, scene_dir=scene_dir)
     file_name = None
-    if fixed_pose is not None:
-        if desc.base_type != "fixed":
-            raise ParamError("robot.base", f"the robot {desc.name!r} has a planar base: give "
-                                           f"x y theta of its start")
-        pose = np.round(np.asarray(fixed_pose, dtype=float), 9)
+    if base is not None and desc.base_type == "planar" and len(base) == 6:
+        raise ParamError("robot.base", f"the robot {desc.name!r} has a planar base: give "
+                                       f"x y theta of its start")
+    if base is not None and desc.base_type == "fixed":
+        xyzrpy = base if len(base) == 6 else [base[0], base[1], 0.0, 0.0, 0.0, base[2]]
+        pose = np.round(xyzrpy_to_matrix(xyzrpy), 9)
         if not np.allclose(pose, desc.T_world_root):
             tag = hashlib.sha256(pose.tobytes()).hexdigest()[:8]
             desc = dataclasses.replace(desc, T_world_root=pose)

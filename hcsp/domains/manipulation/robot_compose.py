@@ -29,6 +29,7 @@ import numpy as np
 from hcsp.domains.manipulation.assets import pybullet_data_dir
 from hcsp.domains.manipulation.robot_description import RobotDescription
 from hcsp.domains.manipulation.transforms import matrix_to_xyzrpy
+from hcsp.domains.manipulation.urdf_facts import root_link
 
 TOOL_LINK = "hcsp_tool"
 BASE_JOINTS = ("base_x", "base_y", "base_theta")
@@ -116,12 +117,7 @@ def _elements(urdf: Path) -> tuple[str, list[ET.Element]]:
         for mesh in el.iter("mesh"):
             mesh.set("filename", mesh_path(mesh.get("filename", ""), urdf))
         out.append(el)
-    children = {c.get("link") for j in root.findall("joint") for c in j.findall("child")}
-    roots = [link.get("name", "") for link in root.findall("link")
-             if link.get("name") not in children]
-    if len(roots) != 1:
-        raise ValueError(f"{urdf}: not one tree: root links {roots}")
-    return roots[0], out
+    return root_link(root, str(urdf)), out
 
 
 def _subtree(elements: list[ET.Element], top: str) -> list[ET.Element]:

@@ -18,9 +18,9 @@ hand (the approach direction) and the fingers close along y.
 Built-in descriptions live in ``assets/robots/<name>.yaml``; a scene names one
 (``robot.model: panda``), a description file of its own, or gives one inline
 (``robot.description``). Paths in a description are ``pybullet_data:<path>``,
-``assets:<path>`` (below ``assets/``), absolute, or relative to the file that
-holds the description (for an inline one or a scene's description file: the
-scene file's folder, else the repository root).
+absolute, or relative to the file that holds the description (for an inline one
+or a scene's description file: the scene file's folder, else the repository
+root).
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ from hcsp.domains.manipulation.assets import REPO_ROOT, pybullet_data_dir
 from hcsp.domains.manipulation.robot_fields import DESCRIPTION_FIELDS
 from hcsp.domains.manipulation.srdf import Srdf, check_against_urdf, read_srdf
 from hcsp.domains.manipulation.transforms import xyzrpy_to_matrix
-from hcsp.domains.manipulation.urdf_facts import UrdfFacts, parse_robot_xml
+from hcsp.domains.manipulation.urdf_facts import UrdfFacts, parse_robot_xml, root_link
 
 ROBOTS_DIR = REPO_ROOT / "assets" / "robots"
 
@@ -114,8 +114,6 @@ def resolve_path(ref: str, base_dir: Path | tuple[Path, ...]) -> Path:
     """
     if ref.startswith("pybullet_data:"):
         candidates = [pybullet_data_dir() / ref.removeprefix("pybullet_data:")]
-    elif ref.startswith("assets:"):
-        candidates = [REPO_ROOT / "assets" / ref.removeprefix("assets:")]
     elif Path(ref).is_absolute():
         candidates = [Path(ref)]
     else:
@@ -190,9 +188,10 @@ def describe(raw: Any, *, base_dir: Path | tuple[Path, ...], source: str
             raise ParamError(f"attach[{i}].urdf", str(exc)) from None
         parts.append(Part(str(part_path), entry["parent"], xyzrpy_to_matrix(entry["pose"])))
         # the fixed joint the composition adds, so chains may run into the part
-        children = {c.get("link") for c in roots[-1].iter("child")}
-        part_root = next((k.get("name", "") for k in roots[-1].findall("link")
-                          if k.get("name") not in children), "")
+        try:
+            part_root = root_link(roots[-1], str(part_path))
+        except ValueError as exc:
+            raise ParamError(f"attach[{i}].urdf", str(exc)) from None
         joint = ET.SubElement(ET.Element("robot"), "joint", name=f"hcsp_attach_{i}", type="fixed")
         ET.SubElement(joint, "parent", link=entry["parent"])
         ET.SubElement(joint, "child", link=part_root)

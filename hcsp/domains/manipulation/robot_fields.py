@@ -10,8 +10,8 @@ from hcsp.core.params import ParamSpec
 
 _ZERO6 = [0.0] * 6
 DESCRIPTION_FIELDS: tuple[ParamSpec, ...] = (
-    ParamSpec("urdf", "str", required=True, doc="the robot's URDF: pybullet_data:<path>, "
-              "assets:<path>, absolute, or relative to the description's file"),
+    ParamSpec("urdf", "str", required=True, doc="the robot's URDF: pybullet_data:<path>, absolute, "
+              "or relative to the description's file"),
     ParamSpec("srdf", "str", default=None, nullable=True,
               doc="MoveIt SRDF: arm group, end effector, group states, disabled collisions"),
     ParamSpec("name", "str", default=None, nullable=True,

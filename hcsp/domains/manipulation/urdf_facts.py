@@ -51,6 +51,20 @@ class UrdfFacts:
             link = "" if parent is None else parent.get("link", "")
         return tuple(j for j in reversed(path) if self.movable(j))
 
+    def children(self) -> dict[str, list[str]]:
+        """Link -> the links its joints carry."""
+        out: dict[str, list[str]] = {}
+        for child, joint in self.by_child.items():
+            parent = joint.find("parent")
+            out.setdefault("" if parent is None else parent.get("link", ""), []).append(child)
+        return out
+
+    def joint_limits(self) -> dict[str, tuple[float, float]]:
+        """Position limits of every revolute, prismatic and continuous joint (rad or m;
+        continuous ±inf)."""
+        return {name: self.limits(name) for name, j in self.joints.items()
+                if j.get("type") in ("revolute", "prismatic", "continuous")}
+
     def limits(self, name: str) -> tuple[float, float]:
         joint = self.joints[name]
         if joint.get("type") == "continuous":
@@ -69,3 +83,16 @@ def parse_robot_xml(path: Path, what: str) -> ET.Element:
     if root.tag != "robot":
         raise ValueError(f"{path}: not a {what} (root element <{root.tag}>)")
     return root
+
+
+def root_link(robot: ET.Element, where: str) -> str:
+    """The one link of a URDF ``<robot>`` no joint carries.
+
+    Raises:
+        ValueError: not one tree (``where`` names the file).
+    """
+    children = {c.get("link") for j in robot.findall("joint") for c in j.findall("child")}
+    roots = [k.get("name", "") for k in robot.findall("link") if k.get("name") not in children]
+    if len(roots) != 1:
+        raise ValueError(f"{where}: not one tree: root links {roots}")
+    return roots[0]

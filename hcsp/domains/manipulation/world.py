@@ -187,8 +187,6 @@ class PybulletWorld:
         self._group_idx["gripper"] = [self.joint_index[j] for j in robot.gripper_joints]
         self._gripper_a, self._gripper_b = (np.array(v) for v in zip(*robot.gripper_map,
                                                                      strict=True))
-        self._gripper_identity = bool(np.all(self._gripper_a == 1.0)
-                                      and np.all(self._gripper_b == 0.0))
         self._last: dict[str, bytes | None] = dict.fromkeys(self._groups)
 
         self.bodies: dict[str, BodySpec] = {}
@@ -286,11 +284,8 @@ class PybulletWorld:
             raise ValueError(
                 f"part {group!r} needs {self._group_lo[group].size} numbers, got {len(values)}"
             )
-        if group == "gripper":
-            if self._gripper_identity:
-                values = values * len(self._gripper_a)
-            else:
-                values = (self._gripper_a * values[0] + self._gripper_b).tolist()
+        if group == "gripper":  # every gripper joint follows the drive
+            values = (self._gripper_a * values[0] + self._gripper_b).tolist()
         pb.resetJointStatesMultiDof(
             self._robot, self._group_idx[group], [[v] for v in values], physicsClientId=self._cid
         )
