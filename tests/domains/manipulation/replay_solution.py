@@ -24,7 +24,10 @@ free object against the robot and against other movable objects (free objects
 may only rest on static bodies); robot self-collision between links more than
 two joints apart in the kinematic tree, unless the record's
 ``robot_allowed_pairs`` (the robot's declared allowed-collision set) lists the
-pair. A contact counts when it penetrates more than 1 mm.
+pair. A contact counts when it penetrates more than 1 mm. A caller of :func:`main`
+may pass ``ignore(contact, name_a, name_b, held)``: a contact for which it returns
+true is dropped before these rules (``tests/benchmarks/check_tamp2018.py``'s rules
+for stacked objects); without it the rules are exactly the above.
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ import json
 import math
 import sys
 import xml.etree.ElementTree as ET
+from collections.abc import Callable
 from pathlib import Path
 
 import pybullet as pb
@@ -128,7 +132,7 @@ def _shape_mismatches(b: dict, body: int, cid: int) -> list[str]:
     return out
 
 
-def main(result_path: str) -> dict:
+def main(result_path: str, *, ignore: Callable[..., bool] | None = None) -> dict:
     sol = json.loads(Path(result_path).read_text())["solution"]
     cid = pb.connect(pb.DIRECT)
     robot_urdf = _path(sol["robot_urdf"])
@@ -194,6 +198,8 @@ def main(result_path: str) -> dict:
                 continue
             a, b, la, lb = c[1], c[2], c[3], c[4]
             na, nb = names[a], names[b]
+            if ignore is not None and ignore(c, na, nb, held):
+                continue
             if a == b == robot:
                 if joint_distance(la, lb) <= 2 or tuple(sorted((links[la], links[lb]))) in allowed:
                     continue
