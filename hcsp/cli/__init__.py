@@ -32,7 +32,7 @@ def one_line_errors(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from hcsp.cli import bench, plan, replay
+    from hcsp.cli import bench, import_problem, plan, replay
 
     parser = argparse.ArgumentParser(
         prog="hcsp",
@@ -46,6 +46,7 @@ def build_parser() -> argparse.ArgumentParser:
     plan.register(sub)
     replay.register(sub)
     bench.register(sub)
+    import_problem.register(sub)
     for entry in _plugin_commands():
         entry.load()(sub)
     return parser

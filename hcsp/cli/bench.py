@@ -45,6 +45,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         bench_pick_place,
         bench_record,
         bench_table_clearing,
+        bench_tamp2018,
     )
 
     for add in BENCHMARKS:

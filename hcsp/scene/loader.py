@@ -28,7 +28,9 @@ from hcsp.policies import POLICIES, make_policy
 from hcsp.scene.checker import Checker
 from hcsp.scene.files import plain_data, read_scene_data
 
-SCENE_KEYS: tuple[str, ...] = ("name", "description", "domain", "hierarchy", "defaults")
+#: ``source`` is where an imported scene came from (plain data the planner does not read)
+SCENE_KEYS: tuple[str, ...] = ("name", "description", "domain", "hierarchy", "defaults",
+                               "source")
 REQUIRED_SCENE_KEYS: tuple[str, ...] = ("name", "domain", "hierarchy")
 DOMAIN_KEYS: tuple[str, ...] = ("type", "params")
 PARALLEL_SCHEDULES: tuple[str, ...] = ("shortening", "tree", "tree-ordered")

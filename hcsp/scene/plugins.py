@@ -217,6 +217,7 @@ def _load_builtin_samplers() -> None:
     """Import the sampler modules the manipulation domain registers lazily, so a plugin
     reusing one of their names is refused now rather than when a scene needs them."""
     from hcsp.domains.manipulation import (  # noqa: F401 (they register their samplers)
+        samplers_affordances,
         samplers_blocks,
         samplers_containers,
     )

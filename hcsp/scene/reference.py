@@ -170,6 +170,7 @@ def scene_reference() -> str:
 def pose_samplers() -> list[Any]:
     """Every registered pose sampler (``SamplerType``), by name, all modules loaded."""
     from hcsp.domains.manipulation import (  # noqa: F401 (they register their samplers)
+        samplers_affordances,
         samplers_blocks,
         samplers_containers,
         samplers_table,

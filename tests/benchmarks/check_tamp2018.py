@@ -22,7 +22,7 @@ listed in ``scene_mismatches`` (the ``sssp`` boxes are in the XML's object frame
 Goal atoms, decided in the final geometry (the last waypoint's object poses, the static
 bodies' world poses): ``on-surface(a, s)`` and ``on(a, b)``: ``a`` is not held, its
 frame origin (the meshes' bottom centre) in ``b``'s frame lies in ``b``'s ``sssp`` box
-widened by 10 mm in x and y and 5 mm in z (no ``sssp``: false), and ``a``'s z axis is
+widened by 10 mm in x and y and 8 mm in z (the benchmark puts some objects 5 mm off their region) (no ``sssp``: false), and ``a``'s z axis is
 within 0.1 rad of world z; ``clear(x)``: no movable object is on ``x``; ``holding(x)``:
 ``x`` is attached; ``arm-empty``: nothing is attached; any other predicate (``smaller``)
 is true when the problem's ``:init`` has it (atoms naming undeclared objects ignored).
@@ -47,7 +47,7 @@ import yaml
 REPLAY_PATH = Path(__file__).resolve().parents[1] / "domains/manipulation/replay_solution.py"
 MOVABLE_PENETRATION_M = 3e-3
 RESTING_COS = math.cos(math.radians(30))
-WIDEN_XY_M, WIDEN_Z_M = 0.010, 0.005
+WIDEN_XY_M, WIDEN_Z_M = 0.010, 0.008
 TILT_RAD = 0.1
 SCENE_POS_M, SCENE_ROT_RAD = 0.01, 0.02
 GEOMETRIC = ("on-surface", "on", "clear", "holding", "arm-empty")

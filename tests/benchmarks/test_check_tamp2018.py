@@ -168,7 +168,7 @@ def test_the_hanoi3_goal_holds_with_the_tower_on_peg3() -> None:
 
 @pytest.mark.parametrize(("move", "on"), [
     ({"dx": 0.009}, True), ({"dx": 0.011}, False), ({"dy": -0.011}, False),
-    ({"dz": 0.004}, True), ({"dz": -0.004}, True), ({"dz": 0.006}, False),
+    ({"dz": 0.006}, True), ({"dz": -0.006}, True), ({"dz": 0.009}, False),
     ({"tilt": 0.09}, True), ({"tilt": 0.11}, False)])
 def test_the_on_tolerances(move: dict, on: bool) -> None:
     holds, _ = _hanoi3(disc2=_moved(ct.read_xml(HANOI3)["disc2"]["pose"], **move))

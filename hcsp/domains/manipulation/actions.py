@@ -302,17 +302,42 @@ class HandMovementAction(PrimitiveAction):
     type_name = "hand"
 
     def __init__(self, name: str, world: ManipulationWorld, opening: float, *,
-                 resolution: float | None = None, max_step: float | None = None) -> None:
+                 resolution: float | None = None, max_step: float | None = None,
+                 onto: str | None = None) -> None:
         super().__init__(name)
         self.world = world
         self.opening = float(opening)
+        #: close towards ``opening`` but stop before the fingers touch this object
+        self.onto = onto
         lo, hi = world.robot.gripper_range
         self.resolution = (hi - lo) / 20 if resolution is None else resolution
         self.max_step = (hi - lo) / 8 if max_step is None else max_step
         self.speed = (hi - lo) * 1.25
 
     def sample(self, source: State, rng: np.random.Generator, ctx: ExpansionContext) -> Sample:
-        return Sample(source.with_parts(gripper=np.array([self.opening])))
+        if self.onto is None:
+            return Sample(source.with_parts(gripper=np.array([self.opening])))
+        return self._close_onto(source)
+
+    def _close_onto(self, source: State) -> Sample:
+        """Step the drive towards ``opening``; stop one step before ``onto`` is touched."""
+        a = float(source["gripper"][0])
+        n = max(1, int(np.ceil(abs(self.opening - a) / self.resolution)))
+        check = self.world.collision.group_checker(source, "gripper")
+        last = a
+        for value in np.linspace(a, self.opening, n + 1)[1:]:
+            reason = check(np.array([value]))
+            if reason is not None:
+                if self.onto not in reason:
+                    return Sample(None, reason)
+                if last == a:
+                    return Sample(None, f"the fingers touch {self.onto} already: {reason}")
+                break
+            last = float(value)
+        else:
+            return Sample(None, f"the fingers closed to {self.opening:.4g} without touching "
+                                f"{self.onto}")
+        return Sample(source.with_parts(gripper=np.array([last])))
 
     def plan(self, source: State, target: State, rng: np.random.Generator,
              ctx: ExpansionContext) -> PlanResult:

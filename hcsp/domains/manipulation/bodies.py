@@ -50,7 +50,7 @@ DEFAULT_RGBA: tuple[float, float, float, float] = (0.6, 0.6, 0.6, 1.0)
 #: mesh file formats a ``mesh`` body may name (read with trimesh).
 MESH_SUFFIXES: tuple[str, ...] = (".obj", ".stl", ".dae")
 #: collision kinds of a mesh body.
-MESH_COLLISIONS: tuple[str, ...] = ("hull", "decomposition", "mesh")
+MESH_COLLISIONS: tuple[str, ...] = ("hull", "decomposition", "fine_decomposition", "mesh")
 
 
 @dataclass(frozen=True)

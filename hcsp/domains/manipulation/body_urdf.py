@@ -100,11 +100,17 @@ def convex_hull(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
     return hull
 
 
-def _decomposition(mesh_text: str) -> Path:
+#: V-HACD settings of ``collision: fine_decomposition`` (tight fits: a ring over a peg keeps
+#: its hole to about a millimetre; ~10x slower to compute, once)
+FINE_VHACD_ARGS: dict[str, float | int] = {"resolution": 1_000_000, "concavity": 0.0002,
+                                           "maxNumVerticesPerCH": 64}
+
+
+def _decomposition(mesh_text: str, args: dict[str, float | int] = VHACD_ARGS) -> Path:
     """The cached V-HACD decomposition (OBJ, one ``o`` group per convex part) of a mesh."""
     from hcsp.domains.manipulation.quiet_pybullet import pb, silenced
 
-    key = _digest(mesh_text + repr(sorted(VHACD_ARGS.items())))
+    key = _digest(mesh_text + repr(sorted(args.items())))
     out = bodies_cache_dir() / f"decomposition-{key}.obj"
     if out.is_file():
         return out
@@ -113,7 +119,7 @@ def _decomposition(mesh_text: str) -> Path:
         src, dst, log = (os.path.join(tmp, n) for n in ("in.obj", "out.obj", "log.txt"))
         Path(src).write_text(mesh_text, encoding="utf-8")
         with silenced():
-            pb.vhacd(src, dst, log, **VHACD_ARGS)
+            pb.vhacd(src, dst, log, **args)
         if not os.path.isfile(dst) or os.path.getsize(dst) == 0:
             raise ValueError("the convex decomposition (V-HACD) produced nothing")
         os.replace(dst, out)
@@ -219,6 +225,8 @@ def write_body_urdf(name: str, shape: ShapeSpec) -> tuple[str, ShapeSpec]:
                                                                        name=f"{stem}_hull"))
         elif shape.collision == "decomposition":
             collision = _decomposition(obj_text(mesh, name=stem))
+        elif shape.collision == "fine_decomposition":
+            collision = _decomposition(obj_text(mesh, name=stem), FINE_VHACD_ARGS)
         else:
             collision = _write_keyed(f"{stem}-mesh", ".obj", obj_text(mesh, name=stem))
         shape = replace(shape, mass=mass, collision_file=str(collision))

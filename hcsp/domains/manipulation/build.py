@@ -135,6 +135,7 @@ def _body(entry: Mapping[str, Any], key: str, source: str) -> tuple[str, float, 
 def build_world(params: Mapping[str, Any], *, source: str = "") -> BuiltDomain:
     """The :class:`ManipulationWorld` and start state of a scene's domain parameters
     (``source``: the scene file, which relative mesh paths start from)."""
+    from hcsp.domains.manipulation.affordances import affordances_from
     from hcsp.domains.manipulation.kinematics import ArmIK
     from hcsp.domains.manipulation.motion import check_planner_name
     from hcsp.domains.manipulation.robot import load_robot
@@ -164,7 +165,8 @@ def build_world(params: Mapping[str, Any], *, source: str = "") -> BuiltDomain:
         urdf, scale, shape = _body(entry, f"bodies[{i}]", source)
         pose = matrix_to_pose(pose_matrix(entry["pose"], f"bodies[{i}].pose"))
         bodies[name] = BodySpec(name, urdf, tuple(float(v) for v in pose), scale,
-                                entry["movable"], shape)
+                                entry["movable"], shape,
+                                affordances_from(entry, f"bodies[{i}]"))
     rp = params["robot"]
     ref, key = ((rp["description"], "robot.description") if rp["description"] is not None
                 else (rp["model"], "robot.model"))
@@ -172,7 +174,8 @@ def build_world(params: Mapping[str, Any], *, source: str = "") -> BuiltDomain:
     robot = load_robot(ref, key=key, base=rp["base"], scene_dir=scene_dir)
     base = [0.0, 0.0, 0.0] if rp["base"] is None else rp["base"]
     try:
-        collision = PybulletWorld(robot, list(bodies.values()), acm_samples=params["acm_samples"])
+        collision = PybulletWorld(robot, list(bodies.values()), acm_samples=params["acm_samples"],
+                                  penetration_tolerance_m=params["contact_tolerance"])
     except FileNotFoundError as exc:
         raise ParamError("bodies", str(exc)) from None
     ik = ArmIK(

@@ -30,6 +30,7 @@ import numpy as np
 
 from hcsp.core.state import State
 from hcsp.core.tree import TrajectoryTree
+from hcsp.domains.manipulation.affordances import Affordances
 from hcsp.domains.manipulation.kinematics import ArmIK
 from hcsp.domains.manipulation.motion import JointSpace
 from hcsp.domains.manipulation.robot import RobotModel
@@ -180,6 +181,12 @@ class ManipulationWorld:
         if name not in self._objects:
             raise KeyError(f"unknown movable object {name!r} (known: {', '.join(self._objects)})")
         return self._objects[name]
+
+    def affordances(self, name: str) -> Affordances:
+        """A body's declared grasps, placement region and placements (empty when none)."""
+        if name not in self.bodies:
+            raise KeyError(f"unknown body {name!r} (known: {', '.join(self.bodies)})")
+        return self.bodies[name].affordances or Affordances()
 
     def surface(self, name: str) -> Surface:
         if name not in self._surfaces:

@@ -15,6 +15,13 @@ geometry. Tolerances (module constants, metres and radians):
   0.626 m); the top of a movable object is the point ``height`` up its z axis,
   its footprint the square of half side ``radius`` in its own frame (exact
   for a block that starts axis-aligned, as in the scenes).
+  When ``b`` declares a placement region (``bodies[i].region``), ``a``'s
+  origin must instead lie in that region (``b``'s frame, where ``b`` is now)
+  grown by :data:`ON_REGION_TOL_M` horizontally and :data:`ON_REGION_HEIGHT_TOL_M`
+  vertically — the tamp-2018 benchmark's "on a surface lies on its placement
+  region". ``on-surface`` is the same test under the benchmark's name.
+* ``clear(a)`` — ``a`` is not held and no movable object is ``On`` it.
+* ``holding(a)`` — ``a`` is held; ``arm-empty`` — nothing is held.
 * ``NextTo(a, b)`` — ``a`` and ``b`` differ and rest on one common support
   (``On`` both), their centres at most :data:`NEXT_TO_MAX_M` apart
   horizontally. Symmetric.
@@ -37,6 +44,11 @@ DOMAIN = "manipulation"
 
 #: |bottom of a − top of b| for On (m): a few mm (objects are placed 1–2 mm above).
 ON_HEIGHT_TOL_M = 0.005
+#: horizontal slack around a declared placement region for On (m).
+ON_REGION_TOL_M = 0.01
+#: vertical slack around a declared placement region for On (m): the tamp-2018 scenes
+#: start some objects 5 mm off their region
+ON_REGION_HEIGHT_TOL_M = 0.008
 #: largest tilt of a resting object's z axis from world z for On (rad).
 ON_TILT_RAD = 0.1
 #: largest horizontal distance between the centres of two blocks NextTo each other (m):
@@ -73,6 +85,11 @@ def on(world: ManipulationWorld, state: State, a: str, b: str) -> bool:
         return False
     if b in world.movable and b in state.attachments:
         return False
+    region = world.affordances(b)
+    if region.region is not None:
+        p = np.linalg.solve(world.frame_pose(state, b), np.append(T_a[:3, 3], 1.0))[:3]
+        return region.region_contains(p, horizontal_tol=ON_REGION_TOL_M,
+                                      vertical_tol=ON_REGION_HEIGHT_TOL_M)
     T_top, hx, hy = _top(world, state, b)
     local = np.linalg.solve(T_top, np.append(T_a[:3, 3], 1.0))[:3]
     return bool(abs(local[2]) <= ON_HEIGHT_TOL_M and abs(local[0]) <= hx and abs(local[1]) <= hy)
@@ -83,6 +100,34 @@ register_geometric_predicate(
     doc=f"a rests upright on b's top: bottom within {ON_HEIGHT_TOL_M} m of it, centre over "
         f"it, tilt <= {ON_TILT_RAD} rad, a not held",
 )(on)
+
+
+register_geometric_predicate(
+    "on-surface", arity=2, domain=DOMAIN,
+    doc="the tamp-2018 name of On: a rests on b's placement region (or top)",
+)(on)
+
+
+@register_geometric_predicate(
+    "clear", arity=1, domain=DOMAIN, doc="a is not held and no movable object is On it",
+)
+def clear(world: ManipulationWorld, state: State, a: str) -> bool:
+    """Is nothing on ``a`` (and ``a`` not held)?"""
+    if a in state.attachments:
+        return False
+    return not any(on(world, state, o, a) for o in world.movable if o != a)
+
+
+@register_geometric_predicate("holding", arity=1, domain=DOMAIN, doc="a is held by the hand")
+def holding(world: ManipulationWorld, state: State, a: str) -> bool:
+    """Is ``a`` attached to the hand?"""
+    return a in state.attachments
+
+
+@register_geometric_predicate("arm-empty", arity=0, domain=DOMAIN, doc="nothing is held")
+def arm_empty(world: ManipulationWorld, state: State) -> bool:
+    """Is the hand empty?"""
+    return not state.attachments
 
 
 @register_geometric_predicate(

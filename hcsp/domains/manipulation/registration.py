@@ -19,6 +19,7 @@ from hcsp.core.registry import (
     register_action,
     register_domain,
 )
+from hcsp.domains.manipulation.affordances import AFFORDANCE_FIELDS
 from hcsp.domains.manipulation.robot_fields import DESCRIPTION_FIELDS
 
 DOMAIN = "manipulation"
@@ -48,9 +49,11 @@ _BODY_FIELDS = (
               doc="a mesh file (.obj, .stl, .dae) relative to the scene file's folder or the "
                   "repository, absolute, pybullet_data:<path> or assets:<object>; origin: the "
                   "mesh's own frame (after scale)"),
-    ParamSpec("collision", "choice", choices=("hull", "decomposition", "mesh"), default=None,
+    ParamSpec("collision", "choice", choices=("hull", "decomposition", "fine_decomposition",
+                                              "mesh"), default=None,
               nullable=True,
-              doc="a mesh's collision shape: its convex hull, a V-HACD convex decomposition, "
+              doc="a mesh's collision shape: its convex hull, a V-HACD convex decomposition "
+                  "(fine_decomposition: 10x the voxels, for tight fits), "
                   "or the triangles as they are (static bodies only); null: mesh when "
                   "static, hull when movable"),
     ParamSpec("color", "vector", length=4, default=None, nullable=True, minimum=0.0,
@@ -67,6 +70,7 @@ _BODY_FIELDS = (
               doc="URDF: one number (pybullet globalScaling); mesh: one number or x y z "
                   "factors; primitives: 1"),
     ParamSpec("movable", "bool", default=False, doc="can be grasped (a part of the state)"),
+    *AFFORDANCE_FIELDS,
 )
 _ROBOT_FIELDS = (
     ParamSpec("model", "str", default="panda",
@@ -122,6 +126,9 @@ def _load_predicates() -> None:
                   doc="xmin xmax ymin ymax the base may drive in; null: around the bodies"),
         ParamSpec("motion", "record", fields=_MOTION_FIELDS, default={},
                   doc="default motion planning settings"),
+        ParamSpec("contact_tolerance", "float", default=0.001, minimum=0.0,
+                  doc="contacts shallower than this are not collisions (m); raise it for "
+                      "convex decompositions that bulge (imported benchmark meshes: 0.003)"),
         ParamSpec("acm_samples", "int", default=1000, minimum=10,
                   doc="configurations sampled for the allowed-collision set"),
     ),
@@ -237,6 +244,7 @@ def _build_pose(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Acti
 )
 def _build_sampled_pose_set(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Action:
     from hcsp.domains.manipulation import (  # noqa: F401 (they register their samplers)
+        samplers_affordances,
         samplers_blocks,
         samplers_containers,
     )
@@ -311,6 +319,9 @@ def _build_tsr(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Actio
         ParamSpec("opening", "float", required=True,
                   doc="the gripper drive's target value, within the robot's open and closed "
                       "values (the Panda: each finger's opening, m; 0.04 is fully open)"),
+        ParamSpec("onto", "str", default=None, nullable=True, ref="movable",
+                  doc="close towards the opening but stop just before the fingers touch this "
+                      "object (null: go all the way)"),
     ),
     doc="§3.2.5: move the gripper to an opening.",
 )
@@ -320,7 +331,9 @@ def _build_hand(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Acti
     problem = ctx.world.robot.gripper_problem(params["opening"])
     if problem is not None:
         raise ParamError("opening", problem)
-    return HandMovementAction(name, ctx.world, params["opening"])
+    if params["onto"] is not None and params["onto"] not in ctx.world.movable:
+        raise ParamError("onto", f"{params['onto']!r} is no movable object of the scene")
+    return HandMovementAction(name, ctx.world, params["opening"], onto=params["onto"])
 
 
 _OBJ = ParamSpec("object", "str", required=True, ref="movable", doc="a movable object")

@@ -40,6 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hcsp.core.state import Attachment, State
+from hcsp.domains.manipulation.affordances import Affordances
 from hcsp.domains.manipulation.acm import ContactFilters, compute_allowed_collisions
 from hcsp.domains.manipulation.assets import urdf_mesh_files
 from hcsp.domains.manipulation.bodies import ShapeSpec
@@ -67,6 +68,8 @@ class BodySpec:
         shape: a primitive or mesh body's description
             (:class:`~hcsp.domains.manipulation.bodies.ShapeSpec`; ``urdf`` is
             then the URDF generated for it); None for a URDF body.
+        affordances: grasp templates, placement region and stable placements
+            (:class:`~hcsp.domains.manipulation.affordances.Affordances`), or None.
     """
 
     name: str
@@ -75,6 +78,7 @@ class BodySpec:
     scale: float = 1.0
     movable: bool = False
     shape: ShapeSpec | None = None
+    affordances: Affordances | None = None
 
 
 def _disconnect(client: int) -> None:

@@ -106,6 +106,9 @@ class PDDLAction(MetaAction):
             on the state reached after the plan's last step (None: no check).
         show_atoms: symbolic state -> text for messages.
         show_operator: grounded operator -> its action's name (``GraspBlock(C)``).
+        rounds: plans in all: when the goal check fails after a plan and fewer
+            than ``rounds`` plans were followed, plan again from the state reached
+            (geometry the plan did not foresee, e.g. an object moved out of the way).
     """
 
     type_name = "pddl"
@@ -121,6 +124,7 @@ class PDDLAction(MetaAction):
         goal_check: Callable[[SymbolicState], str] | None = None,
         show_atoms: Callable[[SymbolicState], str] = lambda atoms: str(sorted(atoms)),
         show_operator: Callable[[GroundOperator], str] = lambda op: f"{op[0]}{op[1]}",
+        rounds: int = 1,
     ) -> None:
         super().__init__(name)
         self.abstraction = abstraction
@@ -130,6 +134,7 @@ class PDDLAction(MetaAction):
         self.goal_check = goal_check
         self.show_atoms = show_atoms
         self.show_operator = show_operator
+        self.rounds = max(1, int(rounds))
         self._plans: dict[SymbolicState, SymbolicPlan] = {}
         self._failures: dict[tuple[str, str], Unplannable] = {}
         #: how many times the planner was asked (once per distinct symbolic state)
@@ -161,17 +166,17 @@ class PDDLAction(MetaAction):
         action = self._failures.get((kind, reason))
         if action is None:
             action = self._failures[(kind, reason)] = Unplannable(kind, reason)
-        return [Call(action, (key, _FAILED))]
+        return [Call(action, (key, _FAILED, 0))]
 
     # -- MetaAction ------------------------------------------------------------------
 
     def begin(self, state: State, ctx: ExpansionContext) -> Hashable:
         atoms = self.abstraction(state)
         self.plan_for(atoms)
-        return (atoms, 0)
+        return (atoms, 0, 1)
 
     def advance(self, data: Hashable, state: State, ctx: ExpansionContext) -> list[Step]:
-        key, index = data  # type: ignore[misc]
+        key, index, round_ = data  # type: ignore[misc]
         if index == _FAILED:
             return []  # only reached if an Unplannable succeeded, which it cannot
         plan = self.plan_for(key)
@@ -185,9 +190,13 @@ class PDDLAction(MetaAction):
                 why = self.unbuilt.get(op, "no template for the operator")
                 return self._fail("unbuilt", f"{self.name}: plan step {index + 1} "
                                              f"{self.show_operator(op)} was not built: {why}", key)
-            return [Call(action, (key, index + 1))]
+            return [Call(action, (key, index + 1, round_))]
         if self.goal_check is not None:
-            why = self.goal_check(self.abstraction(state))
+            atoms = self.abstraction(state)
+            why = self.goal_check(atoms)
+            if why and round_ < self.rounds:
+                self.plan_for(atoms)
+                return self.advance((atoms, 0, round_ + 1), state, ctx)
             if why:
                 return self._fail("goal_check", f"{self.name}: after the plan, {why}", key)
         return [Done()]

@@ -26,7 +26,7 @@ import os
 import re
 import time
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from hcsp.domains.symbolic.action import GroundOperator, SymbolicPlan
@@ -87,6 +87,9 @@ class PDDLTask:
         predicates: the boolean fluents, sorted by name.
         operators: the actions, sorted by name.
         goal: the goal formula (quantifiers expanded over the objects).
+        init: the atoms the problem's ``:init`` makes true.
+        effects: operator -> its unconditional effects ``(predicate, parameter
+            names, added)`` (an effect argument that is a constant appears by name).
     """
 
     problem: Any
@@ -94,6 +97,9 @@ class PDDLTask:
     predicates: tuple[Signature, ...]
     operators: tuple[Signature, ...]
     goal: Formula
+    init: frozenset[Atom] = frozenset()
+    effects: dict[str, tuple[tuple[str, tuple[str, ...], bool], ...]] = field(
+        default_factory=dict)
 
     def ground_atoms(self) -> list[Atom]:
         """Every type-consistent ground atom, sorted."""
@@ -215,8 +221,19 @@ def _describe(problem: Any, domain: PDDLText, source: PDDLText) -> PDDLTask:
     except ValueError as exc:
         raise PDDLError(source.label, _word_line(source.text, ":goal", occurrence=1),
                         str(exc)) from None
+    init = frozenset(
+        (k.fluent().name, tuple(a.object().name for a in k.args))
+        for k, v in problem.initial_values.items()
+        if k.is_fluent_exp() and v.is_bool_constant() and v.bool_constant_value())
+    effects = {}
+    for a in problem.actions:
+        effects[a.name] = tuple(
+            (e.fluent.fluent().name,
+             tuple(x.parameter().name if x.is_parameter_exp() else str(x) for x in e.fluent.args),
+             bool(e.value.is_bool_constant() and e.value.bool_constant_value()))
+            for e in getattr(a, "effects", ()) if not e.is_conditional())
     return PDDLTask(problem, objects, tuple(sorted(predicates, key=lambda s: s.name)),
-                    tuple(sorted(operators, key=lambda s: s.name)), goal)
+                    tuple(sorted(operators, key=lambda s: s.name)), goal, init, effects)
 
 
 def _formula(problem: Any, node: Any) -> Formula:

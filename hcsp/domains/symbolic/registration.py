@@ -61,6 +61,15 @@ from hcsp.core.registry import (
                   doc="symbolic planner search limit per call (s)"),
         ParamSpec("check_goal", "bool", default=True,
                   doc="test the goal on the geometry reached after the plan"),
+        ParamSpec("objects", "mapping", default=None, nullable=True,
+                  doc="PDDL object -> scene body, for names that differ (null: the same "
+                      "names, any case)"),
+        ParamSpec("static_predicates", "str", default="",
+                  doc="predicates read from the problem's :init instead of geometry, "
+                      "separated by spaces (e.g. Hanoi's smaller)"),
+        ParamSpec("rounds", "int", default=1, minimum=1,
+                  doc="when the goal does not hold after a plan, plan again from the state "
+                      "reached, up to this many plans in all"),
     ),
     doc="§3.3.1: plan symbolically from each start state's predicates, then delegate.",
 )
@@ -70,21 +79,24 @@ def _build_pddl(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Acti
     from hcsp.domains.symbolic.planner import FastDownwardPlanner
 
     task = _read(ctx, name, params)
-    predicates = _predicates(ctx, task)
-    bodies = _bodies(ctx, task)
+    static = {p.lower() for p in params["static_predicates"].replace(",", " ").split()}
+    predicates = _predicates(ctx, task, static)
+    bodies = _bodies(ctx, task, params["objects"] or {})
     templates: ActionTemplates = params["operators"]
     keys = _template_keys(templates, task)
     operators, unbuilt = _ground(templates, keys, task, bodies)
 
     def show(atom: tuple[str, tuple[str, ...]]) -> str:
-        return format_atom(atom, names=lambda p: predicates[p].name, objects=bodies.__getitem__)
+        return format_atom(atom, names=lambda p: predicates[p].name if p in predicates else p,
+                           objects=bodies.__getitem__)
 
     world = ctx.world
     tests = [(atom, predicates[atom[0]].fn, tuple(bodies[a] for a in atom[1]))
-             for atom in task.ground_atoms()]
+             for atom in task.ground_atoms() if atom[0] not in static]
+    fixed = frozenset(atom for atom in task.init if atom[0] in static)
 
     def abstraction(state: Any) -> frozenset[tuple[str, tuple[str, ...]]]:
-        return frozenset(atom for atom, fn, args in tests if fn(world, state, *args))
+        return fixed | frozenset(atom for atom, fn, args in tests if fn(world, state, *args))
 
     def show_operator(op: tuple[str, tuple[str, ...]]) -> str:
         return f"{keys.get(op[0], op[0])}({','.join(bodies[a] for a in op[1])})"
@@ -100,6 +112,7 @@ def _build_pddl(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Acti
         else None,
         show_atoms=lambda atoms: describe_atoms(atoms, show=show),
         show_operator=show_operator,
+        rounds=params["rounds"],
     )
 
 
@@ -135,10 +148,17 @@ def _read(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Any:
         raise ParamError(key, f"{where} of the inline PDDL: {exc.message}") from None
 
 
-def _predicates(ctx: BuildContext, task: Any) -> dict[str, Any]:
-    """PDDL predicate (lower case) -> its geometric definition in the scene's domain."""
+def _predicates(ctx: BuildContext, task: Any, static: set[str]) -> dict[str, Any]:
+    """PDDL predicate (lower case) -> its geometric definition in the scene's domain
+    (the ``static`` ones, read from :init, have none)."""
+    known = {sig.name for sig in task.predicates}
+    for p in sorted(static - known):
+        raise ParamError("static_predicates", f"no predicate {p!r} in the PDDL domain "
+                                              f"(known: {', '.join(sorted(known))})")
     out = {}
     for sig in task.predicates:
+        if sig.name in static:
+            continue
         try:
             pred = geometric_predicate(ctx.domain, sig.name)
         except KeyError as exc:
@@ -150,9 +170,16 @@ def _predicates(ctx: BuildContext, task: Any) -> dict[str, Any]:
     return out
 
 
-def _bodies(ctx: BuildContext, task: Any) -> dict[str, str]:
-    """PDDL object (lower case) -> the scene body of that name (compared case-insensitively)."""
+def _bodies(ctx: BuildContext, task: Any, explicit: Mapping[str, Any]) -> dict[str, str]:
+    """PDDL object (lower case) -> the scene body: ``explicit`` (the ``objects``
+    parameter) first, else the body of that name (compared case-insensitively)."""
     names = list(getattr(ctx.world, "bodies", {}))
+    given = {str(k).lower(): str(v) for k, v in explicit.items()}
+    for obj, body in given.items():
+        if obj not in task.objects:
+            raise ParamError(f"objects.{obj}", f"no PDDL object {obj!r} in the problem")
+        if body not in names:
+            raise ParamError(f"objects.{obj}", f"{body!r} is no body of the scene")
     by_lower: dict[str, str] = {}
     for body in names:
         if body.lower() in by_lower:
@@ -161,6 +188,9 @@ def _bodies(ctx: BuildContext, task: Any) -> dict[str, str]:
         by_lower[body.lower()] = body
     out = {}
     for obj in task.objects:
+        if obj in given:
+            out[obj] = given[obj]
+            continue
         if obj not in by_lower:
             raise ParamError("problem", f"PDDL object {obj!r} is no body of the scene "
                                         f"(bodies: {', '.join(names) or 'none'})")

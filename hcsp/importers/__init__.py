@@ -1,0 +1,1 @@
+"""Importers: problem sets written for other planners, turned into hcsp scene files."""

@@ -1,0 +1,176 @@
+"""The imported scene's action hierarchy: the PDDL action, one sub-hierarchy per operator.
+
+Each PDDL operator is mapped by what its effects do to the hand (the same
+rules for every instance of every family, nothing keyed by name):
+
+* adds ``(holding ?x)`` -> **pick** ``?x``;
+* deletes ``(holding ?x)`` and adds ``(on ?x ?y)`` or ``(on-surface ?x ?y)``
+  -> **place** ``?x`` on ``?y``;
+* adds ``(on ?x ?y)`` / ``(on-surface ?x ?y)`` and never mentions holding
+  (Hanoi's ``move``) -> **pick** ``?x`` then **place** it on ``?y``;
+* anything else has no mapping (an error naming the operator).
+
+A pick: [drive near ``?x``] -> arm to a sampled grasp ``standoff`` m back from
+it -> straight in -> close onto ``?x`` -> grasp -> straight up ``lift`` m. A
+place: [drive near ``?y``] -> arm to a sampled placement ``lift`` m above the
+place -> straight down -> open -> release -> back out along the approach. The
+planar-base robot tucks its arm into ``carry`` before each drive.
+
+Blockers (what the PDDL does not say): when the domain has no ``clear``
+predicate, a pick is a Parallel of *pick it now* and *first move one of the
+candidate blockers aside* (pick it, put it elsewhere on the static surface it
+stood on). Failed edges name the body in the way; the search learns which
+branch works. The PDDL action re-plans from the state reached (``rounds``)
+when the goal does not hold after a plan: an object of the goal moved aside is
+then brought back.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+SUPPORT_PREDICATES = ("on", "on-surface")
+
+
+class MappingError(ValueError):
+    """An operator whose effects match no rule (``operator``: its name)."""
+
+    def __init__(self, operator: str, message: str) -> None:
+        self.operator = operator
+        super().__init__(message)
+
+
+@dataclass(frozen=True)
+class Step:
+    """One part of an operator: ``pick`` of ``obj`` or ``place`` of ``obj`` on ``support``
+    (parameter names of the operator)."""
+
+    kind: str
+    obj: str
+    support: str = ""
+
+
+def operator_steps(name: str, effects: Sequence[tuple[str, tuple[str, ...], bool]]
+                   ) -> list[Step]:
+    """The pick/place steps of an operator from its effects (module docstring rules)."""
+    held_add = [a[0] for p, a, add in effects if p == "holding" and add and a]
+    held_del = [a[0] for p, a, add in effects if p == "holding" and not add and a]
+    puts = [(a[0], a[1]) for p, a, add in effects
+            if p in SUPPORT_PREDICATES and add and len(a) == 2]
+    if held_add and not puts:
+        return [Step("pick", held_add[0])]
+    if held_del and puts:
+        x, y = next(((x, y) for x, y in puts if x == held_del[0]), puts[0])
+        return [Step("place", x, y)]
+    if puts and not held_add and not held_del:
+        x, y = puts[0]
+        return [Step("pick", x), Step("place", x, y)]
+    raise MappingError(name, f"operator {name!r} has no mapping to hcsp primitives: its "
+                             f"effects neither add (holding ?x), nor delete it while adding "
+                             f"(on ?x ?y) / (on-surface ?x ?y), nor add those without holding")
+
+
+@dataclass(frozen=True)
+class Motions:
+    """Tuning of the generated sub-hierarchies (m) and the robot's hand values."""
+
+    gripper_open: float
+    gripper_closed: float
+    planar: bool
+    standoff: float = 0.06
+    lift: float = 0.08
+    drive_min: float = 0.45
+    drive_max: float = 0.70
+    carry: str = "carry"
+    #: approach directions within this angle (rad) of the arm's bearing: wide enough to
+    #: come in from the side, away from neighbouring stacks
+    spread: float = 1.9
+
+
+def _ph(param: str) -> str:
+    return "{" + param + "}"
+
+
+def pick(m: Motions, obj: str, tag: str) -> list[dict[str, Any]]:
+    """The primitives of a pick of ``obj`` (a placeholder or a body name)."""
+    out: list[dict[str, Any]] = []
+    if m.planar:
+        out += _drive(m, obj, f"drive_to_{tag}")
+    out += [
+        {"type": "sampled_pose_set", "name": f"reach_{tag}",
+         "params": {"sampler": "template_grasp", "args": {"object": obj, "standoff": m.standoff,
+                                                        "spread": m.spread}}},
+        {"type": "cartesian_move", "name": f"approach_{tag}",
+         "params": {"offset": [0.0, 0.0, m.standoff], "frame": "tool"}},
+        {"type": "hand", "name": f"close_on_{tag}",
+         "params": {"opening": m.gripper_closed, "onto": obj}},
+        {"type": "grasp", "name": f"grasp_{tag}", "params": {"object": obj, "max_distance": 0.15}},
+        {"type": "cartesian_move", "name": f"lift_{tag}",
+         "params": {"offset": [0.0, 0.0, m.lift], "frame": "world"}},
+    ]
+    return out
+
+
+def place(m: Motions, obj: str, support: str, tag: str) -> list[dict[str, Any]]:
+    """The primitives of a place of the held ``obj`` on ``support``."""
+    out: list[dict[str, Any]] = []
+    if m.planar:
+        out += _drive(m, support, f"drive_to_{tag}")
+    out += [
+        {"type": "sampled_pose_set", "name": f"above_{tag}",
+         "params": {"sampler": "place_in_region",
+                    "args": {"object": obj, "support": support, "lift": m.lift,
+                             "spread": m.spread}}},
+        {"type": "cartesian_move", "name": f"lower_{tag}",
+         "params": {"offset": [0.0, 0.0, -m.lift], "frame": "world"}},
+        {"type": "hand", "name": f"open_{tag}", "params": {"opening": m.gripper_open}},
+        {"type": "release", "name": f"release_{tag}", "params": {"object": obj}},
+        {"type": "cartesian_move", "name": f"retreat_{tag}",
+         "params": {"offset": [0.0, 0.0, -m.standoff], "frame": "tool"}},
+    ]
+    return out
+
+
+def _drive(m: Motions, target: str, name: str) -> list[dict[str, Any]]:
+    return [
+        {"type": "plan_configuration", "name": f"carry_before_{name}",
+         "params": {"group": "arm", "goal": m.carry}},
+        {"type": "sampled_pose_set", "name": name,
+         "params": {"sampler": "base_near",
+                    "args": {"target": target, "distance_min": m.drive_min,
+                             "distance_max": m.drive_max}}},
+    ]
+
+
+def move_aside(m: Motions, obj: str, surface: str) -> dict[str, Any]:
+    """Pick ``obj`` and put it elsewhere on ``surface``."""
+    return {"type": "sequence", "name": f"move_{obj}_aside",
+            "children": pick(m, obj, obj) + place(m, obj, surface, f"{obj}_aside")}
+
+
+def operator_template(m: Motions, name: str, steps: Sequence[Step], *,
+                      blockers: Mapping[str, str]) -> dict[str, Any]:
+    """The sub-hierarchy template of one operator (``{param}`` placeholders).
+
+    ``blockers``: candidate blocker body -> the surface to set it aside on;
+    empty for domains that model obstruction symbolically.
+    """
+    children: list[dict[str, Any]] = []
+    for step in steps:
+        if step.kind == "pick":
+            core = pick(m, _ph(step.obj), "it")
+            if blockers:
+                children.append({"type": "parallel", "name": "pick", "children": [
+                    {"type": "sequence", "name": "pick_now", "children": core},
+                    {"type": "sequence", "name": "clear_then_pick", "children": [
+                        {"type": "parallel", "name": "move_a_blocker", "children": [
+                            move_aside(m, b, s) for b, s in sorted(blockers.items())]},
+                        {"type": "sequence", "name": "pick_after",
+                         "children": pick(m, _ph(step.obj), "it_after")}]}]})
+            else:
+                children.extend(core)
+        else:
+            children.extend(place(m, _ph(step.obj), _ph(step.support), "it"))
+    return {"type": "sequence", "children": children}

@@ -1,0 +1,315 @@
+"""``hcsp import tamp2018``: a benchmark problem as an hcsp scene file.
+
+:func:`import_problem` reads the XML scene (:mod:`.xml_scene`), the PDDL
+domain and problem (repaired where they are not valid PDDL, :mod:`.pddl_text`;
+the repaired copies are written beside the scene), matches the PDDL objects to
+the XML objects (:mod:`.names`), places a robot (:mod:`.robot_choice`) and
+writes the scene: mesh bodies with their grasps, placement regions and stable
+placements; the PDDL action with one sub-hierarchy per operator
+(:mod:`.hierarchy`). Paths in the scene are relative to its folder.
+
+The benchmark's hand templates are for the PR2's gripper frame (x: approach,
+fingers closing along y); hcsp's tool frame has z as the approach and y as
+the closing direction, so ``T_obj_tool = T_obj_gc @ R`` with ``R`` mapping
+tool z to gripper x (:data:`PR2_TO_TOOL`).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hcsp.importers.tamp2018 import hierarchy as hier
+from hcsp.importers.tamp2018.names import match_names
+from hcsp.importers.tamp2018.pddl_text import repair
+from hcsp.importers.tamp2018.robot_choice import Choice, Target, choose
+from hcsp.importers.tamp2018.xml_scene import XmlObject, XmlScene, read_scene
+
+#: tool frame in the PR2 gripper frame: tool z = gripper x, tool y = gripper y
+PR2_TO_TOOL = np.array([[0.0, 0.0, 1.0, 0.0], [0.0, 1.0, 0.0, 0.0],
+                        [-1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+#: predicates with a geometric definition in the manipulation domain
+GEOMETRIC = ("on", "on-surface", "clear", "holding", "arm-empty")
+#: movable objects within this distance (m, horizontally) of a goal object or a goal
+#: support are candidate blockers
+BLOCKER_RADIUS_M = 0.15
+#: contacts shallower than this are not collisions (m): the V-HACD pieces of the
+#: benchmark's ring-shaped discs bulge by up to ~2 mm
+CONTACT_TOLERANCE_M = 0.003
+
+
+class ImportError_(ValueError):
+    """One line: ``file: element: what``."""
+
+
+@dataclass(frozen=True)
+class Imported:
+    """What :func:`import_problem` wrote and decided."""
+
+    scene: Path
+    robot: Choice
+    changes: tuple[str, ...]
+    objects: dict[str, str]
+
+
+def _pose(T: np.ndarray) -> list[float]:
+    """x y z qx qy qz qw of a 4x4 transform."""
+    from hcsp.domains.manipulation.transforms import matrix_to_pose
+
+    return [round(float(v), 6) for v in matrix_to_pose(T)]
+
+
+def _rel(path: Path, start: Path) -> str:
+    return os.path.relpath(path.resolve(), start.resolve())
+
+
+def _is_convex(mesh_path: Path) -> bool:
+    import trimesh
+
+    mesh = trimesh.load(str(mesh_path), force="mesh")
+    points, _ = trimesh.sample.sample_surface_even(mesh, 1000, seed=0)
+    inside = trimesh.proximity.signed_distance(mesh.convex_hull, points)
+    return bool(np.mean(inside > 3e-3) < 0.05)  # surface within 3 mm of its hull
+
+
+def _body(obj: XmlObject, out_dir: Path) -> dict[str, Any]:
+    if not obj.geom.is_file():
+        raise ImportError_(f"{obj.geom}: obj[{obj.name}]/geom: mesh file not found")
+    body: dict[str, Any] = {"name": obj.name, "mesh": _rel(obj.geom, out_dir),
+                            "pose": _pose(obj.T_world_obj), "movable": obj.movable}
+    if obj.movable:
+        body["collision"] = "hull" if _is_convex(obj.geom) else "fine_decomposition"
+    else:
+        body["collision"] = "mesh"
+    if obj.grasps:
+        body["grasps"] = [{"pose": _pose(g.T_obj_hand @ PR2_TO_TOOL),
+                           "axis": [float(v) for v in g.axis]} for g in obj.grasps]
+    if obj.region is not None:
+        body["region"] = {"min": [float(v) for v in obj.region[0]],
+                          "max": [float(v) for v in obj.region[1]]}
+    if obj.placements:
+        places = []
+        for p in obj.placements:
+            T = np.eye(4)
+            T[:3, :3] = p.R
+            T[2, 3] = p.distance
+            places.append({"pose": _pose(T), "axis": [float(v) for v in p.axis]})
+        body["placements"] = places
+    return body
+
+
+def _support_of(scene: XmlScene, name: str) -> str | None:
+    """The static object under ``name`` at the start (through the attachment chain)."""
+    under = {o: s.name for s in scene.objects.values() for o in s.attachments}
+    seen = set()
+    while name in under and name not in seen:
+        seen.add(name)
+        name = under[name]
+        if not scene.objects[name].movable:
+            return name
+    return None
+
+
+def _targets(scene: XmlScene, goal_supports: set[str]) -> list[Target]:
+    from hcsp.domains.manipulation.affordances import axis_rotation
+
+    targets = []
+    turns = np.linspace(-math.pi, math.pi, 12, endpoint=False)
+    grasping = None
+    for obj in scene.objects.values():
+        if not obj.movable or not obj.grasps:
+            continue
+        grasping = grasping or obj
+        poses = tuple(obj.T_world_obj @ axis_rotation(g.axis, a) @ g.T_obj_hand @ PR2_TO_TOOL
+                      for g in obj.grasps for a in turns)
+        targets.append(Target(f"grasp {obj.name}", poses))
+    for name in sorted(goal_supports):
+        sup = scene.objects[name]
+        if sup.region is None or grasping is None:
+            continue
+        point = np.eye(4)
+        point[:3, 3] = (sup.region[0] + sup.region[1]) / 2
+        g = grasping.grasps[0]
+        poses = tuple(sup.T_world_obj @ point @ axis_rotation(g.axis, a) @ g.T_obj_hand
+                      @ PR2_TO_TOOL for a in turns)
+        targets.append(Target(f"place on {name}", poses))
+    return targets
+
+
+def _goal_atoms(formula: Any) -> list[tuple[str, tuple[str, ...]]]:
+    if formula.op == "atom":
+        return [formula.atom]
+    return [a for f in formula.args for a in _goal_atoms(f)]
+
+
+def import_problem(xml: Path, problem: Path, *, out: Path, domain: Path | None = None,
+                   robot: str | None = None, base_pose: list[float] | None = None,
+                   names: Mapping[str, str] | None = None, seed: int = 0) -> Imported:
+    """Write the scene of one benchmark instance to ``out`` (module docstring).
+
+    Raises:
+        ImportError_, XmlSceneError, PDDLTextError, PDDLError, NameError_,
+        MappingError: one line naming the file and element.
+    """
+    from hcsp.domains.symbolic.planner import PDDLText, read_task
+
+    scene = read_scene(xml)
+    domain = domain or _default_domain(problem)
+    texts = {}
+    for p in (domain, problem):
+        try:
+            texts[p] = p.read_text(encoding="utf-8")
+        except OSError as exc:
+            raise ImportError_(f"{p}: file: cannot read: {exc.strerror or exc}") from None
+    fixed = repair(texts[domain], domain, texts[problem], problem)
+    out_dir = out.resolve().parent
+    out_dir.mkdir(parents=True, exist_ok=True)
+    dom_out = out.with_name(out.stem + ".domain.pddl")
+    prob_out = out.with_name(out.stem + ".problem.pddl")
+    header = "".join(f"; repaired: {c}\n" for c in fixed.changes)
+    dom_out.write_text(f"; {domain.name}, as imported by hcsp\n{header}{fixed.domain}",
+                       encoding="utf-8")
+    prob_out.write_text(f"; {problem.name}, as imported by hcsp\n{header}{fixed.problem}",
+                        encoding="utf-8")
+    task = read_task(PDDLText(fixed.domain, str(domain)), PDDLText(fixed.problem, str(problem)))
+    objects = match_names(task.objects, scene.objects, explicit=names)
+    static = []
+    effected = {p for effects in task.effects.values() for p, _, _ in effects}
+    for sig in task.predicates:
+        if sig.name in GEOMETRIC:
+            continue
+        if sig.name in effected or not any(a[0] == sig.name for a in task.init):
+            raise ImportError_(f"{domain}: (:predicates ({sig.name} ...)): the predicate has "
+                               f"no geometric definition and is not fixed by the problem's "
+                               f":init")
+        static.append(sig.name)
+    goal = _goal_atoms(task.goal)
+    goal_objects = {objects[a[1][0]] for a in goal if a[0] in hier.SUPPORT_PREDICATES}
+    goal_supports = {objects[a[1][1]] for a in goal if a[0] in hier.SUPPORT_PREDICATES}
+    if not scene.robots:
+        raise ImportError_(f"{xml}: robots: no <robot>: give --base-pose")
+    T_base = scene.robots[0].T_world_base.copy()
+    if base_pose is not None:
+        from hcsp.domains.manipulation.transforms import xyzrpy_to_matrix
+
+        T_base = xyzrpy_to_matrix(list(base_pose) + [0.0] * (6 - len(base_pose))) \
+            if len(base_pose) == 6 else _se2(base_pose)
+    movebase = scene.robots[0].movebase
+    choice = choose(_targets(scene, goal_supports), T_base, robot=robot, seed=seed)
+    if movebase and not choice.fixed:
+        pass
+    model = _robot_model(choice.robot)
+    motions = hier.Motions(gripper_open=model.gripper_open, gripper_closed=model.gripper_closed,
+                           planar=not choice.fixed,
+                           carry="carry" if "carry" in model.configurations else "tuck")
+    blockers: dict[str, str] = {}
+    if "clear" not in {s.name for s in task.predicates}:
+        near = [scene.objects[n].T_world_obj[:2, 3] for n in goal_objects | goal_supports]
+        for o in scene.objects.values():
+            if not o.movable or o.name in goal_objects - _at_goal(scene, goal, objects):
+                continue
+            if any(np.linalg.norm(o.T_world_obj[:2, 3] - p) <= BLOCKER_RADIUS_M for p in near):
+                support = _support_of(scene, o.name)
+                if support is not None and scene.objects[support].region is not None:
+                    blockers[o.name] = support
+    operators = {}
+    for sig in task.operators:
+        try:
+            steps = hier.operator_steps(sig.name, task.effects.get(sig.name, ()))
+        except hier.MappingError as exc:
+            raise ImportError_(f"{domain}: (:action {sig.name}): {exc}") from None
+        operators[sig.name] = hier.operator_template(motions, sig.name, steps, blockers=blockers)
+    yaw = math.atan2(choice.T_world_mount[1, 0], choice.T_world_mount[0, 0])
+    m = choice.T_world_mount[:3, 3]
+    robot_params: dict[str, Any] = {"model": choice.robot}
+    if choice.fixed:
+        robot_params["description"] = _fixed_description(choice.robot, choice.T_world_mount)
+        robot_params.pop("model")
+    else:
+        robot_params["base"] = [round(float(m[0]), 4), round(float(m[1]), 4), round(yaw, 6)]
+    data = {
+        "name": out.stem,
+        "description": f"tamp-2018 {problem.stem} on {xml.name}, imported by hcsp import "
+                       f"tamp2018. Robot: {choice.reason}.",
+        "source": {"format": "tamp2018", "scene": _rel(xml, out_dir),
+                   "problem": _rel(problem, out_dir), "objects": dict(sorted(objects.items())),
+                   "repairs": list(fixed.changes), "robot": choice.reason,
+                   "blockers": sorted(blockers)},
+        "domain": {"type": "manipulation", "params": {
+            "robot": robot_params,
+            "bodies": [_body(o, out_dir) for o in scene.objects.values()],
+            "contact_tolerance": CONTACT_TOLERANCE_M,
+            "motion": {"planner": "rrtconnect", "max_checks": 20000, "time_limit": 5.0,
+                       "simplify": True, "resolution": 0.02, "max_step": 0.05},
+        }},
+        "hierarchy": {"type": "pddl", "name": problem.stem, "params": {
+            "domain": dom_out.name, "problem": prob_out.name,
+            "objects": {k: v for k, v in sorted(objects.items())},
+            "static_predicates": " ".join(static), "rounds": 3,
+            "operators": operators}},
+        "defaults": {"strategy": "mcts", "seed": 0, "budget": 100000, "time_limit": 300},
+    }
+    _write(out, data)
+    return Imported(out, choice, fixed.changes, objects)
+
+
+def _at_goal(scene: XmlScene, goal: list, objects: Mapping[str, str]) -> set[str]:
+    """Goal objects whose goal support is already the one under them at the start."""
+    under = {o: s.name for s in scene.objects.values() for o in s.attachments}
+    return {objects[a[1][0]] for a in goal if a[0] in hier.SUPPORT_PREDICATES
+            and under.get(objects[a[1][0]]) == objects[a[1][1]]}
+
+
+def _se2(v: list[float]) -> np.ndarray:
+    T = np.eye(4)
+    c, s = math.cos(v[2] if len(v) > 2 else 0.0), math.sin(v[2] if len(v) > 2 else 0.0)
+    T[:2, :2] = [[c, -s], [s, c]]
+    T[:2, 3] = v[:2]
+    return T
+
+
+def _default_domain(problem: Path) -> Path:
+    """The family's domain file beside the problem: the one ``.pddl`` without ``_pb``."""
+    found = sorted(p for p in problem.parent.glob("*.pddl") if "_pb" not in p.stem)
+    if len(found) != 1:
+        raise ImportError_(f"{problem}: domain: {len(found)} domain files beside the problem "
+                           f"({', '.join(p.name for p in found) or 'none'}): give --domain")
+    return found[0]
+
+
+def _robot_model(name: str):
+    from hcsp.domains.manipulation.robot import load_robot
+
+    return load_robot(name)
+
+
+def _fixed_description(name: str, T_world_mount: np.ndarray) -> dict[str, Any]:
+    """The shipped description of ``name`` with a fixed base at ``T_world_mount``."""
+    import yaml
+
+    from hcsp.domains.manipulation.assets import REPO_ROOT
+    from hcsp.domains.manipulation.transforms import matrix_to_xyzrpy
+
+    folder = REPO_ROOT / "assets" / "robots"
+    desc = yaml.safe_load((folder / f"{name}.yaml").read_text(encoding="utf-8"))
+    desc["base"] = {"type": "fixed",
+                    "pose": [round(float(v), 6) for v in matrix_to_xyzrpy(T_world_mount)]}
+    for part in desc.get("attach", []):
+        if not (":" in part["urdf"] or os.path.isabs(part["urdf"])):
+            part["urdf"] = str((folder / part["urdf"]).relative_to(REPO_ROOT))
+    desc["name"] = f"{desc.get('name', name)}_fixed"
+    return desc
+
+
+def _write(out: Path, data: dict[str, Any]) -> None:
+    import yaml
+
+    head = ("# Imported from the tamp-2018 benchmark by `hcsp import tamp2018`; plan it with\n"
+            f"#     hcsp plan {out.name}\n")
+    out.write_text(head + yaml.safe_dump(data, sort_keys=False, width=100), encoding="utf-8")

@@ -1,0 +1,120 @@
+"""``hcsp import tamp2018`` on the benchmark's own files: every instance imports and loads;
+bad input is one line naming the file and element, exit 2."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from hcsp.bench.tamp2018 import find_instances
+from hcsp.importers.tamp2018.hierarchy import MappingError, operator_steps
+from hcsp.importers.tamp2018.names import NameError_, match_names
+
+BENCH = Path(__file__).resolve().parents[2].parent / "shared" / "benchmarks" / "tamp-2018"
+pytestmark = pytest.mark.skipif(not BENCH.is_dir(), reason=f"no benchmark folder at {BENCH}")
+
+
+def _hcsp(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "hcsp", *args], capture_output=True,
+                          text=True, cwd=cwd, timeout=600)
+
+
+def test_every_instance_is_found() -> None:
+    names = [i.name for i in find_instances(BENCH)]
+    assert names == ["hanoi3", "hanoi4", "blocksworldC", "blocksworldD", "blocksworldE",
+                     "blocksworldF", "clutter7", "nonmono"]
+
+
+def test_names_match_across_conventions() -> None:
+    got = match_names(["d1", "a", "red-tray", "bs1", "gt2", "peg1"],
+                      ["disc1", "block_a", "red_tray", "stick_blue1", "target_green2", "peg1"])
+    assert got == {"d1": "disc1", "a": "block_a", "red-tray": "red_tray",
+                   "bs1": "stick_blue1", "gt2": "target_green2", "peg1": "peg1"}
+    with pytest.raises(NameError_, match="'zz'"):
+        match_names(["zz"], ["disc1"])
+
+
+def test_operators_map_by_their_effects() -> None:
+    pick = operator_steps("pickup", [("holding", ("ob",), True), ("arm-empty", (), False)])
+    assert [(s.kind, s.obj) for s in pick] == [("pick", "ob")]
+    place = operator_steps("stack", [("holding", ("ob",), False), ("on", ("ob", "u"), True)])
+    assert [(s.kind, s.obj, s.support) for s in place] == [("place", "ob", "u")]
+    move = operator_steps("move", [("on", ("d", "to"), True), ("on", ("d", "from"), False)])
+    assert [s.kind for s in move] == ["pick", "place"]
+    with pytest.raises(MappingError, match="no mapping"):
+        operator_steps("paint", [("painted", ("x",), True)])
+
+
+@pytest.mark.slow
+def test_every_instance_imports_and_loads(tmp_path: Path) -> None:
+    from hcsp.importers.tamp2018.importer import import_problem
+    from hcsp.scene import load_scene
+
+    for inst in find_instances(BENCH):
+        if inst.name not in ("hanoi3", "blocksworldF", "clutter7", "nonmono"):
+            continue  # one of each family (importing all eight takes minutes)
+        out = tmp_path / "elsewhere" / f"{inst.name}.yaml"
+        done = import_problem(inst.xml, inst.problem, out=out)
+        data = yaml.safe_load(out.read_text())
+        assert data["source"]["format"] == "tamp2018"
+        movable = [b for b in data["domain"]["params"]["bodies"] if b["movable"]]
+        assert movable and all(b.get("grasps") for b in movable)
+        # clutter and nonmono: tables 2 m away, out of any fixed arm's reach
+        assert done.robot.fixed == (not inst.name.startswith(("clutter", "nonmono")))
+        if inst.name.startswith("hanoi"):
+            assert data["hierarchy"]["params"]["static_predicates"] == "smaller"
+        scene = load_scene(str(out))  # resolves meshes and PDDL from the scene's folder
+        try:
+            assert scene.root.type_name == "pddl"
+            atoms = scene.root.abstraction(scene.start_state)
+            plan = scene.root.plan_for(atoms)
+            assert plan.steps, plan.reason  # the start geometry gives a solvable problem
+        finally:
+            scene.world.close()
+
+
+def _copy(tmp_path: Path, family: str) -> Path:
+    dst = tmp_path / family
+    shutil.copytree(BENCH / family, dst)
+    return dst
+
+
+@pytest.mark.slow
+def test_bad_input_is_one_line_and_exit_2(tmp_path: Path) -> None:
+    p1 = _copy(tmp_path, "problem1")
+    xml, pb = p1 / "hanoi_xml" / "hanoi3.xml", p1 / "hanoi_pb_3.pddl"
+    out = str(tmp_path / "out.yaml")
+
+    def fails(*args: str, expect: str) -> None:
+        r = _hcsp("import", "tamp2018", *args, "--out", out)
+        assert r.returncode == 2, r.stderr
+        lines = r.stderr.strip().splitlines()
+        assert len(lines) == 1 and "Traceback" not in r.stderr, r.stderr
+        assert expect in lines[0], lines[0]
+
+    bad = tmp_path / "bad.xml"
+    bad.write_text(xml.read_text().replace("</objects>", "", 1))
+    fails(str(bad), str(pb), expect="bad.xml: line")
+    bad.write_text(xml.read_text().replace("<pose>1.000 0.000 0.000 0.750", "<pose>1.000 0.000",
+                                           1))
+    fails(str(bad), str(pb), expect="obj[disc1]/pose: 10 numbers, expected 12")
+    (p1 / "hanoi_meshes" / "cylinder2.obj").unlink()
+    fails(str(xml), str(pb), expect="cylinder2.obj: obj[disc2]/geom: mesh file not found")
+    shutil.copy(BENCH / "problem1" / "hanoi_meshes" / "cylinder2.obj", p1 / "hanoi_meshes")
+    broken = tmp_path / "broken_pb.pddl"
+    broken.write_text(pb.read_text().replace("(:init", "(:init (", 1))
+    fails(str(xml), str(broken), "--domain", str(p1 / "hanoi.pddl"),
+          expect="broken_pb.pddl: line")
+    dom = tmp_path / "paint.pddl"
+    dom.write_text((p1 / "hanoi.pddl").read_text().replace(
+        "(:action move", "(:action paint :parameters (?x) :precondition (clear ?x) "
+        ":effect (smaller ?x ?x))\n  (:action move", 1))
+    fails(str(xml), str(pb), "--domain", str(dom), expect="(:action paint)")
+    dom.write_text((p1 / "hanoi.pddl").read_text().replace(
+        "(smaller ?x ?y))", "(smaller ?x ?y) (shiny ?x))", 1))
+    fails(str(xml), str(pb), "--domain", str(dom), expect="(:predicates (shiny ...))")
