@@ -22,7 +22,8 @@ listed in ``scene_mismatches`` (the ``sssp`` boxes are in the XML's object frame
 Goal atoms, decided in the final geometry (the last waypoint's object poses, the static
 bodies' world poses): ``on-surface(a, s)`` and ``on(a, b)``: ``a`` is not held, its
 frame origin (the meshes' bottom centre) in ``b``'s frame lies in ``b``'s ``sssp`` box
-widened by 10 mm in x and y and 8 mm in z (the benchmark puts some objects 5 mm off their region) (no ``sssp``: false), and ``a``'s z axis is
+widened by 10 mm in x and y and 8 mm in z (the benchmark puts some
+objects 5 mm off their region) (no ``sssp``: false), and ``a``'s z axis is
 within 0.1 rad of world z; ``clear(x)``: no movable object is on ``x``; ``holding(x)``:
 ``x`` is attached; ``arm-empty``: nothing is attached; any other predicate (``smaller``)
 is true when the problem's ``:init`` has it (atoms naming undeclared objects ignored).

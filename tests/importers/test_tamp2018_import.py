@@ -113,7 +113,7 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path: Path) -> None:
     dom = tmp_path / "paint.pddl"
     dom.write_text((p1 / "hanoi.pddl").read_text().replace(
         "(:action move", "(:action paint :parameters (?x) :precondition (clear ?x) "
-        ":effect (smaller ?x ?x))\n  (:action move", 1))
+        ":effect (clear ?x))\n  (:action move", 1))
     fails(str(xml), str(pb), "--domain", str(dom), expect="(:action paint)")
     dom.write_text((p1 / "hanoi.pddl").read_text().replace(
         "(smaller ?x ?y))", "(smaller ?x ?y) (shiny ?x))", 1))

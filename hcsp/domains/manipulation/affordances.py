@@ -87,8 +87,6 @@ def _unit(v: Sequence[float], key: str) -> np.ndarray:
 
 def affordances_from(entry: Mapping[str, Any], key: str) -> Affordances | None:
     """A body entry's affordances (None when it declares none)."""
-    from hcsp.domains.manipulation.build import pose_matrix
-
     grasps = tuple(GraspSet(pose_matrix(g["pose"], f"{key}.grasps[{i}].pose"),
                             _unit(g["axis"], f"{key}.grasps[{i}].axis"))
                    for i, g in enumerate(entry.get("grasps") or ()))
@@ -105,6 +103,19 @@ def affordances_from(entry: Mapping[str, Any], key: str) -> Affordances | None:
     if not grasps and not places and region is None:
         return None
     return Affordances(grasps, region, places)
+
+
+def pose_matrix(values: Sequence[float], key: str) -> np.ndarray:
+    """4x4 of ``x y z roll pitch yaw`` or ``x y z qx qy qz qw``; ParamError at ``key``."""
+    from hcsp.domains.manipulation.transforms import pose_to_matrix, xyzrpy_to_matrix
+
+    v = [float(x) for x in values]
+    if len(v) == 6:
+        return xyzrpy_to_matrix(v)
+    if len(v) == 7 and abs(float(np.linalg.norm(v[3:])) - 1.0) < 1e-3:
+        return pose_to_matrix(np.asarray(v))
+    raise ParamError(key, "expected x y z roll pitch yaw (6 numbers) or x y z qx qy qz qw "
+                          "(7, a unit quaternion)")
 
 
 def axis_rotation(axis: np.ndarray, angle: float) -> np.ndarray:

@@ -40,8 +40,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from hcsp.core.state import Attachment, State
-from hcsp.domains.manipulation.affordances import Affordances
 from hcsp.domains.manipulation.acm import ContactFilters, compute_allowed_collisions
+from hcsp.domains.manipulation.affordances import Affordances
 from hcsp.domains.manipulation.assets import urdf_mesh_files
 from hcsp.domains.manipulation.bodies import ShapeSpec
 from hcsp.domains.manipulation.edges import check_path

@@ -171,8 +171,9 @@ def repair(domain_text: str, domain_path: Path | str, problem_text: str,
             args = atom[1:] if isinstance(atom, list) else []
             bad = [a for a in args if isinstance(a, str) and a.lower() not in names]
             if bad:
-                changes.append(f"{problem_path}: dropped the :init atom ({' '.join(map(str, atom))}):"
-                               f" {', '.join(bad)} is not declared in :objects")
+                text = " ".join(map(str, atom))
+                changes.append(f"{problem_path}: dropped the :init atom ({text}): "
+                               f"{', '.join(bad)} is not declared in :objects")
             else:
                 kept.append(atom)
         init[:] = kept

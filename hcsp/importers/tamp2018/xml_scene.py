@@ -198,7 +198,8 @@ def read_scene(path: Path | str, *, meshes: Path | str | None = None) -> XmlScen
     except FileNotFoundError:
         raise XmlSceneError(path, "file", "not found") from None
     except ET.ParseError as exc:
-        raise XmlSceneError(path, f"line {exc.position[0]}", f"not well-formed XML: {exc}") from None
+        raise XmlSceneError(path, f"line {exc.position[0]}",
+                            f"not well-formed XML: {exc}") from None
     if root.tag != "problem":
         raise XmlSceneError(path, root.tag, "the root element is not <problem>")
     folder = Path(meshes) if meshes is not None else _meshes_folder(path)

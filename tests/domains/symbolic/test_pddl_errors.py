@@ -108,10 +108,11 @@ def _edit(change):
     ("kwargs", "where", "message"),
     [
         (dict(domain=DOMAIN.replace("(Graspable ?a - object)",
-                                    "(Graspable ?a - object) (Clear ?a - object)")),
+                                    "(Graspable ?a - object) (Shiny ?a - object)")),
          "hierarchy.params.domain",
-         "PDDL predicate 'clear' has no geometric definition in domain 'manipulation' "
-         "(known: BaseNear, Graspable, NextTo, On, RobotIsGrasping)"),
+         "PDDL predicate 'shiny' has no geometric definition in domain 'manipulation' "
+         "(known: BaseNear, Graspable, NextTo, On, RobotIsGrasping, arm-empty, clear, "
+         "holding, on-surface)"),
         (dict(problem=PROBLEM.replace("A B C - block", "A B C D - block")),
          "hierarchy.params.problem",
          "PDDL object 'd' is no body of the scene (bodies: T, A, B, C)"),
