@@ -60,7 +60,7 @@ AFFORDANCE_FIELDS = (
         ParamSpec("pose", "vector", required=True,
                   doc=f"the tool in the body's frame ({_POSE_DOC}; hcsp's tool: z out of "
                       f"the hand, fingers closing along y)"),
-        ParamSpec("axis", "vector", length=3, default=(0.0, 0.0, 1.0),
+        ParamSpec("axis", "vector", length=3, default=[0.0, 0.0, 1.0],
                   doc="the body axis the grasp may turn about (any angle)"),
     ), doc="grasp templates (the template_grasp sampler)"),
     ParamSpec("region", "record", default=None, nullable=True, fields=(
@@ -71,7 +71,7 @@ AFFORDANCE_FIELDS = (
     ParamSpec("placements", "records", default=None, nullable=True, fields=(
         ParamSpec("pose", "vector", required=True,
                   doc=f"the body on a region point ({_POSE_DOC})"),
-        ParamSpec("axis", "vector", length=3, default=(0.0, 0.0, 1.0),
+        ParamSpec("axis", "vector", length=3, default=[0.0, 0.0, 1.0],
                   doc="the axis the placement may turn about"),
     ), doc="stable placements (the place_in_region sampler); none: upright as at the start"),
 )
