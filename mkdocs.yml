@@ -53,6 +53,7 @@ nav:
       - Interleaved execution: experiments/interleaved-execution.md
       - Parallel search: experiments/parallel-search.md
       - Recording overhead: experiments/recording-overhead.md
+      - TAMP benchmark 2018: experiments/tamp-2018.md
   - Reference:
       - Scene files: reference/scene-files.md
       - Command line: reference/cli.md
