@@ -175,7 +175,7 @@ def build_world(params: Mapping[str, Any], *, source: str = "") -> BuiltDomain:
     base = [0.0, 0.0, 0.0] if rp["base"] is None else rp["base"]
     try:
         collision = PybulletWorld(robot, list(bodies.values()), acm_samples=params["acm_samples"],
-                                  penetration_tolerance_m=params["contact_tolerance"])
+                                  object_tolerance_m=params["object_contact_tolerance"])
     except FileNotFoundError as exc:
         raise ParamError("bodies", str(exc)) from None
     ik = ArmIK(

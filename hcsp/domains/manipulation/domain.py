@@ -274,6 +274,15 @@ class ManipulationWorld:
         """
         return self.collision.group_checker(state, group)
 
+    def tool_pose_problem(self, state: State, T_world_tool: np.ndarray,
+                          rng: np.random.Generator, *, restarts: int = 4) -> str | None:
+        """None when the arm (base as in ``state``) reaches the world tool pose without a
+        collision (held objects carried along), else why not (one line)."""
+        T_arm_tool = np.linalg.inv(self.T_world_arm(state)) @ T_world_tool
+        ik = self.ik.solve(T_arm_tool, rng, restarts=restarts, q_seed=np.asarray(state["arm"]),
+                           accept=self.checker(state, "arm"), conclusive=self.tool_pose_blocked)
+        return None if ik.q is not None else ik.reason
+
     def tool_pose_blocked(self, slack_m: float, slack_rad: float) -> bool:
         """Does the last rejected check hold for every tool pose within the slack?
 

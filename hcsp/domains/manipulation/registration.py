@@ -126,9 +126,10 @@ def _load_predicates() -> None:
                   doc="xmin xmax ymin ymax the base may drive in; null: around the bodies"),
         ParamSpec("motion", "record", fields=_MOTION_FIELDS, default={},
                   doc="default motion planning settings"),
-        ParamSpec("contact_tolerance", "float", default=0.001, minimum=0.0,
-                  doc="contacts shallower than this are not collisions (m); raise it for "
-                      "convex decompositions that bulge (imported benchmark meshes: 0.003)"),
+        ParamSpec("object_contact_tolerance", "float", default=0.001, minimum=0.0,
+                  doc="contacts with a movable object shallower than this are not collisions "
+                      "(m; others: 1 mm); raise it for convex decompositions that bulge "
+                      "(imported benchmark meshes: 0.003)"),
         ParamSpec("acm_samples", "int", default=1000, minimum=10,
                   doc="configurations sampled for the allowed-collision set"),
     ),

@@ -34,6 +34,9 @@ if TYPE_CHECKING:
 _SPREAD = ParamSpec("spread", "float", default=1.2, minimum=0.0, maximum=math.pi,
                     doc="approach directions within this angle (rad) of the arm's bearing")
 _TRIES = ParamSpec("tries", "int", default=40, minimum=1, doc="rejection-sampling attempts")
+_CHECK = ParamSpec("check_final", "int", default=0, minimum=0,
+                   doc="solve IK (collision-checked) at the final pose, before the standoff "
+                       "or lift, for up to this many candidates; 0: no check")
 
 
 def _faces_away(mw: ManipulationWorld, state: State, T_world_tool: np.ndarray,
@@ -57,6 +60,7 @@ def _faces_away(mw: ManipulationWorld, state: State, T_world_tool: np.ndarray,
                   doc="back the tool off along its approach axis by this much (m)"),
         _SPREAD,
         _TRIES,
+        _CHECK,
     ),
     doc="Grasps from the object's declared templates, turned about their axes.",
 )
@@ -72,12 +76,16 @@ def template_grasp(
     T_world_obj = pose_to_matrix(mw.object_pose(state, name))
     back = np.eye(4)
     back[2, 3] = -params["standoff"]
+    final = _FinalCheck(mw, state, rng, params["check_final"])
     for _ in range(params["tries"]):
         g = grasps[int(rng.integers(len(grasps)))]
         T = T_world_obj @ axis_rotation(g.axis, rng.uniform(-math.pi, math.pi)) @ g.T_obj_tool
-        if _faces_away(mw, state, T, params["spread"]):
+        if _faces_away(mw, state, T, params["spread"]) and final.ok(T):
             return T @ back
-    raise SampleFailure(f"no grasp of {name} facing away from the arm in {params['tries']} tries")
+        if final.exhausted:
+            break
+    raise SampleFailure(final.why(f"no grasp of {name} facing away from the arm in "
+                                  f"{params['tries']} tries"))
 
 
 @register_sampler(
@@ -93,6 +101,7 @@ def template_grasp(
                   doc="return the tool this much higher, to come down on the place (m)"),
         _SPREAD,
         _TRIES,
+        _CHECK,
     ),
     doc="Placements of the held object on a point of a body's placement region.",
 )
@@ -118,6 +127,7 @@ def place_in_region(
     T_world_support = mw.frame_pose(state, support)
     T_obj_tool = invert(mw.T_tool_link(attachment.link) @ attachment.T_link_obj)
     lo, hi = region
+    final = _FinalCheck(mw, state, rng, params["check_final"])
     for _ in range(params["tries"]):
         point = np.eye(4)
         point[:3, 3] = rng.uniform(lo, hi) + np.array([0.0, 0.0, params["clearance"]])
@@ -125,8 +135,37 @@ def place_in_region(
         T_world_obj = (T_world_support @ point
                        @ axis_rotation(axis, rng.uniform(-math.pi, math.pi)) @ T_point_obj)
         T = T_world_obj @ T_obj_tool
-        if _faces_away(mw, state, T, params["spread"]):
+        if _faces_away(mw, state, T, params["spread"]) and final.ok(T):
             T[2, 3] += params["lift"]
             return T
-    raise SampleFailure(f"no placement of {name} on {support} with the hand facing away "
-                        f"from the arm in {params['tries']} tries")
+        if final.exhausted:
+            break
+    raise SampleFailure(final.why(f"no placement of {name} on {support} with the hand facing "
+                                  f"away from the arm in {params['tries']} tries"))
+
+
+class _FinalCheck:
+    """Up to ``budget`` collision-checked IK solves of candidate final tool poses."""
+
+    def __init__(self, mw: ManipulationWorld, state: State, rng: np.random.Generator,
+                 budget: int) -> None:
+        self.mw, self.state, self.rng, self.budget = mw, state, rng, budget
+        self.used = 0
+        self.last = ""
+
+    @property
+    def exhausted(self) -> bool:
+        return self.budget > 0 and self.used >= self.budget
+
+    def ok(self, T_world_tool: np.ndarray) -> bool:
+        if self.budget == 0:
+            return True
+        self.used += 1
+        problem = self.mw.tool_pose_problem(self.state, T_world_tool, self.rng, restarts=2)
+        self.last = problem or ""
+        return problem is None
+
+    def why(self, default: str) -> str:
+        if self.used and self.last:
+            return f"{self.used} candidate final poses unreachable, the last: {self.last}"
+        return default

@@ -11,7 +11,8 @@ pybullet's pair filters, so the hot path filters almost nothing in Python:
   tables; static bodies never collide with each other in Bullet anyway);
 * an attached object against the holding links (hand, fingers, ``panda_link7``,
   ``panda_link8``, the tool frame);
-* contacts shallower than ``penetration_tolerance_m``.
+* contacts shallower than ``penetration_tolerance_m`` (``object_tolerance_m`` when one
+  side is a movable object: convex decompositions of meshes bulge).
 
 An attached object does collide with the rest of the robot and the world.
 
@@ -97,6 +98,7 @@ class PybulletWorld:
         acm_samples: random configurations for the allowed-collision set.
         acm_seed: seed of their generator.
         penetration_tolerance_m: contacts shallower than this (m) are ignored.
+        object_tolerance_m: the same for contacts with a movable object (None: the same).
 
     Attributes:
         allowed_pairs: robot link pairs (sorted names) never reported as self-collision.
@@ -115,6 +117,7 @@ class PybulletWorld:
         acm_samples: int = 1000,
         acm_seed: int = 0,
         penetration_tolerance_m: float = 1e-3,
+        object_tolerance_m: float | None = None,
     ) -> None:
         names = [b.name for b in bodies]
         for name in names:
@@ -130,6 +133,8 @@ class PybulletWorld:
             urdf_mesh_files(spec.urdf)
         self.robot = robot
         self.tolerance = float(penetration_tolerance_m)
+        self.object_tolerance = (self.tolerance if object_tolerance_m is None
+                                 else float(object_tolerance_m))
         self.checks = 0
         self.check_seconds = 0.0
         self.last_contact: tuple | None = None
@@ -217,6 +222,7 @@ class PybulletWorld:
             links = list(range(-1, pb.getNumJoints(body, physicsClientId=cid)))
             self._body_links[spec.name] = links
         self._body_name = {i: name for name, i in self.body_ids.items()}
+        self._movable_ids = frozenset(self.body_ids[b.name] for b in bodies if b.movable)
         self.movable: tuple[str, ...] = tuple(s.name for s in bodies if s.movable)
         self._last_pose: dict[str, bytes | None] = dict.fromkeys(self.movable)
         self._filters = ContactFilters(
@@ -429,8 +435,12 @@ class PybulletWorld:
         pb.performCollisionDetection(physicsClientId=cid)
         worst = None
         depth = -self.tolerance
+        lenient = self.object_tolerance != self.tolerance
         for c in pb.getContactPoints(physicsClientId=cid):
             if c[8] < depth:
+                if lenient and c[8] >= -self.object_tolerance and (
+                        c[1] in self._movable_ids or c[2] in self._movable_ids):
+                    continue
                 worst, depth = c, c[8]
         self.last_contact = worst
         return None if worst is None else self._describe(worst)

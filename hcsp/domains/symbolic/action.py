@@ -71,7 +71,11 @@ class SymbolicPlan:
 
 
 class SymbolicPlanner(Protocol):
-    """Plans from a symbolic state to the task's goal; must not raise."""
+    """Plans from a symbolic state to the task's goal; must not raise.
+
+    A planner may also offer ``alternatives(atoms) -> list[SymbolicPlan]`` (e.g. one
+    plan per disjunct of the goal); the PDDL action then branches over them.
+    """
 
     def plan(self, atoms: SymbolicState) -> SymbolicPlan: ...
 
@@ -135,7 +139,7 @@ class PDDLAction(MetaAction):
         self.show_atoms = show_atoms
         self.show_operator = show_operator
         self.rounds = max(1, int(rounds))
-        self._plans: dict[SymbolicState, SymbolicPlan] = {}
+        self._plans: dict[SymbolicState, tuple[SymbolicPlan, ...]] = {}
         self._failures: dict[tuple[str, str], Unplannable] = {}
         #: how many times the planner was asked (once per distinct symbolic state)
         self.planner_calls = 0
@@ -145,17 +149,25 @@ class PDDLAction(MetaAction):
 
     # -- plans -------------------------------------------------------------------
 
-    def plan_for(self, atoms: SymbolicState) -> SymbolicPlan:
-        """The (cached) plan from the symbolic state ``atoms``."""
-        plan = self._plans.get(atoms)
-        if plan is None:
-            self.planner_calls += 1
+    def plan_for(self, atoms: SymbolicState, alternative: int = 0) -> SymbolicPlan:
+        """The (cached) plan from the symbolic state ``atoms`` (one of its alternatives)."""
+        plans = self.plans_for(atoms)
+        return plans[min(alternative, len(plans) - 1)]
+
+    def plans_for(self, atoms: SymbolicState) -> tuple[SymbolicPlan, ...]:
+        """The (cached) alternative plans from ``atoms``: those with steps first in the
+        planner's order, or the first failure when none has steps."""
+        plans = self._plans.get(atoms)
+        if plans is None:
+            ask = getattr(self.planner, "alternatives", None)
             try:
-                plan = self.planner.plan(atoms)
+                found = list(ask(atoms)) if ask is not None else [self.planner.plan(atoms)]
             except Exception as exc:  # a planner breaking its promise still only fails edges
-                plan = SymbolicPlan(None, f"the planner raised {type(exc).__name__}: {exc}")
-            self._plans[atoms] = plan
-        return plan
+                found = [SymbolicPlan(None, f"the planner raised {type(exc).__name__}: {exc}")]
+            self.planner_calls += len(found)
+            good = tuple(dict.fromkeys(p for p in found if p.steps is not None))  # distinct
+            plans = self._plans[atoms] = good or (found[0],)
+        return plans
 
     def plan_names(self, state: State) -> list[str] | None:
         """The plan from ``state`` as action names (``GraspBlock(C)``, ...), None if none."""
@@ -166,20 +178,27 @@ class PDDLAction(MetaAction):
         action = self._failures.get((kind, reason))
         if action is None:
             action = self._failures[(kind, reason)] = Unplannable(kind, reason)
-        return [Call(action, (key, _FAILED, 0))]
+        return [Call(action, (key, 0, _FAILED, 0))]
 
     # -- MetaAction ------------------------------------------------------------------
 
     def begin(self, state: State, ctx: ExpansionContext) -> Hashable:
         atoms = self.abstraction(state)
-        self.plan_for(atoms)
-        return (atoms, 0, 1)
+        self.plans_for(atoms)
+        return (atoms, 0, 0, 1)
 
     def advance(self, data: Hashable, state: State, ctx: ExpansionContext) -> list[Step]:
-        key, index, round_ = data  # type: ignore[misc]
+        key, alt, index, round_ = data  # type: ignore[misc]
         if index == _FAILED:
             return []  # only reached if an Unplannable succeeded, which it cannot
-        plan = self.plan_for(key)
+        plans = self.plans_for(key)
+        if index == 0 and len(plans) > 1:  # branch over the alternatives (a Parallel)
+            return [step for a in range(len(plans))
+                    for step in self._step(plans[a], key, a, 0, round_, state, ctx)]
+        return self._step(plans[min(alt, len(plans) - 1)], key, alt, index, round_, state, ctx)
+
+    def _step(self, plan: SymbolicPlan, key: SymbolicState, alt: int, index: int, round_: int,
+              state: State, ctx: ExpansionContext) -> list[Step]:
         if plan.steps is None:
             return self._fail("no_plan", f"{self.name}: no symbolic plan from "
                                          f"{self.show_atoms(key)}: {plan.reason}", key)
@@ -190,13 +209,12 @@ class PDDLAction(MetaAction):
                 why = self.unbuilt.get(op, "no template for the operator")
                 return self._fail("unbuilt", f"{self.name}: plan step {index + 1} "
                                              f"{self.show_operator(op)} was not built: {why}", key)
-            return [Call(action, (key, index + 1, round_))]
+            return [Call(action, (key, alt, index + 1, round_))]
         if self.goal_check is not None:
             atoms = self.abstraction(state)
             why = self.goal_check(atoms)
             if why and round_ < self.rounds:
-                self.plan_for(atoms)
-                return self.advance((atoms, 0, round_ + 1), state, ctx)
+                return self.advance((atoms, 0, 0, round_ + 1), state, ctx)
             if why:
                 return self._fail("goal_check", f"{self.name}: after the plan, {why}", key)
         return [Done()]

@@ -300,8 +300,30 @@ class FastDownwardPlanner:
         finally:
             self.seconds += time.perf_counter() - t0
 
-    def _solve(self, atoms: Atoms) -> SymbolicPlan:
+    def alternatives(self, atoms: Atoms) -> list[SymbolicPlan]:
+        """One plan per disjunct when the goal is a disjunction (``(:goal (or A B))``:
+        a plan to A and a plan to B), else the one plan; never raises."""
+        goals = list(self.task.problem.goals)
+        if len(goals) != 1 or not goals[0].is_or():
+            return [self.plan(atoms)]
+        out = []
+        for disjunct in goals[0].args:
+            self.calls += 1
+            t0 = time.perf_counter()
+            try:
+                out.append(self._solve(atoms, goal=disjunct))
+            except Exception as exc:
+                out.append(SymbolicPlan(None, f"Fast Downward failed: {type(exc).__name__}: "
+                                              f"{exc}"))
+            finally:
+                self.seconds += time.perf_counter() - t0
+        return out
+
+    def _solve(self, atoms: Atoms, goal: Any = None) -> SymbolicPlan:
         problem = self.task.problem.clone()
+        if goal is not None:
+            problem.clear_goals()
+            problem.add_goal(goal)
         for pred, args in self._ground:
             exp = self._fluents[pred](*(self._objects[a] for a in args))
             problem.set_initial_value(exp, (pred, args) in atoms)

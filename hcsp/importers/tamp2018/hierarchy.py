@@ -10,7 +10,7 @@ rules for every instance of every family, nothing keyed by name):
   (Hanoi's ``move``) -> **pick** ``?x`` then **place** it on ``?y``;
 * anything else has no mapping (an error naming the operator).
 
-A pick: [drive near ``?x``] -> arm to a sampled grasp ``standoff`` m back from
+A pick: [drive near ``?x``] -> arm to a sampled grasp ``standoff`` m (5 cm) back from
 it -> straight in -> close onto ``?x`` -> grasp -> straight up ``lift`` m. A
 place: [drive near ``?y``] -> arm to a sampled placement ``lift`` m above the
 place -> straight down -> open -> release -> back out along the approach. The
@@ -79,7 +79,7 @@ class Motions:
     gripper_open: float
     gripper_closed: float
     planar: bool
-    standoff: float = 0.06
+    standoff: float = 0.05
     lift: float = 0.08
     drive_min: float = 0.45
     drive_max: float = 0.70
@@ -87,6 +87,8 @@ class Motions:
     #: approach directions within this angle (rad) of the arm's bearing: wide enough to
     #: come in from the side, away from neighbouring stacks
     spread: float = 1.9
+    #: candidate final (grasp / placement) poses checked with IK before the standoff
+    check_final: int = 6
 
 
 def _ph(param: str) -> str:
@@ -101,7 +103,8 @@ def pick(m: Motions, obj: str, tag: str) -> list[dict[str, Any]]:
     out += [
         {"type": "sampled_pose_set", "name": f"reach_{tag}",
          "params": {"sampler": "template_grasp", "args": {"object": obj, "standoff": m.standoff,
-                                                        "spread": m.spread}}},
+                                                        "spread": m.spread,
+                                                        "check_final": m.check_final}}},
         {"type": "cartesian_move", "name": f"approach_{tag}",
          "params": {"offset": [0.0, 0.0, m.standoff], "frame": "tool"}},
         {"type": "hand", "name": f"close_on_{tag}",
@@ -122,7 +125,7 @@ def place(m: Motions, obj: str, support: str, tag: str) -> list[dict[str, Any]]:
         {"type": "sampled_pose_set", "name": f"above_{tag}",
          "params": {"sampler": "place_in_region",
                     "args": {"object": obj, "support": support, "lift": m.lift,
-                             "spread": m.spread}}},
+                             "spread": m.spread, "check_final": m.check_final}}},
         {"type": "cartesian_move", "name": f"lower_{tag}",
          "params": {"offset": [0.0, 0.0, -m.lift], "frame": "world"}},
         {"type": "hand", "name": f"open_{tag}", "params": {"opening": m.gripper_open}},

@@ -39,7 +39,8 @@ GEOMETRIC = ("on", "on-surface", "clear", "holding", "arm-empty")
 #: movable objects within this distance (m, horizontally) of a goal object or a goal
 #: support are candidate blockers
 BLOCKER_RADIUS_M = 0.15
-#: contacts shallower than this are not collisions (m): the V-HACD pieces of the
+#: contacts with movable objects shallower than this are not collisions (m): the V-HACD
+#: pieces of the
 #: benchmark's ring-shaped discs bulge by up to ~2 mm
 CONTACT_TOLERANCE_M = 0.003
 
@@ -102,6 +103,21 @@ def _body(obj: XmlObject, out_dir: Path) -> dict[str, Any]:
             places.append({"pose": _pose(T), "axis": [float(v) for v in p.axis]})
         body["placements"] = places
     return body
+
+
+def _lift(scene: XmlScene) -> float:
+    """How high a held object comes down onto its place from (m): 2 cm above the tallest
+    thing that sticks up through a point placement region (a peg, a disc's handle), at
+    least 3 cm."""
+    import trimesh
+
+    tallest = 0.0
+    for obj in scene.objects.values():
+        if obj.region is None or not np.allclose(obj.region[0][:2], obj.region[1][:2]):
+            continue
+        top = float(trimesh.load(str(obj.geom), force="mesh").bounds[1][2])
+        tallest = max(tallest, top - float(obj.region[1][2]))
+    return round(max(0.03, tallest + 0.02), 3)
 
 
 def _support_of(scene: XmlScene, name: str) -> str | None:
@@ -206,7 +222,7 @@ def import_problem(xml: Path, problem: Path, *, out: Path, domain: Path | None =
         pass
     model = _robot_model(choice.robot)
     motions = hier.Motions(gripper_open=model.gripper_open, gripper_closed=model.gripper_closed,
-                           planar=not choice.fixed,
+                           planar=not choice.fixed, lift=_lift(scene),
                            carry="carry" if "carry" in model.configurations else "tuck")
     blockers: dict[str, str] = {}
     if "clear" not in {s.name for s in task.predicates}:
@@ -225,26 +241,72 @@ def import_problem(xml: Path, problem: Path, *, out: Path, domain: Path | None =
         except hier.MappingError as exc:
             raise ImportError_(f"{domain}: (:action {sig.name}): {exc}") from None
         operators[sig.name] = hier.operator_template(motions, sig.name, steps, blockers=blockers)
-    yaw = math.atan2(choice.T_world_mount[1, 0], choice.T_world_mount[0, 0])
-    m = choice.T_world_mount[:3, 3]
-    robot_params: dict[str, Any] = {"model": choice.robot}
-    if choice.fixed:
-        robot_params["description"] = _fixed_description(choice.robot, choice.T_world_mount)
-        robot_params.pop("model")
+    def scene_data(T_mount: np.ndarray, reason: str) -> dict[str, Any]:
+        return _scene_data(out, xml, problem, choice.robot, choice.fixed, T_mount, reason,
+                           objects, fixed, blockers, scene, out_dir, dom_out, prob_out, static,
+                           operators)
+
+    if choice.fixed and len(choice.mounts) > 1:
+        choice = _clear_mount(choice, _targets(scene, goal_supports), out, scene_data)
+    _write(out, scene_data(choice.T_world_mount, choice.reason))
+    return Imported(out, choice, fixed.changes, objects)
+
+
+def _clear_mount(choice: Choice, targets: list[Target], out: Path, scene_data: Any) -> Choice:
+    """Among up to 4 of the mounts IK reaches everything from, the one from which most
+    targets have a collision-free IK solution in the imported world (ties: the middle)."""
+    import dataclasses
+
+    from hcsp.scene import load_scene
+
+    mounts = list(choice.mounts)
+    picks = sorted({round(i * (len(mounts) - 1) / 3) for i in range(4)})
+    scores = []
+    for i in picks:
+        _write(out, scene_data(mounts[i], choice.reason))
+        loaded = load_scene(str(out))
+        try:
+            rng = np.random.default_rng(0)
+            start = loaded.start_state
+            scores.append(sum(
+                any(loaded.world.tool_pose_problem(start, T, rng, restarts=3) is None
+                    for T in t.poses[::3]) for t in targets))
+        finally:
+            loaded.world.close()
+    middle = (len(mounts) - 1) / 2
+    best = max(range(len(picks)), key=lambda k: (scores[k], -abs(picks[k] - middle)))
+    T = mounts[picks[best]]
+    return dataclasses.replace(choice, T_world_mount=T, reason=(
+        f"{choice.robot} fixed at the benchmark's base x, y, heading, mounted at z = "
+        f"{T[2, 3]:.2f} m: of the mounts from {mounts[0][2, 3]:.2f} to {mounts[-1][2, 3]:.2f} m "
+        f"that IK reaches every target from, the one with the most collision-free "
+        f"({scores[best]} of {len(targets)})"))
+
+
+def _scene_data(out: Path, xml: Path, problem: Path, robot: str, fixed_base: bool,
+                T_mount: np.ndarray, reason: str, objects: Mapping[str, str], fixed: Any,
+                blockers: Mapping[str, str], scene: XmlScene, out_dir: Path, dom_out: Path,
+                prob_out: Path, static: list[str], operators: Mapping[str, Any]
+                ) -> dict[str, Any]:
+    yaw = math.atan2(T_mount[1, 0], T_mount[0, 0])
+    m = T_mount[:3, 3]
+    robot_params: dict[str, Any] = {"model": robot}
+    if fixed_base:
+        robot_params = {"description": _fixed_description(robot, T_mount)}
     else:
         robot_params["base"] = [round(float(m[0]), 4), round(float(m[1]), 4), round(yaw, 6)]
-    data = {
+    return {
         "name": out.stem,
         "description": f"tamp-2018 {problem.stem} on {xml.name}, imported by hcsp import "
-                       f"tamp2018. Robot: {choice.reason}.",
+                       f"tamp2018. Robot: {reason}.",
         "source": {"format": "tamp2018", "scene": _rel(xml, out_dir),
                    "problem": _rel(problem, out_dir), "objects": dict(sorted(objects.items())),
-                   "repairs": list(fixed.changes), "robot": choice.reason,
+                   "repairs": list(fixed.changes), "robot": reason,
                    "blockers": sorted(blockers)},
         "domain": {"type": "manipulation", "params": {
             "robot": robot_params,
             "bodies": [_body(o, out_dir) for o in scene.objects.values()],
-            "contact_tolerance": CONTACT_TOLERANCE_M,
+            "object_contact_tolerance": CONTACT_TOLERANCE_M,
             "motion": {"planner": "rrtconnect", "max_checks": 20000, "time_limit": 5.0,
                        "simplify": True, "resolution": 0.02, "max_step": 0.05},
         }},
@@ -255,8 +317,6 @@ def import_problem(xml: Path, problem: Path, *, out: Path, domain: Path | None =
             "operators": operators}},
         "defaults": {"strategy": "mcts", "seed": 0, "budget": 100000, "time_limit": 300},
     }
-    _write(out, data)
-    return Imported(out, choice, fixed.changes, objects)
 
 
 def _at_goal(scene: XmlScene, goal: list, objects: Mapping[str, str]) -> set[str]:

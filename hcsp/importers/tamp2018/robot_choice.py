@@ -39,6 +39,8 @@ class Choice:
     reached: int
     targets: int
     reason: str
+    #: every mount (4x4) from which IK (collisions ignored) reaches all targets
+    mounts: tuple[np.ndarray, ...] = ()
 
 
 def _arm_ik(name: str):  # -> ArmIK, RobotModel
@@ -110,7 +112,7 @@ def choose(targets: Sequence[Target], T_world_base: np.ndarray, *, robot: str | 
             return Choice(name, True, T, len(targets), len(targets),
                           f"{name} fixed at the benchmark's base x, y, heading, mounted at "
                           f"z = {T[2, 3]:.2f} m (reaching every target from "
-                          f"{good[0][2, 3]:.2f} to {good[-1][2, 3]:.2f} m)")
+                          f"{good[0][2, 3]:.2f} to {good[-1][2, 3]:.2f} m)", tuple(good))
     assert best is not None
     reached, name, h, missed = best
     where = (f"beyond {name}'s reach from the base pose" if math.isnan(h) else
