@@ -24,7 +24,7 @@ what is measured:
   the symbolic plans (Fast Downward calls) the PDDL action requested.
 
 example:
-  hcsp bench tamp2018 --problems ../shared/benchmarks/tamp-2018 --trials 10 \\
+  hcsp bench tamp2018 --problems assets/benchmarks/tamp-2018 --trials 10 \\
       --time-limit 300 --json tamp2018.json --plot tamp2018.png --ompl-log tamp2018.log
   ompl_benchmark_statistics tamp2018.*.log -d benchmark.db   # for Planner Arena
 """

@@ -11,11 +11,10 @@ from pathlib import Path
 
 import pytest
 
-BENCH = Path(__file__).resolve().parents[2].parent / "shared" / "benchmarks" / "tamp-2018"
+BENCH = Path(__file__).resolve().parents[2] / "assets" / "benchmarks" / "tamp-2018"
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(not BENCH.is_dir(), reason=f"no benchmark folder at {BENCH}")
 def test_the_ompl_log_becomes_a_planner_arena_database(tmp_path: Path) -> None:
     log, out = tmp_path / "tamp.log", tmp_path / "tamp.json"
     r = subprocess.run([sys.executable, "-m", "hcsp", "bench", "tamp2018", "--problems",

@@ -1,6 +1,6 @@
 """The independent tamp-2018 checker (``check_tamp2018.py``) on the real benchmark files.
 
-Its PDDL and XML readers on every problem of ``../shared/benchmarks/tamp-2018``, its
+Its PDDL and XML readers on every problem of ``assets/benchmarks/tamp-2018``, its
 goal atoms in geometry built by hand from the XML, and :func:`check` end to end on
 small solutions written here (a stub one-joint robot, boxes at the XML's poses).
 """
@@ -19,9 +19,7 @@ import numpy as np
 import pytest
 
 HERE = Path(__file__).resolve().parent
-BENCH = HERE.parents[2] / "shared" / "benchmarks" / "tamp-2018"
-if not BENCH.is_dir():
-    pytest.skip(f"no benchmark at {BENCH}", allow_module_level=True)
+BENCH = HERE.parents[1] / "assets" / "benchmarks" / "tamp-2018"
 
 _spec = importlib.util.spec_from_file_location("check_tamp2018", HERE / "check_tamp2018.py")
 ct = importlib.util.module_from_spec(_spec)

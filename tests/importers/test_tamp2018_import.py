@@ -15,8 +15,7 @@ from hcsp.bench.tamp2018 import find_instances
 from hcsp.importers.tamp2018.hierarchy import MappingError, operator_steps
 from hcsp.importers.tamp2018.names import NameError_, match_names
 
-BENCH = Path(__file__).resolve().parents[2].parent / "shared" / "benchmarks" / "tamp-2018"
-pytestmark = pytest.mark.skipif(not BENCH.is_dir(), reason=f"no benchmark folder at {BENCH}")
+BENCH = Path(__file__).resolve().parents[2] / "assets" / "benchmarks" / "tamp-2018"
 
 
 def _hcsp(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:

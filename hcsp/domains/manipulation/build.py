@@ -195,6 +195,11 @@ def build_world(params: Mapping[str, Any], *, source: str = "") -> BuiltDomain:
         if workspace[0] >= workspace[1] or workspace[2] >= workspace[3]:
             raise ParamError("workspace", "expected xmin < xmax and ymin < ymax")
     world = ManipulationWorld(robot, bodies, collision, ik, settings, workspace)  # type: ignore[arg-type]
+    if not robot.fixed_base:
+        world.enclosures = frozenset(
+            t.name for t in (world.surface(n) for n in bodies if not bodies[n].movable)
+            if abs(base[0] - t.T_world_top[0, 3]) <= t.half_x
+            and abs(base[1] - t.T_world_top[1, 3]) <= t.half_y)
     arm = robot.tuck_arm if rp["arm"] is None else rp["arm"]
     gripper = robot.gripper_open if rp["gripper"] is None else rp["gripper"]
     problem = None

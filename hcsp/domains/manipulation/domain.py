@@ -153,6 +153,10 @@ class ManipulationWorld:
     workspace: tuple[float, float, float, float] = (-5.0, 5.0, -5.0, 5.0)
     source: str = ""
     stats: BackendStats = field(default_factory=BackendStats)
+    #: static bodies around the robot's start (walls of a room or an arena): their
+    #: outlines are not obstacles for :meth:`base_footprint_clear` (the exact check sees
+    #: the walls themselves)
+    enclosures: frozenset[str] = frozenset()
     _objects: dict[str, ObjectInfo] = field(default_factory=dict)
     _surfaces: dict[str, Surface] = field(default_factory=dict)
 
@@ -311,6 +315,8 @@ class ManipulationWorld:
         if not all(x0 <= px <= x1 and y0 <= py <= y1 for px, py in corners):
             return False
         for top in self._surfaces.values():
+            if top.name in self.enclosures:
+                continue
             cx, cy = top.T_world_top[:2, 3]
             hx, hy = top.half_x + clearance, top.half_y + clearance
             if any(abs(px - cx) <= hx and abs(py - cy) <= hy for px, py in corners):

@@ -40,8 +40,7 @@ GEOMETRIC = ("on", "on-surface", "clear", "holding", "arm-empty")
 #: support are candidate blockers
 BLOCKER_RADIUS_M = 0.15
 #: contacts with movable objects shallower than this are not collisions (m): the V-HACD
-#: pieces of the
-#: benchmark's ring-shaped discs bulge by up to ~2 mm
+#: pieces of the benchmark's ring-shaped discs bulge by up to ~2 mm
 CONTACT_TOLERANCE_M = 0.003
 
 
