@@ -55,8 +55,8 @@ def test_every_instance_imports_and_loads(tmp_path: Path) -> None:
     from hcsp.scene import load_scene
 
     for inst in find_instances(BENCH):
-        if inst.name not in ("hanoi3", "blocksworldF", "clutter7", "nonmono"):
-            continue  # one of each family (importing all eight takes minutes)
+        if inst.name not in ("hanoi3", "clutter7", "nonmono"):
+            continue  # one of each family but blocksworld (imported by the test below)
         out = tmp_path / "elsewhere" / f"{inst.name}.yaml"
         done = import_problem(inst.xml, inst.problem, out=out)
         data = yaml.safe_load(out.read_text())
@@ -117,3 +117,25 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path: Path) -> None:
     dom.write_text((p1 / "hanoi.pddl").read_text().replace(
         "(smaller ?x ?y))", "(smaller ?x ?y) (shiny ?x))", 1))
     fails(str(xml), str(pb), "--domain", str(dom), expect="(:predicates (shiny ...))")
+
+
+@pytest.mark.slow
+def test_blocksworld_c_is_solved_and_passes_the_independent_checker(tmp_path: Path) -> None:
+    import json
+
+    out = tmp_path / "bwC.yaml"
+    p2 = BENCH / "problem2"
+    r = _hcsp("import", "tamp2018", str(p2 / "blocksworld_xml" / "blocksworldC.xml"),
+              str(p2 / "blocksworld_pb_C.pddl"), "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    sol = tmp_path / "bwC.json"
+    r = _hcsp("plan", str(out), "--seed", "0", "--time-limit", "240", "--json", str(sol))
+    assert r.returncode == 0, r.stderr
+    data = json.loads(sol.read_text())
+    assert data["solved"], data["stopped_by"]
+    checker = Path(__file__).resolve().parents[1] / "benchmarks" / "check_tamp2018.py"
+    c = subprocess.run([sys.executable, str(checker), str(sol), str(out)],
+                       capture_output=True, text=True, timeout=600)
+    found = json.loads(c.stdout.strip().splitlines()[-1])
+    assert c.returncode == 0 and found["passed"], found
+    assert found["goal_holds"] and not found["collisions"] and not found["limit_violations"]

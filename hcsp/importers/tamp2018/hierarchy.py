@@ -19,7 +19,8 @@ planar-base robot tucks its arm into ``carry`` before each drive.
 Blockers (what the PDDL does not say): when the domain has no ``clear``
 predicate, a pick is a Parallel of *pick it now* and *first move one of the
 candidate blockers aside* (pick it, put it elsewhere on the static surface it
-stood on). Failed edges name the body in the way; the search learns which
+stood on), then the same choice once more (``blocker_depth``: up to two
+blockers, e.g. one in the way of the grasp and one in the way of the place). Failed edges name the body in the way; the search learns which
 branch works. The PDDL action re-plans from the state reached (``rounds``)
 when the goal does not hold after a plan: an object of the goal moved aside is
 then brought back.
@@ -89,6 +90,8 @@ class Motions:
     spread: float = 1.9
     #: candidate final (grasp / placement) poses checked with IK before the standoff
     check_final: int = 6
+    #: at most this many blockers moved aside before one pick
+    blocker_depth: int = 2
 
 
 def _ph(param: str) -> str:
@@ -147,10 +150,29 @@ def _drive(m: Motions, target: str, name: str) -> list[dict[str, Any]]:
     ]
 
 
-def move_aside(m: Motions, obj: str, surface: str) -> dict[str, Any]:
-    """Pick ``obj`` and put it elsewhere on ``surface``."""
-    return {"type": "sequence", "name": f"move_{obj}_aside",
-            "children": pick(m, obj, obj) + place(m, obj, surface, f"{obj}_aside")}
+def move_aside(m: Motions, obj: str, surface: str, level: int = 1) -> dict[str, Any]:
+    """Pick ``obj`` and put it elsewhere on ``surface`` (``level``: makes names unique)."""
+    tag = obj if level == 1 else f"{obj}_{level}"
+    return {"type": "sequence", "name": f"move_{tag}_aside",
+            "children": pick(m, obj, tag) + place(m, obj, surface, f"{tag}_aside")}
+
+
+def _pick_clearing(m: Motions, obj: str, blockers: Mapping[str, str], level: int
+                   ) -> list[dict[str, Any]]:
+    """Pick ``obj`` now, or first move one candidate blocker aside and recurse (up to
+    ``m.blocker_depth`` blockers before the pick)."""
+    suffix = "" if level == 1 else str(level)
+    now = {"type": "sequence", "name": f"pick_now{suffix}",
+           "children": pick(m, obj, f"it{suffix}")}
+    if level > m.blocker_depth:
+        return [now]
+    first = {"type": "parallel", "name": f"move_a_blocker{suffix}",
+             "children": [move_aside(m, b, s, level) for b, s in sorted(blockers.items())]}
+    rest = _pick_clearing(m, obj, blockers, level + 1)
+    then = rest[0] if len(rest) == 1 else {"type": "parallel", "name": f"pick{level + 1}",
+                                           "children": rest}
+    return [now, {"type": "sequence", "name": f"clear_then_pick{suffix}",
+                  "children": [first, then]}]
 
 
 def operator_template(m: Motions, name: str, steps: Sequence[Step], *,
@@ -163,17 +185,11 @@ def operator_template(m: Motions, name: str, steps: Sequence[Step], *,
     children: list[dict[str, Any]] = []
     for step in steps:
         if step.kind == "pick":
-            core = pick(m, _ph(step.obj), "it")
             if blockers:
-                children.append({"type": "parallel", "name": "pick", "children": [
-                    {"type": "sequence", "name": "pick_now", "children": core},
-                    {"type": "sequence", "name": "clear_then_pick", "children": [
-                        {"type": "parallel", "name": "move_a_blocker", "children": [
-                            move_aside(m, b, s) for b, s in sorted(blockers.items())]},
-                        {"type": "sequence", "name": "pick_after",
-                         "children": pick(m, _ph(step.obj), "it_after")}]}]})
+                children.append({"type": "parallel", "name": "pick",
+                                 "children": _pick_clearing(m, _ph(step.obj), blockers, 1)})
             else:
-                children.extend(core)
+                children.extend(pick(m, _ph(step.obj), "it"))
         else:
             children.extend(place(m, _ph(step.obj), _ph(step.support), "it"))
     return {"type": "sequence", "children": children}

@@ -252,8 +252,9 @@ def import_problem(xml: Path, problem: Path, *, out: Path, domain: Path | None =
 
 
 def _clear_mount(choice: Choice, targets: list[Target], out: Path, scene_data: Any) -> Choice:
-    """Among up to 4 of the mounts IK reaches everything from, the one from which most
-    targets have a collision-free IK solution in the imported world (ties: the middle)."""
+    """Among up to 4 of the mounts IK reaches everything from (evenly spread), the one from
+    which most targets have a collision-free IK solution in the imported world (ties: the
+    middle)."""
     import dataclasses
 
     from hcsp.scene import load_scene
