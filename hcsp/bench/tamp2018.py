@@ -77,7 +77,9 @@ def run_trial(scene_path: str, instance: str, index: int, seed0: int, strategy: 
     seed = planner_seed(seed0, index)
     planner = scene.planner(strategy=strategy, seed=seed)
     root = scene.root
-    calls0 = getattr(root, "planner_calls", 0)
+    forget = getattr(root, "forget_plans", None)
+    if forget is not None:  # every trial asks for its own plans, whichever worker runs it
+        forget()
     result = planner.run(budget=10**9, time_limit=time_limit_s, until_solved=True)
     written = ""
     if result.solved and solutions_dir:
@@ -89,7 +91,7 @@ def run_trial(scene_path: str, instance: str, index: int, seed0: int, strategy: 
         written = str(path)
     return Trial(instance, index, seed, result.solved, result.planning_time_s,
                  result.iterations, len(planner.tree), planner.tree.failed_count,
-                 getattr(root, "planner_calls", 0) - calls0, written)
+                 getattr(root, "planner_calls", 0), written)
 
 
 def run_tamp2018(instances: list[Instance], *, scenes_dir: Path, trials: int,

@@ -169,6 +169,11 @@ class PDDLAction(MetaAction):
             plans = self._plans[atoms] = good or (found[0],)
         return plans
 
+    def forget_plans(self) -> None:
+        """Drop the cached plans and the call count (a new search starts from nothing)."""
+        self._plans.clear()
+        self.planner_calls = 0
+
     def plan_names(self, state: State) -> list[str] | None:
         """The plan from ``state`` as action names (``GraspBlock(C)``, ...), None if none."""
         plan = self.plan_for(self.abstraction(state))

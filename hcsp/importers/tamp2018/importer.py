@@ -73,7 +73,7 @@ def _is_convex(mesh_path: Path) -> bool:
     import trimesh
 
     mesh = trimesh.load(str(mesh_path), force="mesh")
-    points, _ = trimesh.sample.sample_surface_even(mesh, 1000, seed=0)
+    points, _ = trimesh.sample.sample_surface(mesh, 1000, seed=0)
     inside = trimesh.proximity.signed_distance(mesh.convex_hull, points)
     return bool(np.mean(inside > 3e-3) < 0.05)  # surface within 3 mm of its hull
 
@@ -83,10 +83,12 @@ def _body(obj: XmlObject, out_dir: Path) -> dict[str, Any]:
         raise ImportError_(f"{obj.geom}: obj[{obj.name}]/geom: mesh file not found")
     body: dict[str, Any] = {"name": obj.name, "mesh": _rel(obj.geom, out_dir),
                             "pose": _pose(obj.T_world_obj), "movable": obj.movable}
+    convex = _is_convex(obj.geom)
     if obj.movable:
-        body["collision"] = "hull" if _is_convex(obj.geom) else "fine_decomposition"
-    else:
-        body["collision"] = "mesh"
+        body["collision"] = "hull" if convex else "fine_decomposition"
+    else:  # a convex static mesh as its hull: a link wholly inside a thin slab given as
+        # triangles touches no triangle, and pybullet would call it free
+        body["collision"] = "hull" if convex else "mesh"
     if obj.grasps:
         body["grasps"] = [{"pose": _pose(g.T_obj_hand @ PR2_TO_TOOL),
                            "axis": [float(v) for v in g.axis]} for g in obj.grasps]
