@@ -20,10 +20,11 @@ Blockers (what the PDDL does not say): when the domain has no ``clear``
 predicate, a pick is a Parallel of *pick it now* and *first move one of the
 candidate blockers aside* (pick it, put it elsewhere on the static surface it
 stood on), then the same choice once more (``blocker_depth``: up to two
-blockers, e.g. one in the way of the grasp and one in the way of the place). Failed edges name the body in the way; the search learns which
-branch works. The PDDL action re-plans from the state reached (``rounds``)
-when the goal does not hold after a plan: an object of the goal moved aside is
-then brought back.
+blockers, e.g. one in the way of the grasp and one in the way of the place).
+Failed edges name the body in the way; the search learns which branch works.
+The PDDL action re-plans from the state reached (``rounds``) when the goal
+does not hold after a plan: an object of the goal moved aside is then brought
+back.
 """
 
 from __future__ import annotations
