@@ -75,11 +75,11 @@ def run_trial(scene_path: str, instance: str, index: int, seed0: int, strategy: 
     if scene is None:
         scene = _LOADED[scene_path] = load_scene(scene_path)
     seed = planner_seed(seed0, index)
-    planner = scene.planner(strategy=strategy, seed=seed)
     root = scene.root
     forget = getattr(root, "forget_plans", None)
     if forget is not None:  # every trial asks for its own plans, whichever worker runs it
         forget()
+    planner = scene.planner(strategy=strategy, seed=seed)
     result = planner.run(budget=10**9, time_limit=time_limit_s, until_solved=True)
     written = ""
     if result.solved and solutions_dir:
