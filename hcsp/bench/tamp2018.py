@@ -157,13 +157,14 @@ def plot_tamp2018(data: dict[str, Any], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    names = list(data["instances"])
-    inst = [data["instances"][n] for n in names]
+    inst = list(data["instances"].values())
+    names = [f"{n}\n{i['solved']}/{i['n']}" for n, i in data["instances"].items()]
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.8))
     a.bar(names, [i["solved"] / max(1, i["n"]) for i in inst], color="tab:green")
     a.set_ylim(0, 1.05)
     a.set_ylabel("solved fraction")
-    a.set_title(f"solved within {data['time_limit_s']:g} s ({data['trials']} seeds)")
+    limits = sorted({i.get("time_limit_s", data["time_limit_s"]) for i in inst})
+    a.set_title(f"solved within {' / '.join(f'{t:g}' for t in limits)} s")
     med = [i["planning_time_s"]["median"] for i in inst]
     p90 = [i["planning_time_s"]["p90"] for i in inst]
     b.bar(names, p90, color="tab:blue", alpha=0.35, label="p90")

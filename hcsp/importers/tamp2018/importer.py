@@ -177,6 +177,14 @@ def import_problem(xml: Path, problem: Path, *, out: Path, domain: Path | None =
     from hcsp.domains.symbolic.planner import PDDLText, read_task
 
     scene = read_scene(xml)
+    for obj in scene.objects.values():
+        if not obj.geom.is_file():
+            raise ImportError_(f"{obj.geom}: obj[{obj.name}]/geom: mesh file not found")
+        try:
+            _is_convex(obj.geom)
+        except Exception as exc:  # trimesh's own errors: any malformed file
+            raise ImportError_(f"{obj.geom}: obj[{obj.name}]/geom: cannot read the mesh: "
+                               f"{exc}") from None
     domain = domain or _default_domain(problem)
     texts = {}
     for p in (domain, problem):
