@@ -16,6 +16,7 @@ tool z to gripper x (:data:`PR2_TO_TOOL`).
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
 from collections.abc import Mapping
@@ -373,7 +374,10 @@ def _fixed_description(name: str, T_world_mount: np.ndarray) -> dict[str, Any]:
     for part in desc.get("attach", []):
         if not (":" in part["urdf"] or os.path.isabs(part["urdf"])):
             part["urdf"] = str((folder / part["urdf"]).relative_to(REPO_ROOT))
-    desc["name"] = f"{desc.get('name', name)}_fixed"
+    # the composed URDF is cached under this name: one file per mount, or scenes imported
+    # with other mounts would overwrite each other's robot
+    tag = hashlib.sha256(np.round(T_world_mount, 6).tobytes()).hexdigest()[:8]
+    desc["name"] = f"{desc.get('name', name)}_fixed_{tag}"
     return desc
 
 
