@@ -119,3 +119,44 @@ def test_an_unbuilt_step_and_a_false_goal_are_failed_edges() -> None:
     res = resolve_root(lying, start(1.0), CTX)
     assert not res.reaches_goal and res.options[0].path == ("plan", "goal_check")
     assert "after the plan, goal atoms false: at(3)" in res.options[0].primitive.reason
+
+
+class ShortPlanner(CountingPlanner):
+    """Plans one ``inc`` too few: the goal check fails after the plan."""
+
+    def plan(self, atoms: frozenset) -> SymbolicPlan:
+        self.asked.append(atoms)
+        (_, (k,)), = atoms
+        return SymbolicPlan(tuple(("inc", ()) for _ in range(max(1, self.goal - int(k) - 1))),
+                            "solved")
+
+
+def test_rounds_plan_again_from_the_state_reached() -> None:
+    for rounds, solved in ((1, False), (2, True)):
+        short = ShortPlanner()
+        action = pddl(short, rounds=rounds)
+        tree_planner = Planner(action, start(0.0), FixedPolicy(deepest_expandable), seed=0)
+        result = tree_planner.run(budget=20)
+        assert result.solved is solved
+        # round 2 asks from where round 1 stopped (at 2), and ends at 3
+        asked = [next(iter(a))[1][0] for a in short.asked]
+        assert asked == (["0"] if rounds == 1 else ["0", "2"])
+
+
+class TwoWayPlanner(CountingPlanner):
+    """Alternatives: a plan that stops short of the goal, and one that reaches it."""
+
+    def alternatives(self, atoms: frozenset) -> list[SymbolicPlan]:
+        (_, (k,)), = atoms
+        n = self.goal - int(k)
+        return [SymbolicPlan(tuple(("inc", ()) for _ in range(n - 1)), "short"),
+                SymbolicPlan(tuple(("inc", ()) for _ in range(n)), "exact")]
+
+
+def test_alternative_plans_are_branches_of_one_node() -> None:
+    action = pddl(TwoWayPlanner())
+    assert len(resolve_root(action, start(0.0), CTX).options) == 2  # one per alternative
+    tree_planner = Planner(action, start(0.0), make_policy("random"), seed=0)
+    result = tree_planner.run(budget=200)
+    assert result.solved and action.planner_calls == 2
+    assert x_of(tree_planner.tree[tree_planner.tree.solution()[-1]].state) == 3.0
