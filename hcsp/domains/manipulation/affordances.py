@@ -18,6 +18,7 @@ import numpy as np
 
 from hcsp.core.errors import ParamError
 from hcsp.core.registry import ParamSpec
+from hcsp.domains.manipulation.transforms import pose_matrix
 
 
 @dataclass(frozen=True)
@@ -103,19 +104,6 @@ def affordances_from(entry: Mapping[str, Any], key: str) -> Affordances | None:
     if not grasps and not places and region is None:
         return None
     return Affordances(grasps, region, places)
-
-
-def pose_matrix(values: Sequence[float], key: str) -> np.ndarray:
-    """4x4 of ``x y z roll pitch yaw`` or ``x y z qx qy qz qw``; ParamError at ``key``."""
-    from hcsp.domains.manipulation.transforms import pose_to_matrix, xyzrpy_to_matrix
-
-    v = [float(x) for x in values]
-    if len(v) == 6:
-        return xyzrpy_to_matrix(v)
-    if len(v) == 7 and abs(float(np.linalg.norm(v[3:])) - 1.0) < 1e-3:
-        return pose_to_matrix(np.asarray(v))
-    raise ParamError(key, "expected x y z roll pitch yaw (6 numbers) or x y z qx qy qz qw "
-                          "(7, a unit quaternion)")
 
 
 def axis_rotation(axis: np.ndarray, angle: float) -> np.ndarray:

@@ -7,7 +7,7 @@ builder's ``params`` so the user sees e.g. ``domain.params.bodies[2].urdf``.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -22,7 +22,12 @@ from hcsp.domains.manipulation.domain import (
     MotionSettings,
     start_state,
 )
-from hcsp.domains.manipulation.transforms import matrix_to_pose, pose_to_matrix, xyzrpy_to_matrix
+from hcsp.domains.manipulation.transforms import (  # noqa: F401 (pose_matrix: re-exported)
+    matrix_to_pose,
+    pose_matrix,
+    pose_to_matrix,
+    xyzrpy_to_matrix,
+)
 from hcsp.domains.manipulation.tsr import TSR
 
 
@@ -54,18 +59,6 @@ def motion_settings(defaults: MotionSettings, params: Mapping[str, Any]) -> Moti
     if params.get("simplify") is not None:
         out = replace(out, simplify=bool(params["simplify"]))
     return out
-
-
-def pose_matrix(values: Sequence[float], key: str) -> np.ndarray:
-    """4x4 of a 6-vector (x y z roll pitch yaw) or a 7-vector (x y z qx qy qz qw)."""
-    if len(values) == 6:
-        return xyzrpy_to_matrix(values)
-    if len(values) == 7:
-        if np.linalg.norm(values[3:]) < 1e-9:
-            raise ParamError(key, "the quaternion is zero")
-        return pose_to_matrix(values)
-    raise ParamError(key, f"a pose has 6 (x y z roll pitch yaw) or 7 (x y z qx qy qz qw) "
-                          f"numbers, got {len(values)}")
 
 
 def frame_name(world: ManipulationWorld, name: str, key: str) -> str:

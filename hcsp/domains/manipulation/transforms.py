@@ -173,3 +173,18 @@ def matrices_to_quats(R: np.ndarray) -> np.ndarray:
     q /= np.linalg.norm(q, axis=1, keepdims=True)
     q[q[:, 3] < 0] *= -1.0
     return q
+
+
+def pose_matrix(values: Sequence[float], key: str) -> np.ndarray:
+    """4x4 of a 6-vector (x y z roll pitch yaw) or a 7-vector (x y z qx qy qz qw);
+    ParamError at ``key`` otherwise."""
+    from hcsp.core.errors import ParamError
+
+    if len(values) == 6:
+        return xyzrpy_to_matrix(values)
+    if len(values) == 7:
+        if np.linalg.norm(values[3:]) < 1e-9:
+            raise ParamError(key, "the quaternion is zero")
+        return pose_to_matrix(values)
+    raise ParamError(key, f"a pose has 6 (x y z roll pitch yaw) or 7 (x y z qx qy qz qw) "
+                          f"numbers, got {len(values)}")

@@ -79,12 +79,9 @@ def _is_convex(mesh_path: Path) -> bool:
     return bool(np.mean(inside > 3e-3) < 0.05)  # surface within 3 mm of its hull
 
 
-def _body(obj: XmlObject, out_dir: Path) -> dict[str, Any]:
-    if not obj.geom.is_file():
-        raise ImportError_(f"{obj.geom}: obj[{obj.name}]/geom: mesh file not found")
+def _body(obj: XmlObject, out_dir: Path, convex: bool) -> dict[str, Any]:
     body: dict[str, Any] = {"name": obj.name, "mesh": _rel(obj.geom, out_dir),
                             "pose": _pose(obj.T_world_obj), "movable": obj.movable}
-    convex = _is_convex(obj.geom)
     if obj.movable:
         body["collision"] = "hull" if convex else "fine_decomposition"
     else:  # a convex static mesh as its hull: a link wholly inside a thin slab given as
@@ -178,11 +175,12 @@ def import_problem(xml: Path, problem: Path, *, out: Path, domain: Path | None =
     from hcsp.domains.symbolic.planner import PDDLText, read_task
 
     scene = read_scene(xml)
+    convex: dict[str, bool] = {}
     for obj in scene.objects.values():
         if not obj.geom.is_file():
             raise ImportError_(f"{obj.geom}: obj[{obj.name}]/geom: mesh file not found")
         try:
-            _is_convex(obj.geom)
+            convex[obj.name] = _is_convex(obj.geom)
         except Exception as exc:  # trimesh's own errors: any malformed file
             raise ImportError_(f"{obj.geom}: obj[{obj.name}]/geom: cannot read the mesh: "
                                f"{exc}") from None
@@ -226,10 +224,7 @@ def import_problem(xml: Path, problem: Path, *, out: Path, domain: Path | None =
 
         T_base = xyzrpy_to_matrix(list(base_pose) + [0.0] * (6 - len(base_pose))) \
             if len(base_pose) == 6 else _se2(base_pose)
-    movebase = scene.robots[0].movebase
     choice = choose(_targets(scene, goal_supports), T_base, robot=robot, seed=seed)
-    if movebase and not choice.fixed:
-        pass
     model = _robot_model(choice.robot)
     motions = hier.Motions(gripper_open=model.gripper_open, gripper_closed=model.gripper_closed,
                            planar=not choice.fixed, lift=_lift(scene),
@@ -254,7 +249,7 @@ def import_problem(xml: Path, problem: Path, *, out: Path, domain: Path | None =
     def scene_data(T_mount: np.ndarray, reason: str) -> dict[str, Any]:
         return _scene_data(out, xml, problem, choice.robot, choice.fixed, T_mount, reason,
                            objects, fixed, blockers, scene, out_dir, dom_out, prob_out, static,
-                           operators)
+                           operators, convex)
 
     if choice.fixed and len(choice.mounts) > 1:
         choice = _clear_mount(choice, _targets(scene, goal_supports), out, scene_data)
@@ -297,8 +292,8 @@ def _clear_mount(choice: Choice, targets: list[Target], out: Path, scene_data: A
 def _scene_data(out: Path, xml: Path, problem: Path, robot: str, fixed_base: bool,
                 T_mount: np.ndarray, reason: str, objects: Mapping[str, str], fixed: Any,
                 blockers: Mapping[str, str], scene: XmlScene, out_dir: Path, dom_out: Path,
-                prob_out: Path, static: list[str], operators: Mapping[str, Any]
-                ) -> dict[str, Any]:
+                prob_out: Path, static: list[str], operators: Mapping[str, Any],
+                convex: Mapping[str, bool]) -> dict[str, Any]:
     yaw = math.atan2(T_mount[1, 0], T_mount[0, 0])
     m = T_mount[:3, 3]
     robot_params: dict[str, Any] = {"model": robot}
@@ -316,7 +311,7 @@ def _scene_data(out: Path, xml: Path, problem: Path, robot: str, fixed_base: boo
                    "blockers": sorted(blockers)},
         "domain": {"type": "manipulation", "params": {
             "robot": robot_params,
-            "bodies": [_body(o, out_dir) for o in scene.objects.values()],
+            "bodies": [_body(o, out_dir, convex[o.name]) for o in scene.objects.values()],
             "object_contact_tolerance": CONTACT_TOLERANCE_M,
             "motion": {"planner": "rrtconnect", "max_checks": 20000, "time_limit": 5.0,
                        "simplify": True, "resolution": 0.02, "max_step": 0.05},
