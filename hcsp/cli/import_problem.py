@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from hcsp.cli import UserError
+from hcsp.importers.tamp2018.robot_choice import ROBOTS
 
 DESCRIPTION = """\
 Import a problem of the 2018 platform-independent TAMP benchmark (Lagriffoul et al.,
@@ -36,7 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("problem", type=Path, metavar="PROBLEM.pddl", help="the PDDL problem")
     p.add_argument("--domain", type=Path, metavar="DOMAIN.pddl",
                    help="the PDDL domain (default: the family's domain file beside the problem)")
-    p.add_argument("--robot", choices=("kuka_iiwa", "panda", "xarm6"),
+    p.add_argument("--robot", choices=ROBOTS,
                    help="the shipped robot to use (default: the first that reaches the "
                         "workspace with a fixed base, tried in this order)")
     p.add_argument("--base-pose", type=float, nargs="+", metavar="V",

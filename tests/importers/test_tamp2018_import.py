@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -49,6 +50,15 @@ def test_operators_map_by_their_effects() -> None:
         operator_steps("paint", [("painted", ("x",), True)])
 
 
+def test_side_grasps_get_the_slim_hand_first_and_top_grasps_the_wsg() -> None:
+    from hcsp.importers.tamp2018.robot_choice import FROM_ABOVE, FROM_THE_SIDE, robot_order
+
+    side, down, tilted = np.array([1.0, 0, 0]), np.array([0, 0, -1.0]), np.array([0.6, 0, -0.8])
+    assert robot_order([side, side, down]) == FROM_THE_SIDE
+    assert robot_order([down, tilted, side]) == FROM_ABOVE
+    assert FROM_THE_SIDE[0] == "kuka_iiwa_slim" and FROM_ABOVE[0] == "kuka_iiwa"
+
+
 @pytest.mark.slow
 def test_every_instance_imports_and_loads(tmp_path: Path) -> None:
     from hcsp.importers.tamp2018.importer import import_problem
@@ -65,6 +75,7 @@ def test_every_instance_imports_and_loads(tmp_path: Path) -> None:
         assert movable and all(b.get("grasps") for b in movable)
         # clutter and nonmono: tables 2 m away, out of any fixed arm's reach
         assert done.robot.fixed == (not inst.name.startswith(("clutter", "nonmono")))
+        assert done.robot.robot == "kuka_iiwa_slim"  # these three grasp from the side
         if inst.name.startswith("hanoi"):
             assert data["hierarchy"]["params"]["static_predicates"] == "smaller"
         scene = load_scene(str(out))  # resolves meshes and PDDL from the scene's folder

@@ -74,8 +74,9 @@ _BODY_FIELDS = (
 )
 _ROBOT_FIELDS = (
     ParamSpec("model", "str", default="panda",
-              doc="a built-in robot (assets/robots/<name>.yaml: panda, xarm6, kuka_iiwa) or "
-                  "a robot description .yaml file; ignored when `description` is given"),
+              doc="a built-in robot (assets/robots/<name>.yaml: panda, xarm6, kuka_iiwa, "
+                  "kuka_iiwa_slim) or a robot description .yaml file; ignored when "
+                  "`description` is given"),
     ParamSpec("description", "record", default=None, nullable=True, fields=DESCRIPTION_FIELDS,
               doc="the robot described inline: its URDF, and an SRDF or the same facts"),
     ParamSpec("base", "vector", default=None, nullable=True,

@@ -29,7 +29,7 @@ import numpy as np
 from hcsp.importers.tamp2018 import hierarchy as hier
 from hcsp.importers.tamp2018.names import match_names
 from hcsp.importers.tamp2018.pddl_text import repair
-from hcsp.importers.tamp2018.robot_choice import Choice, Target, choose
+from hcsp.importers.tamp2018.robot_choice import Choice, Target, choose, robot_order
 from hcsp.importers.tamp2018.xml_scene import XmlObject, XmlScene, read_scene
 
 #: tool frame in the PR2 gripper frame: tool z = gripper x, tool y = gripper y
@@ -224,7 +224,10 @@ def import_problem(xml: Path, problem: Path, *, out: Path, domain: Path | None =
 
         T_base = xyzrpy_to_matrix(list(base_pose) + [0.0] * (6 - len(base_pose))) \
             if len(base_pose) == 6 else _se2(base_pose)
-    choice = choose(_targets(scene, goal_supports), T_base, robot=robot, seed=seed)
+    approaches = [(o.T_world_obj[:3, :3] @ g.T_obj_hand[:3, 0]) for o in scene.objects.values()
+                  if o.movable for g in o.grasps]  # the PR2 hand approaches along its x
+    choice = choose(_targets(scene, goal_supports), T_base, robot=robot,
+                    order=robot_order(approaches), seed=seed)
     model = _robot_model(choice.robot)
     motions = hier.Motions(gripper_open=model.gripper_open, gripper_closed=model.gripper_closed,
                            planar=not choice.fixed, lift=_lift(scene),

@@ -17,8 +17,24 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: shipped robots, in the order the importer tries them
-ROBOTS = ("kuka_iiwa", "panda", "xarm6")
+#: shipped robots the importer may use
+ROBOTS = ("kuka_iiwa", "kuka_iiwa_slim", "panda", "xarm6")
+#: the order tried when the objects are grasped from above: the WSG 50 first (its short
+#: hand reaches under low ceilings, it opens wide enough for 8 cm blocks; the Panda's
+#: 8 cm does not)
+FROM_ABOVE = ("kuka_iiwa", "panda", "xarm6", "kuka_iiwa_slim")
+#: the order tried when they are grasped from the side: the slim hand first (a side grasp
+#: puts the hand between the neighbouring objects at their height, where the WSG 50's
+#: 14 cm wide body and the Panda's hand collide with them)
+FROM_THE_SIDE = ("kuka_iiwa_slim", "kuka_iiwa", "panda", "xarm6")
+
+
+def robot_order(approaches: Sequence[np.ndarray]) -> tuple[str, ...]:
+    """The robots to try for grasps approaching along ``approaches`` (world unit vectors):
+    :data:`FROM_THE_SIDE` when most of them are within 60 degrees of horizontal, else
+    :data:`FROM_ABOVE`."""
+    side = sum(abs(float(a[2])) < 0.5 for a in approaches)
+    return FROM_THE_SIDE if side * 2 > len(approaches) else FROM_ABOVE
 
 
 @dataclass(frozen=True)
@@ -76,14 +92,15 @@ def _beyond_reach(ik, T_world_base: np.ndarray, targets: Sequence[Target]) -> li
 
 
 def choose(targets: Sequence[Target], T_world_base: np.ndarray, *, robot: str | None,
-           heights: Sequence[float] | None = None, seed: int = 0) -> Choice:
-    """The first robot (``robot``, else :data:`ROBOTS` in order) reaching every target with a
-    fixed base at some mount height; else the first one on a planar base."""
+           order: Sequence[str] = FROM_ABOVE, heights: Sequence[float] | None = None,
+           seed: int = 0) -> Choice:
+    """The first robot (``robot``, else ``order``) reaching every target with a fixed base
+    at some mount height; else the first one on a planar base."""
     yaw = math.atan2(T_world_base[1, 0], T_world_base[0, 0])
     z = [float(T[2, 3]) for t in targets for T in t.poses]
     if heights is None:
         heights = np.arange(min(z) - 0.6, max(z) + 0.05, 0.05)
-    candidates = [robot] if robot else list(ROBOTS)
+    candidates = [robot] if robot else list(order)
     best: tuple[int, str, float, list[str]] | None = None
     for name in candidates:
         ik = _arm_ik(name)

@@ -106,7 +106,42 @@ def test_the_gripper_part_is_composed_onto_the_flange(iiwa: RobotModel) -> None:
     assert "lbr_iiwa_link_7" in iiwa.gripper_links and "wsg50_left_finger" in iiwa.gripper_links
 
 
-@pytest.mark.parametrize("name", ["panda", "xarm6", "kuka_iiwa"])
+def test_the_slim_hand_opens_along_tool_y_around_the_tool_point(cache: Path) -> None:
+    """The slim hand's pads straddle the tool point and part along tool y as it opens."""
+    import pybullet as p
+
+    robot = load_robot("kuka_iiwa_slim")
+    assert robot.gripper_map == ((1.0, 0.0), (1.0, 0.0))
+    assert robot.gripper_open > robot.gripper_closed
+    cid = p.connect(p.DIRECT)
+    try:
+        body = p.loadURDF(robot.urdf_path, useFixedBase=True, physicsClientId=cid)
+        infos = [p.getJointInfo(body, j, physicsClientId=cid)
+                 for j in range(p.getNumJoints(body, physicsClientId=cid))]
+        joint = {i[1].decode(): i[0] for i in infos}
+        link = {i[12].decode(): i[0] for i in infos}
+
+        def gap(q: float) -> float:
+            for j in robot.gripper_joints:
+                p.resetJointState(body, joint[j], q, physicsClientId=cid)
+            tool = p.getLinkState(body, link[robot.tool_link], computeForwardKinematics=True,
+                                  physicsClientId=cid)
+            R = np.array(p.getMatrixFromQuaternion(tool[5])).reshape(3, 3)
+            o = np.array(tool[4])
+            reach = 0.2  # rays from the tool point out along -+y hit the pads' inner faces
+            hits = p.rayTestBatch([o.tolist()] * 2, [(o + reach * R[:, 1]).tolist(),
+                                                     (o - reach * R[:, 1]).tolist()],
+                                  physicsClientId=cid)
+            assert {h[1] for h in hits} == {link["slim_left_finger"], link["slim_right_finger"]}
+            return sum(h[2] for h in hits) * reach
+
+        closed, half, wide = gap(robot.gripper_closed), gap(0.3), gap(robot.gripper_open)
+        assert closed < 0.01 and 0.04 < half < wide and wide > 0.09  # 8 cm blocks fit
+    finally:
+        p.disconnect(cid)
+
+
+@pytest.mark.parametrize("name", ["panda", "xarm6", "kuka_iiwa", "kuka_iiwa_slim"])
 def test_ik_round_trips_for_every_robot(name: str, cache: Path) -> None:
     robot = load_robot(name)
     lo = np.array([robot.joint_limits[j][0] for j in robot.arm_joints])
@@ -215,7 +250,7 @@ def test_an_srdf_that_disagrees_with_the_urdf_is_refused(tmp_path: Path, old, ne
 
 
 def test_an_unknown_model_lists_the_built_in_robots() -> None:
-    with pytest.raises(ParamError, match="built in: kuka_iiwa, panda, xarm6"):
+    with pytest.raises(ParamError, match="built in: kuka_iiwa, kuka_iiwa_slim, panda, xarm6"):
         load_description("ur5", key="robot.model")
 
 
