@@ -24,7 +24,10 @@ free object against the robot and against other movable objects (free objects
 may only rest on static bodies); robot self-collision between links more than
 two joints apart in the kinematic tree, unless the record's
 ``robot_allowed_pairs`` (the robot's declared allowed-collision set) lists the
-pair. A contact counts when it penetrates more than 1 mm. A caller of :func:`main`
+pair. A contact counts when it penetrates more than 1 mm, measured afresh for that pair of
+links (``getClosestPoints``): pybullet's persistent contact manifolds keep a point found at an
+earlier waypoint and re-project it along its old normal when a body is moved, so that a ring
+lowered over a peg after touching its top reads ever deeper. A caller of :func:`main`
 may pass ``ignore(contact, name_a, name_b, held)``: a contact for which it returns
 true is dropped before these rules (``tests/benchmarks/check_tamp2018.py``'s rules
 for stacked objects); without it the rules are exactly the above.
@@ -197,6 +200,11 @@ def main(result_path: str, *, ignore: Callable[..., bool] | None = None) -> dict
             if c[8] > -PENETRATION_M:
                 continue
             a, b, la, lb = c[1], c[2], c[3], c[4]
+            fresh = pb.getClosestPoints(a, b, 0.0, linkIndexA=la, linkIndexB=lb,
+                                        physicsClientId=cid)
+            if not fresh or min(f[8] for f in fresh) > -PENETRATION_M:
+                continue  # a stale manifold point (module docstring)
+            c = min(fresh, key=lambda f: f[8])  # the same fields, measured now
             na, nb = names[a], names[b]
             if ignore is not None and ignore(c, na, nb, held):
                 continue
