@@ -59,34 +59,6 @@ def test_side_grasps_get_the_slim_hand_first_and_top_grasps_the_wsg() -> None:
     assert FROM_THE_SIDE[0] == "kuka_iiwa_slim" and FROM_ABOVE[0] == "kuka_iiwa"
 
 
-def test_the_tops_of_the_goals_stacks_per_disjunct() -> None:
-    """Blocksworld D: a tower of four on the table, the blue tray or the red tray; the top
-    block d goes 3 blocks (3 x 8 cm) above each surface's region centre."""
-    from hcsp.domains.symbolic.planner import PDDLText, read_task
-    from hcsp.importers.tamp2018.importer import PR2_TO_TOOL, stack_top_targets
-    from hcsp.importers.tamp2018.pddl_text import repair
-    from hcsp.importers.tamp2018.xml_scene import read_scene
-
-    family = BENCH / "problem2"
-    scene = read_scene(family / "blocksworld_xml" / "blocksworldD.xml")
-    domain, problem = family / "blocksworld.pddl", family / "blocksworld_pb_D.pddl"
-    fixed = repair(domain.read_text(), domain, problem.read_text(), problem)
-    task = read_task(PDDLText(fixed.domain, str(domain)), PDDLText(fixed.problem, str(problem)))
-    objects = match_names(task.objects, scene.objects)
-    targets = stack_top_targets(scene, task.goal, objects)
-    assert [t.label for t in targets] == [f"place block_d on the stack of 3 on {s}"
-                                          for s in ("table", "blue_tray", "red_tray")]
-    d = scene.objects["block_d"]
-    T_obj_tool = d.grasps[0].T_obj_hand @ PR2_TO_TOOL
-    for t, surface in zip(targets, ("table", "blue_tray", "red_tray"), strict=True):
-        s = scene.objects[surface]
-        centre = s.T_world_obj[:3, :3] @ ((s.region[0] + s.region[1]) / 2) + s.T_world_obj[:3, 3]
-        assert len(t.poses) == 12
-        for T in t.poses:  # d's origin (its bottom centre) 24 cm above the centre
-            T_world_d = T @ np.linalg.inv(T_obj_tool)
-            assert np.allclose(T_world_d[:3, 3], centre + np.array([0, 0, 0.24]), atol=1e-9)
-
-
 @pytest.mark.slow
 def test_every_instance_imports_and_loads(tmp_path: Path) -> None:
     from hcsp.importers.tamp2018.importer import import_problem

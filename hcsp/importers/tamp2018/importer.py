@@ -157,7 +157,7 @@ def _targets(scene: XmlScene, goal_supports: set[str]) -> list[Target]:
     return targets
 
 
-def stack_top_targets(scene: XmlScene, goal: Any, objects: Mapping[str, str]) -> list[Target]:
+def _tower_targets(scene: XmlScene, goal: Any, objects: Mapping[str, str]) -> list[Target]:
     """The top of every stack the goal builds: for each chain ``x1`` on a static ``s``,
     ``x2`` on ``x1``, ... ``xk`` on ``xk-1`` (``on``/``on-surface`` atoms of the goal, or of
     each disjunct of an ``or`` goal), ``xk`` held by its first grasp template, turned 12
@@ -298,7 +298,7 @@ def import_problem(xml: Path, problem: Path, *, out: Path, domain: Path | None =
 
     if choice.fixed and len(choice.mounts) > 1:  # stack tops count, but need not be reached
         choice = _clear_mount(choice, _targets(scene, goal_supports)
-                              + stack_top_targets(scene, task.goal, objects), out, scene_data)
+                              + _tower_targets(scene, task.goal, objects), out, scene_data)
     _write(out, scene_data(choice.T_world_mount, choice.reason))
     return Imported(out, choice, fixed.changes, objects)
 
@@ -306,7 +306,7 @@ def import_problem(xml: Path, problem: Path, *, out: Path, domain: Path | None =
 def _clear_mount(choice: Choice, targets: list[Target], out: Path, scene_data: Any) -> Choice:
     """Among up to 4 of the mounts IK reaches everything from (evenly spread), the one from
     which most ``targets`` (those of the reach test and the tops of the goal's stacks,
-    :func:`stack_top_targets`) have a collision-free IK solution in the imported world (ties:
+    :func:`_tower_targets`) have a collision-free IK solution in the imported world (ties:
     the middle)."""
     import dataclasses
 
