@@ -157,49 +157,7 @@ def _targets(scene: XmlScene, goal_supports: set[str]) -> list[Target]:
     return targets
 
 
-def _tower_targets(scene: XmlScene, goal: Any, objects: Mapping[str, str]) -> list[Target]:
-    """The top of every stack the goal builds: for each chain ``x1`` on a static ``s``,
-    ``x2`` on ``x1``, ... ``xk`` on ``xk-1`` (``on``/``on-surface`` atoms of the goal, or of
-    each disjunct of an ``or`` goal), ``xk`` held by its first grasp template, turned 12
-    ways, over the centre of ``s``'s placement region raised by the placement heights
-    (``sssp`` z) of ``x1 .. xk-1``."""
-    disjuncts = goal.args if goal.op == "or" else [goal]
-    out: dict[str, Target] = {}
-    for d in disjuncts:
-        on = {objects[a[1][0]]: objects[a[1][1]] for a in _goal_atoms(d)
-              if a[0] in hier.SUPPORT_PREDICATES and len(a[1]) == 2}
-        for t in _stack_tops(scene, on):
-            out.setdefault(t.label, t)
-    return list(out.values())
-
-
-def _stack_tops(scene: XmlScene, on: Mapping[str, str]) -> list[Target]:
-    from hcsp.domains.manipulation.affordances import axis_rotation
-
-    turns = np.linspace(-math.pi, math.pi, 12, endpoint=False)
-    out = []
-    for top in sorted(set(on) - set(on.values())):
-        chain = [top]
-        while chain[-1] in on and on[chain[-1]] not in chain and len(chain) < 64:
-            chain.append(on[chain[-1]])
-        base, below = scene.objects[chain[-1]], chain[1:-1]
-        held = scene.objects[top]
-        if base.movable or base.region is None or not held.grasps or not below:
-            continue
-        if any(scene.objects[b].region is None for b in below):
-            continue
-        point = np.eye(4)
-        point[:3, 3] = (base.region[0] + base.region[1]) / 2
-        point[2, 3] += sum(float(scene.objects[b].region[1][2]) for b in below)
-        g = held.grasps[0]
-        poses = tuple(base.T_world_obj @ point @ axis_rotation(g.axis, a) @ g.T_obj_hand
-                      @ PR2_TO_TOOL for a in turns)
-        out.append(Target(f"place {top} on the stack of {len(below)} on {base.name}", poses))
-    return out
-
-
 def _goal_atoms(formula: Any) -> list[tuple[str, tuple[str, ...]]]:
-    """Every atom of a goal formula (``and``/``or``/``not`` flattened)."""
     if formula.op == "atom":
         return [formula.atom]
     return [a for f in formula.args for a in _goal_atoms(f)]
@@ -296,18 +254,16 @@ def import_problem(xml: Path, problem: Path, *, out: Path, domain: Path | None =
                            objects, fixed, blockers, scene, out_dir, dom_out, prob_out, static,
                            operators, convex)
 
-    if choice.fixed and len(choice.mounts) > 1:  # stack tops count, but need not be reached
-        choice = _clear_mount(choice, _targets(scene, goal_supports)
-                              + _tower_targets(scene, task.goal, objects), out, scene_data)
+    if choice.fixed and len(choice.mounts) > 1:
+        choice = _clear_mount(choice, _targets(scene, goal_supports), out, scene_data)
     _write(out, scene_data(choice.T_world_mount, choice.reason))
     return Imported(out, choice, fixed.changes, objects)
 
 
 def _clear_mount(choice: Choice, targets: list[Target], out: Path, scene_data: Any) -> Choice:
     """Among up to 4 of the mounts IK reaches everything from (evenly spread), the one from
-    which most ``targets`` (those of the reach test and the tops of the goal's stacks,
-    :func:`_tower_targets`) have a collision-free IK solution in the imported world (ties:
-    the middle)."""
+    which most targets have a collision-free IK solution in the imported world (ties: the
+    middle)."""
     import dataclasses
 
     from hcsp.scene import load_scene
