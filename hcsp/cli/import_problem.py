@@ -39,7 +39,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="the PDDL domain (default: the family's domain file beside the problem)")
     p.add_argument("--robot", choices=ROBOTS,
                    help="the shipped robot to use (default: the first that reaches the "
-                        "workspace with a fixed base, tried in this order)")
+                        "workspace with a fixed base; kuka_iiwa_slim is tried first when most "
+                        "grasps come from the side, kuka_iiwa when from above)")
     p.add_argument("--base-pose", type=float, nargs="+", metavar="V",
                    help="where the robot stands instead of the benchmark's basepose: x y theta, "
                         "or x y z roll pitch yaw (m, rad)")

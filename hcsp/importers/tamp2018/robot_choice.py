@@ -17,8 +17,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: shipped robots the importer may use
-ROBOTS = ("kuka_iiwa", "kuka_iiwa_slim", "panda", "xarm6")
 #: the order tried when the objects are grasped from above: the WSG 50 first (its short
 #: hand reaches under low ceilings, it opens wide enough for 8 cm blocks; the Panda's
 #: 8 cm does not)
@@ -27,6 +25,8 @@ FROM_ABOVE = ("kuka_iiwa", "panda", "xarm6", "kuka_iiwa_slim")
 #: puts the hand between the neighbouring objects at their height, where the WSG 50's
 #: 14 cm wide body and the Panda's hand collide with them)
 FROM_THE_SIDE = ("kuka_iiwa_slim", "kuka_iiwa", "panda", "xarm6")
+#: shipped robots the importer may use
+ROBOTS = tuple(sorted(FROM_ABOVE))
 
 
 def robot_order(approaches: Sequence[np.ndarray]) -> tuple[str, ...]:
