@@ -197,6 +197,25 @@ class MetaAction(Action):
         list is a dead end.
         """
 
+    # -- learning from failed edges (optional; the defaults learn nothing) -------------
+
+    def edge_failed(self, data: Hashable, reason: str) -> bool:
+        """A primitive run below this action's frame, at program counter ``data``,
+        failed with ``reason``. True when the action now gives up on some program
+        counters (:meth:`abandons`): the planner then locks the nodes that lead only there."""
+        return False
+
+    def abandons(self, data: Hashable) -> str:
+        """Why this action gave up on program counter ``data`` ("" when it did not)."""
+        return ""
+
+    def learned(self) -> Any:
+        """A snapshot of what the action learned in the current search (for rewinding)."""
+        return None
+
+    def restore_learned(self, snapshot: Any) -> None:
+        """Return to a :meth:`learned` snapshot; None forgets everything (a new search)."""
+
 
 @dataclass(frozen=True)
 class Option:
@@ -220,6 +239,15 @@ class Resolution:
     options: tuple[Option, ...] = ()
     reaches_goal: bool = False
     events: tuple[CheckpointReached, ...] = field(default=())
+
+
+def abandoned(option: Option) -> str:
+    """Why an open action of ``option``'s agenda gave up on it ("" when none did)."""
+    for frame in option.agenda:
+        why = frame.action.abandons(frame.data)
+        if why:
+            return why
+    return ""
 
 
 def _frame_names(agenda: Agenda) -> tuple[str, ...]:

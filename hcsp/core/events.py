@@ -36,12 +36,15 @@ class NodeAdded:
 
 @dataclass(frozen=True)
 class NodesLocked:
-    """A checkpoint was reached at ``at_node``; ``node_ids`` will not grow again."""
+    """``node_ids`` will not grow again: a checkpoint was reached at ``at_node``, or
+    (``checkpoint`` "gave up") the failed edge ``at_node`` made an action give up on
+    them, ``reason`` says why."""
 
     iteration: int
     checkpoint: str
     at_node: int
     node_ids: tuple[int, ...]
+    reason: str = ""
 
 
 @dataclass(frozen=True)

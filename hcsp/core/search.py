@@ -38,9 +38,11 @@ from hcsp.core.action import (
     ActionError,
     CheckpointReached,
     ExpansionContext,
+    MetaAction,
     Option,
     PlanResult,
     Sample,
+    abandoned,
     resolve_after,
     resolve_root,
 )
@@ -101,12 +103,14 @@ class PlannerMark:
     Attributes:
         tree: the tree's mark.
         policy: a copy of the policy then (it becomes the planner's on rewind).
+        learned: what each meta action had learned then (:meth:`MetaAction.learned`).
         iteration, planning_time_s, exhausted, solution_announced: the planner's
             counters then.
     """
 
     tree: TreeMark
     policy: Policy
+    learned: tuple
     iteration: int
     planning_time_s: float
     exhausted: bool
@@ -139,6 +143,11 @@ class Planner:
         self.observers: list[Observer] = list(observers)
         self.iteration = 0
         self.planning_time_s = 0.0
+        #: meta actions that may learn from failed edges; a new search starts from nothing
+        self._learners = [a for a in root_action.walk() if isinstance(a, MetaAction)]
+        for action in self._learners:
+            action.restore_learned(None)
+        self._any_abandoned = False
         res = resolve_root(root_action, start_state, ExpansionContext(node_id=0, iteration=0))
         self.tree = TrajectoryTree(start_state, options=res.options, is_goal=res.reaches_goal)
         self.policy.reset(
@@ -195,7 +204,10 @@ class Planner:
         parent = self.tree[selection.node_id]
         parent.times_selected += 1
         rng = expansion_rng(self.seed, it)
-        option = choose_option(parent.options, rng)
+        options = parent.options
+        if self._any_abandoned:  # never grow through what an action gave up on
+            options = tuple(o for o in options if not abandoned(o)) or options
+        option = choose_option(options, rng)
         return Expansion(it, selection, option, rng)
 
     def commit(
@@ -211,6 +223,8 @@ class Planner:
         )
         self.policy.observe(self.tree, node.id)
         self._emit(NodeAdded(it, node))
+        if node.failed and self._learn_failure(expansion.option, node.reason):
+            self._abandon(it, node.id)
         # checkpoints complete only after the node exists for the policy and observers
         for event in checkpoints:
             self._lock(event.checkpoint, event.entry_node, node.id, it)
@@ -225,7 +239,9 @@ class Planner:
         from now on: the tree's mark, a copy of the policy (sharing the tree and the
         action hierarchy, copying its statistics and generator) and the counters."""
         memo = {id(self.tree): self.tree, id(self.root_action): self.root_action}
-        return PlannerMark(self.tree.mark(), copy.deepcopy(self.policy, memo), self.iteration,
+        learned = tuple(a.learned() for a in self._learners)
+        return PlannerMark(self.tree.mark(), copy.deepcopy(self.policy, memo), learned,
+                           self.iteration,
                            self.planning_time_s, self._exhausted, self._solution_announced)
 
     def rewind(self, mark: PlannerMark) -> None:
@@ -233,6 +249,8 @@ class Planner:
         emitted since are not taken back; a driver that speculates holds them."""
         self.tree.rewind(mark.tree)
         self.policy = mark.policy
+        for action, snapshot in zip(self._learners, mark.learned, strict=True):
+            action.restore_learned(snapshot)
         self.iteration, self.planning_time_s = mark.iteration, mark.planning_time_s
         self._exhausted, self._solution_announced = mark.exhausted, mark.solution_announced
 
@@ -312,6 +330,29 @@ class Planner:
             **common,
         )
         return node, res.events
+
+    def _learn_failure(self, option: Option, reason: str) -> bool:
+        """Tell the open actions of ``option`` that it failed; did one give something up?"""
+        gave_up = [frame.action.edge_failed(frame.data, reason) for frame in option.agenda]
+        return any(gave_up)
+
+    def _abandon(self, iteration: int, failed_node: int) -> None:
+        """Lock every node whose options all lead where an action gave up (after the
+        failed edge ``failed_node`` taught it so)."""
+        self._any_abandoned = True
+        locked: list[int] = []
+        why = ""
+        for node in self.tree:
+            if node.locked or not node.options:
+                continue
+            whys = [abandoned(o) for o in node.options]
+            if all(whys):
+                node.locked = True
+                locked.append(node.id)
+                why = why or whys[0]
+        if locked:
+            self.policy.on_locked(self.tree, locked)
+            self._emit(NodesLocked(iteration, "gave up", failed_node, tuple(locked), why))
 
     def _lock(self, checkpoint: str, entry: int, reached: int, iteration: int) -> None:
         """Freeze the checkpoint's region: below ``entry`` but not below ``reached``."""

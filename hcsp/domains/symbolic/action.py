@@ -113,6 +113,10 @@ class PDDLAction(MetaAction):
         rounds: plans in all: when the goal check fails after a plan and fewer
             than ``rounds`` plans were followed, plan again from the state reached
             (geometry the plan did not foresee, e.g. an object moved out of the way).
+        abandon_after: give up one of several alternative plans (one per goal
+            disjunct) once one of its steps has failed this many times without ever
+            succeeding (e.g. a tower that cannot be topped where the plan builds
+            it); the search then grows only the others. 0: never give up.
     """
 
     type_name = "pddl"
@@ -129,6 +133,7 @@ class PDDLAction(MetaAction):
         show_atoms: Callable[[SymbolicState], str] = lambda atoms: str(sorted(atoms)),
         show_operator: Callable[[GroundOperator], str] = lambda op: f"{op[0]}{op[1]}",
         rounds: int = 1,
+        abandon_after: int = 0,
     ) -> None:
         super().__init__(name)
         self.abstraction = abstraction
@@ -139,6 +144,13 @@ class PDDLAction(MetaAction):
         self.show_atoms = show_atoms
         self.show_operator = show_operator
         self.rounds = max(1, int(rounds))
+        self.abandon_after = max(0, int(abandon_after))
+        #: (symbolic state, alternative, step index) -> failed edges under that step
+        self._step_failures: dict[tuple[SymbolicState, int, int], int] = {}
+        #: the (symbolic state, alternative, step index) steps that have succeeded
+        self._step_done: set[tuple[SymbolicState, int, int]] = set()
+        #: (symbolic state, alternative) -> (step index, why) of the plans given up
+        self._given_up: dict[tuple[SymbolicState, int], tuple[int, str]] = {}
         self._plans: dict[SymbolicState, tuple[SymbolicPlan, ...]] = {}
         self._failures: dict[tuple[str, str], Unplannable] = {}
         #: how many times the planner was asked (once per distinct symbolic state)
@@ -170,9 +182,51 @@ class PDDLAction(MetaAction):
         return plans
 
     def forget_plans(self) -> None:
-        """Drop the cached plans and the call count (a new search starts from nothing)."""
+        """Drop the cached plans, the call count and what was learned (a new search
+        starts from nothing)."""
         self._plans.clear()
         self.planner_calls = 0
+        self.restore_learned(None)
+
+    # -- giving up plans whose steps only fail ------------------------------------------
+
+    def learned(self) -> tuple:
+        return dict(self._step_failures), set(self._step_done), dict(self._given_up)
+
+    def restore_learned(self, snapshot: tuple | None) -> None:
+        if snapshot is None:
+            self._step_failures, self._step_done, self._given_up = {}, set(), {}
+        else:
+            failures, done, given_up = snapshot
+            self._step_failures, self._step_done = dict(failures), set(done)
+            self._given_up = dict(given_up)
+
+    def edge_failed(self, data: Hashable, reason: str) -> bool:
+        key, alt, index, _ = data  # type: ignore[misc]
+        step = index - 1  # the frame resumes after step ``index - 1``, the one running
+        if self.abandon_after <= 0 or step < 0 or (key, alt) in self._given_up:
+            return False
+        if (key, alt, step) in self._step_done:
+            return False
+        n = self._step_failures[(key, alt, step)] = self._step_failures.get((key, alt, step), 0) + 1
+        plans = self._plans.get(key, ())
+        others = [a for a in range(len(plans)) if a != alt and (key, a) not in self._given_up]
+        if n < self.abandon_after or not others:
+            return False
+        op = plans[alt].steps[step]  # type: ignore[index]
+        self._given_up[(key, alt)] = (step, (
+            f"{self.name}: gave up the plan to goal alternative {alt + 1} of {len(plans)}: "
+            f"its step {step + 1} {self.show_operator(op)} failed {n} times and never "
+            f"succeeded (last: {reason})"))
+        return True
+
+    def abandons(self, data: Hashable) -> str:
+        key, alt, index, _ = data  # type: ignore[misc]
+        given_up = self._given_up.get((key, alt))
+        if given_up is None:
+            return ""
+        step, why = given_up
+        return why if index == _FAILED or step >= index - 1 else ""
 
     def plan_names(self, state: State) -> list[str] | None:
         """The plan from ``state`` as action names (``GraspBlock(C)``, ...), None if none."""
@@ -196,9 +250,12 @@ class PDDLAction(MetaAction):
         key, alt, index, round_ = data  # type: ignore[misc]
         if index == _FAILED:
             return []  # only reached if an Unplannable succeeded, which it cannot
+        if index > 0:
+            self._step_done.add((key, alt, index - 1))
         plans = self.plans_for(key)
         if index == 0 and len(plans) > 1:  # branch over the alternatives (a Parallel)
-            return [step for a in range(len(plans))
+            live = [a for a in range(len(plans)) if (key, a) not in self._given_up]
+            return [step for a in live
                     for step in self._step(plans[a], key, a, 0, round_, state, ctx)]
         return self._step(plans[min(alt, len(plans) - 1)], key, alt, index, round_, state, ctx)
 
@@ -207,6 +264,9 @@ class PDDLAction(MetaAction):
         if plan.steps is None:
             return self._fail("no_plan", f"{self.name}: no symbolic plan from "
                                          f"{self.show_atoms(key)}: {plan.reason}", key)
+        given_up = self._given_up.get((key, alt))
+        if given_up is not None and given_up[0] >= index:
+            return self._fail("gave_up", given_up[1], key)
         if index < len(plan.steps):
             op = plan.steps[index]
             action = self.operators.get(op)

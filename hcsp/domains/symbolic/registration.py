@@ -70,6 +70,10 @@ from hcsp.core.registry import (
         ParamSpec("rounds", "int", default=1, minimum=1,
                   doc="when the goal does not hold after a plan, plan again from the state "
                       "reached, up to this many plans in all"),
+        ParamSpec("abandon_after", "int", default=0, minimum=0,
+                  doc="with a disjunctive goal (one plan per disjunct), give up a plan once "
+                      "one of its steps has failed this many times and never succeeded; "
+                      "0: never"),
     ),
     doc="§3.3.1: plan symbolically from each start state's predicates, then delegate.",
 )
@@ -113,6 +117,7 @@ def _build_pddl(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Acti
         show_atoms=lambda atoms: describe_atoms(atoms, show=show),
         show_operator=show_operator,
         rounds=params["rounds"],
+        abandon_after=params["abandon_after"],
     )
 
 

@@ -43,6 +43,9 @@ BLOCKER_RADIUS_M = 0.15
 #: contacts with movable objects shallower than this are not collisions (m): the V-HACD
 #: pieces of the benchmark's ring-shaped discs bulge by up to ~2 mm
 CONTACT_TOLERANCE_M = 0.003
+#: a goal alternative (disjunct) is given up once one step of its plan has failed this
+#: often without a success (the PDDL action's ``abandon_after``)
+ABANDON_AFTER = 25
 
 
 class ImportError_(ValueError):
@@ -323,6 +326,7 @@ def _scene_data(out: Path, xml: Path, problem: Path, robot: str, fixed_base: boo
             "domain": dom_out.name, "problem": prob_out.name,
             "objects": {k: v for k, v in sorted(objects.items())},
             "static_predicates": " ".join(static), "rounds": 3,
+            "abandon_after": ABANDON_AFTER,
             "operators": operators}},
         "defaults": {"strategy": "mcts", "seed": 0, "budget": 100000, "time_limit": 300},
     }

@@ -4,10 +4,21 @@ from __future__ import annotations
 
 from hcsp.actions.general import ParallelAction, SequenceAction
 from hcsp.core.action import ExpansionContext, resolve_root
+from hcsp.core.events import NodesLocked
 from hcsp.core.search import Planner
 from hcsp.domains.symbolic.action import PDDLAction, SymbolicPlan
 from hcsp.policies import make_policy
-from tests.toy import FixedPolicy, Increment, UniformSet, deepest_expandable, start, x_of
+from hcsp_app.inspector import node_markdown
+from tests.toy import (
+    AlwaysFail,
+    FixedPolicy,
+    Increment,
+    Recorder,
+    UniformSet,
+    deepest_expandable,
+    start,
+    x_of,
+)
 
 CTX = ExpansionContext(node_id=0, iteration=0)
 
@@ -160,3 +171,74 @@ def test_alternative_plans_are_branches_of_one_node() -> None:
     result = tree_planner.run(budget=200)
     assert result.solved and action.planner_calls == 2
     assert x_of(tree_planner.tree[tree_planner.tree.solution()[-1]].state) == 3.0
+
+
+class DetourPlanner(CountingPlanner):
+    """Alternatives: ``inc`` then the never-plannable ``jump``, or ``inc`` to the goal."""
+
+    def alternatives(self, atoms: frozenset) -> list[SymbolicPlan]:
+        (_, (k,)), = atoms
+        return [SymbolicPlan((("inc", ()), ("jump", ())), "detour"),
+                SymbolicPlan(tuple(("inc", ()) for _ in range(self.goal - int(k))), "exact")]
+
+
+def detour(planner, **kw) -> PDDLAction:
+    return PDDLAction(
+        "plan", abstraction=at, planner=planner,
+        operators={("inc", ()): Increment("inc"), ("jump", ()): AlwaysFail("jump", "no way")},
+        goal_check=lambda atoms: "" if atoms == frozenset({("at", ("3",))}) else "not at 3",
+        show_operator=lambda op: op[0], **kw)
+
+
+def jump_failures(tree) -> int:
+    return sum(1 for n in tree if n.failed and n.action_path == ("plan", "jump"))
+
+
+def test_an_alternative_whose_step_only_fails_is_given_up_and_its_nodes_locked() -> None:
+    action = detour(DetourPlanner(), abandon_after=4)
+    events = Recorder()
+    tree_planner = Planner(action, start(0.0), make_policy("random"), seed=1, observers=[events])
+    tree_planner.run(budget=300, until_solved=False)
+    tree = tree_planner.tree
+    assert jump_failures(tree) == 4  # never tried again once given up
+    (locked,) = events.of(NodesLocked)
+    assert locked.checkpoint == "gave up" and tree[locked.at_node].failed
+    assert "alternative 1 of 2: its step 2 jump failed 4 times and never succeeded " \
+           "(last: no way)" in locked.reason
+    assert locked.node_ids and all(tree[i].locked for i in locked.node_ids)
+    assert all(tree[i].action_path == ("plan", "inc") for i in locked.node_ids)
+    assert tree.solved
+    # the workbench's node inspector says why a node was locked
+    text = node_markdown(tree, tree_planner.policy, locked.node_ids[0])
+    assert "| given up | plan: gave up the plan to goal alternative 1 of 2" in text
+    # without giving up, the same search keeps trying the jump
+    again = Planner(detour(DetourPlanner()), start(0.0), make_policy("random"), seed=1)
+    again.run(budget=300, until_solved=False)
+    assert jump_failures(again.tree) > 4
+
+
+def test_the_only_plan_is_never_given_up() -> None:
+    class OnlyDetour(DetourPlanner):
+        def alternatives(self, atoms):
+            return super().alternatives(atoms)[:1]
+
+    events = Recorder()
+    tree_planner = Planner(detour(OnlyDetour(), abandon_after=1), start(0.0),
+                           make_policy("random"), seed=1, observers=[events])
+    tree_planner.run(budget=50, until_solved=False)
+    assert jump_failures(tree_planner.tree) > 1 and not events.of(NodesLocked)
+
+
+def test_rewinding_forgets_what_was_learned_since_the_mark() -> None:
+    action = detour(DetourPlanner(), abandon_after=2)
+    tree_planner = Planner(action, start(0.0), FixedPolicy(deepest_expandable), seed=0)
+    tree_planner.step()
+    before = action.learned()
+    mark = tree_planner.mark()
+    tree_planner.run(budget=40, until_solved=False)
+    assert action.learned() != before
+    tree_planner.rewind(mark)
+    assert action.learned() == before
+    # and a new planner on the same hierarchy starts from nothing
+    Planner(action, start(0.0), FixedPolicy(deepest_expandable), seed=0)
+    assert action.learned() == ({}, set(), {})
