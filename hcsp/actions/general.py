@@ -1,4 +1,5 @@
-"""General purpose actions of thesis §3.1: Sequence, Parallel, Repetition, Checkpoint.
+"""General purpose actions of thesis §3.1: Sequence, Parallel, Repetition, Checkpoint,
+and Guard (a child offered only where a predicate holds).
 
 Each is a :class:`~hcsp.core.action.MetaAction`: it never plans, it says what
 comes next from a state. Program counters (the ``data`` of a frame):
@@ -7,6 +8,7 @@ comes next from a state. Program counters (the ``data`` of a frame):
 * Parallel: ``None`` before a branch is chosen, then the chosen branch index.
 * Repetition: how many times the child has completed.
 * Checkpoint: ``("enter", 0)`` then ``("in", entry_node_id)``.
+* Guard: ``False`` before the child, ``True`` after it.
 """
 
 from __future__ import annotations
@@ -153,3 +155,30 @@ class CheckpointAction(MetaAction):
             return [Call(self.child, ("in", entry))]
         return [Done((CheckpointReached(self.name, int(entry)),))]
 
+
+
+class GuardAction(MetaAction):
+    """The child, offered only from states where ``when`` holds (elsewhere a dead end).
+
+    Under a Parallel this makes a branch conditional on the state the Parallel
+    is entered in — e.g. "move this object aside" only when it stands next to
+    the one to be picked — so the search never grows branches that cannot matter.
+    """
+
+    type_name = "guard"
+
+    def __init__(self, name: str, child: Action, when: Predicate) -> None:
+        super().__init__(name)
+        self.child = child
+        self.when = when
+
+    def children(self) -> tuple[Action, ...]:
+        return (self.child,)
+
+    def begin(self, state: State, ctx: ExpansionContext) -> Hashable:
+        return False
+
+    def advance(self, data: Hashable, state: State, ctx: ExpansionContext) -> list[Step]:
+        if data:
+            return [Done()]
+        return [Call(self.child, True)] if self.when(state) else []

@@ -14,6 +14,7 @@ from typing import Any
 from hcsp.actions.automata import AutomataAction, Transition
 from hcsp.actions.general import (
     CheckpointAction,
+    GuardAction,
     ParallelAction,
     RepetitionAction,
     SequenceAction,
@@ -91,6 +92,20 @@ def _build_repetition(ctx: BuildContext, name: str, params: Mapping[str, Any]) -
 )
 def _build_checkpoint(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Action:
     return CheckpointAction(name, params["child"])
+
+
+@register_action(
+    "guard",
+    params=(
+        ParamSpec("child", "action", required=True, doc="the action offered where `when` holds"),
+        ParamSpec("when", "str", required=True,
+                  doc="a registered predicate, a geometric atom such as 'NextTo(cup, bowl)', "
+                      "or 'not ...'; tested in the state the guard is entered in"),
+    ),
+    doc="the child, offered only from states where a predicate holds (elsewhere a dead end)",
+)
+def _build_guard(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Action:
+    return GuardAction(name, params["child"], _when(ctx, params["when"], "when"))
 
 
 _ATOM = re.compile(r"^\s*(\w+)\s*\(([^()]*)\)\s*$")

@@ -8,7 +8,7 @@ class SceneError(ValueError):
 
     ``str(error)`` is one line, ``"<source>: <key path>: <message>"``, e.g.
     ``scenes/x.yaml: hierarchy.children[1].type: unknown action type 'foo'
-    (known: automata, checkpoint, gate_move, parallel, pddl, repetition, sequence)``. Empty
+    (known: automata, checkpoint, gate_move, guard, parallel, pddl, repetition, sequence)``. Empty
     parts are left out.
 
     Attributes:

@@ -43,7 +43,7 @@ def _sequence_child_type(d):
 
 CASES = [
     ("unknown action", _child_type, "hierarchy.child.type",
-     "unknown action type 'foo' (known: automata, checkpoint, gate_move, parallel, pddl, "
+     "unknown action type 'foo' (known: automata, checkpoint, gate_move, guard, parallel, pddl, "
      "repetition, "
      "sequence)"),
     ("unknown action in list", _sequence_child_type, "hierarchy.children[1].type",

@@ -84,8 +84,33 @@ def test_every_instance_imports_and_loads(tmp_path: Path) -> None:
             atoms = scene.root.abstraction(scene.start_state)
             plan = scene.root.plan_for(atoms)
             assert plan.steps, plan.reason  # the start geometry gives a solvable problem
+            if inst.name == "nonmono":
+                _blockers_offered_are_near_the_pick_or_a_place_to_come(scene)
         finally:
             scene.world.close()
+
+
+def _blockers_offered_are_near_the_pick_or_a_place_to_come(scene) -> None:
+    """Non-monotonic: before the first pick (a green stick behind a red one), the branches
+    that move a blocker aside are the red stick standing near it (a guard: ``Near``) and
+    the blue sticks in front of the green sticks' targets (always offered); no other."""
+    from hcsp.domains.manipulation.predicates import near
+
+    options = scene.planner(strategy="mcts", seed=0).tree.root.options
+    picked = options[0].path[1].split("(")[1].split(",")[0]
+    offered = {n[len("move_"):-len("_aside")] for o in options for n in o.path
+               if n.startswith("move_") and n.endswith("_aside")}
+    w, s = scene.world, scene.start_state
+    reds = {b for b in w.movable if b.startswith("stick_red")}
+    assert picked.startswith("stick_green")
+    assert offered & reds == {r for r in reds if near(w, s, picked, r)} != set()
+    targets = [t for t in w.bodies if t.startswith("target_green")]
+    def xy(b: str) -> np.ndarray:
+        return np.asarray(w.bodies[b].pose[:2]) if b in targets else w.object_pose(s, b)[:2]
+
+    in_front = {b for b in w.movable if b.startswith("stick_blue")
+                and any(np.hypot(*(xy(b) - xy(t))) <= 0.15 for t in targets)}
+    assert offered - reds == in_front and len(in_front) == 3
 
 
 def _copy(tmp_path: Path, family: str) -> Path:

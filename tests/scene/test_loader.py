@@ -187,7 +187,7 @@ def _delete(path: str):
 
 BAD = [
     (_set("hierarchy.child.type", "foo"), "hierarchy.child.type",
-     "unknown action type 'foo' (known: automata, checkpoint, gate_move, parallel, pddl, "
+     "unknown action type 'foo' (known: automata, checkpoint, gate_move, guard, parallel, pddl, "
      "repetition, "
      "sequence)"),
     (_set("domain.type", "mars"), "domain.type",

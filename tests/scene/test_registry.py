@@ -27,7 +27,8 @@ from hcsp.scene import (
 
 def test_builtin_catalogue() -> None:
     general = [a.name for a in ACTIONS if a.domain is None]
-    assert general == ["automata", "checkpoint", "parallel", "pddl", "repetition", "sequence"]
+    assert general == ["automata", "checkpoint", "guard", "parallel", "pddl", "repetition",
+                       "sequence"]
     assert [a.name for a in ACTIONS if a.domain == "gates"] == ["gate_move"]
     assert [a.name for a in ACTIONS if a.domain == "manipulation"] == [
         "cartesian_move", "drop_into", "grasp", "hand", "plan_configuration", "pose",

@@ -136,14 +136,24 @@ def arm_empty(world: ManipulationWorld, state: State) -> bool:
 )
 def next_to(world: ManipulationWorld, state: State, a: str, b: str) -> bool:
     """Do ``a`` and ``b`` rest on a common support with their centres close?"""
+    if not near(world, state, a, b):
+        return False
+    supports = [s for s in world.bodies if s not in (a, b)]
+    return any(on(world, state, a, s) and on(world, state, b, s) for s in supports)
+
+
+@register_geometric_predicate(
+    "Near", arity=2, domain=DOMAIN,
+    doc=f"a and b are movable, centres at most {NEXT_TO_MAX_M} m apart horizontally "
+        f"(on any supports)",
+)
+def near(world: ManipulationWorld, state: State, a: str, b: str) -> bool:
+    """Are the movable ``a`` and ``b`` close horizontally, wherever they rest?"""
     if a == b or a not in world.movable or b not in world.movable:
         return False
     pa = world.object_pose(state, a)[:2]
     pb = world.object_pose(state, b)[:2]
-    if float(np.hypot(*(pa - pb))) > NEXT_TO_MAX_M:
-        return False
-    supports = [s for s in world.bodies if s not in (a, b)]
-    return any(on(world, state, a, s) and on(world, state, b, s) for s in supports)
+    return float(np.hypot(*(pa - pb))) <= NEXT_TO_MAX_M
 
 
 @register_geometric_predicate(

@@ -19,8 +19,10 @@ planar-base robot tucks its arm into ``carry`` before each drive.
 Blockers (what the PDDL does not say): when the domain has no ``clear``
 predicate, a pick is a Parallel of *pick it now* and *first move one of the
 candidate blockers aside* (pick it, put it elsewhere on the static surface it
-stood on), then the same choice once more (``blocker_depth``: up to two
-blockers, e.g. one in the way of the grasp and one in the way of the place).
+stood on; guarded: offered only while the blocker stands ``Near`` the object
+picked, unless it blocks a goal support), then the same choice once more
+(``blocker_depth``: up to two blockers, e.g. one in the way of the grasp and one in
+the way of the place).
 Failed edges name the body in the way; the search learns which branch works.
 The PDDL action re-plans from the state reached (``rounds``) when the goal
 does not hold after a plan: an object of the goal moved aside is then brought
@@ -158,8 +160,19 @@ def move_aside(m: Motions, obj: str, surface: str, level: int = 1) -> dict[str, 
             "children": pick(m, obj, tag) + place(m, obj, surface, f"{tag}_aside")}
 
 
-def _pick_clearing(m: Motions, obj: str, blockers: Mapping[str, str], level: int
-                   ) -> list[dict[str, Any]]:
+def guarded_move_aside(m: Motions, obj: str, blocker: str, surface: str, level: int,
+                       *, always: bool) -> dict[str, Any]:
+    """Move ``blocker`` aside, offered only while it stands near ``obj`` (``Near``)
+    unless ``always`` (a blocker of a goal support, in the way of a later place)."""
+    move = move_aside(m, blocker, surface, level)
+    if always:
+        return move
+    return {"type": "guard", "name": f"if_{move['name']}",
+            "params": {"when": f"Near({obj}, {blocker})"}, "child": move}
+
+
+def _pick_clearing(m: Motions, obj: str, blockers: Mapping[str, str], level: int,
+                   always: frozenset[str]) -> list[dict[str, Any]]:
     """Pick ``obj`` now, or first move one candidate blocker aside and recurse (up to
     ``m.blocker_depth`` blockers before the pick)."""
     suffix = "" if level == 1 else str(level)
@@ -168,8 +181,9 @@ def _pick_clearing(m: Motions, obj: str, blockers: Mapping[str, str], level: int
     if level > m.blocker_depth:
         return [now]
     first = {"type": "parallel", "name": f"move_a_blocker{suffix}",
-             "children": [move_aside(m, b, s, level) for b, s in sorted(blockers.items())]}
-    rest = _pick_clearing(m, obj, blockers, level + 1)
+             "children": [guarded_move_aside(m, obj, b, s, level, always=b in always)
+                          for b, s in sorted(blockers.items())]}
+    rest = _pick_clearing(m, obj, blockers, level + 1, always)
     then = rest[0] if len(rest) == 1 else {"type": "parallel", "name": f"pick{level + 1}",
                                            "children": rest}
     return [now, {"type": "sequence", "name": f"clear_then_pick{suffix}",
@@ -177,18 +191,22 @@ def _pick_clearing(m: Motions, obj: str, blockers: Mapping[str, str], level: int
 
 
 def operator_template(m: Motions, name: str, steps: Sequence[Step], *,
-                      blockers: Mapping[str, str]) -> dict[str, Any]:
+                      blockers: Mapping[str, str],
+                      always: frozenset[str] = frozenset()) -> dict[str, Any]:
     """The sub-hierarchy template of one operator (``{param}`` placeholders).
 
     ``blockers``: candidate blocker body -> the surface to set it aside on;
-    empty for domains that model obstruction symbolically.
+    empty for domains that model obstruction symbolically. Each is offered
+    before a pick only while it stands near the object picked, except those in
+    ``always`` (near a goal support: in the way of a place, not of the pick).
     """
     children: list[dict[str, Any]] = []
     for step in steps:
         if step.kind == "pick":
             if blockers:
                 children.append({"type": "parallel", "name": "pick",
-                                 "children": _pick_clearing(m, _ph(step.obj), blockers, 1)})
+                                 "children": _pick_clearing(m, _ph(step.obj), blockers, 1,
+                                                            always)})
             else:
                 children.extend(pick(m, _ph(step.obj), "it"))
         else:

@@ -236,22 +236,33 @@ def import_problem(xml: Path, problem: Path, *, out: Path, domain: Path | None =
                            planar=not choice.fixed, lift=_lift(scene),
                            carry="carry" if "carry" in model.configurations else "tuck")
     blockers: dict[str, str] = {}
+    by_supports: set[str] = set()  # blockers near a place to come: in the way of a place
     if "clear" not in {s.name for s in task.predicates}:
-        near = [scene.objects[n].T_world_obj[:2, 3] for n in goal_objects | goal_supports]
+        at_goal = _at_goal(scene, goal, objects)
+        to_fill = {objects[a[1][1]] for a in goal if a[0] in hier.SUPPORT_PREDICATES
+                   and objects[a[1][0]] not in at_goal}
+
+        def close(o: Any, names: set[str]) -> bool:
+            return any(np.linalg.norm(o.T_world_obj[:2, 3] - scene.objects[n].T_world_obj[:2, 3])
+                       <= BLOCKER_RADIUS_M for n in names)
+
         for o in scene.objects.values():
-            if not o.movable or o.name in goal_objects - _at_goal(scene, goal, objects):
+            if not o.movable or o.name in goal_objects - at_goal:
                 continue
-            if any(np.linalg.norm(o.T_world_obj[:2, 3] - p) <= BLOCKER_RADIUS_M for p in near):
+            if close(o, goal_objects | goal_supports):
                 support = _support_of(scene, o.name)
                 if support is not None and scene.objects[support].region is not None:
                     blockers[o.name] = support
+                    if close(o, to_fill):
+                        by_supports.add(o.name)
     operators = {}
     for sig in task.operators:
         try:
             steps = hier.operator_steps(sig.name, task.effects.get(sig.name, ()))
         except hier.MappingError as exc:
             raise ImportError_(f"{domain}: (:action {sig.name}): {exc}") from None
-        operators[sig.name] = hier.operator_template(motions, sig.name, steps, blockers=blockers)
+        operators[sig.name] = hier.operator_template(motions, sig.name, steps, blockers=blockers,
+                                                     always=frozenset(by_supports))
     def scene_data(T_mount: np.ndarray, reason: str) -> dict[str, Any]:
         return _scene_data(out, xml, problem, choice.robot, choice.fixed, T_mount, reason,
                            objects, fixed, blockers, scene, out_dir, dom_out, prob_out, static,

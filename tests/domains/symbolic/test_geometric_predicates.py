@@ -15,6 +15,7 @@ from hcsp.domains.manipulation.predicates import (
     ON_HEIGHT_TOL_M,
     ON_TILT_RAD,
     graspable,
+    near,
     next_to,
     on,
     robot_is_grasping,
@@ -54,6 +55,8 @@ def test_the_start_of_the_scene(scene) -> None:
     assert not on(w, s, "C", "T") and not on(w, s, "A", "C") and not on(w, s, "T", "A")
     assert next_to(w, s, "A", "B") and next_to(w, s, "B", "A")
     assert not next_to(w, s, "A", "C")  # C is on A, not beside it on one support
+    assert near(w, s, "A", "C") and near(w, s, "A", "B")  # Near: any supports
+    assert not near(w, s, "A", "A") and not near(w, s, "A", "T")  # T is not movable
     assert not any(robot_is_grasping(w, s, b) for b in "ABC")
     assert all(graspable(w, s, b) for b in "ABC") and not graspable(w, s, "T")
 
@@ -143,3 +146,11 @@ def test_next_to_needs_one_common_support(scene) -> None:
     b = scene.start_state["B"]
     s = _with(scene, C=_pose(b[0], b[1], b[2] + BLOCK + 0.001))
     assert not next_to(scene.world, s, "C", "A")
+
+
+def test_near_is_the_horizontal_distance_wherever_the_objects_rest(scene) -> None:
+    a = scene.start_state["A"]
+    lifted = _with(scene, B=_pose(a[0] + NEXT_TO_MAX_M - 1e-3, a[1], a[2] + 0.3))
+    assert near(scene.world, lifted, "A", "B") and not next_to(scene.world, lifted, "A", "B")
+    far = _with(scene, B=_pose(a[0] + NEXT_TO_MAX_M + 1e-3, a[1], a[2]))
+    assert not near(scene.world, far, "A", "B")
