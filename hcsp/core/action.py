@@ -250,6 +250,12 @@ def abandoned(option: Option) -> str:
     return ""
 
 
+def report_failure(option: Option, reason: str) -> bool:
+    """Tell every open action of ``option``'s agenda that it failed with ``reason``;
+    True when one of them gave something up (:meth:`MetaAction.edge_failed`)."""
+    return any([frame.action.edge_failed(frame.data, reason) for frame in option.agenda])
+
+
 def _frame_names(agenda: Agenda) -> tuple[str, ...]:
     return tuple(f.action.name for f in agenda)
 

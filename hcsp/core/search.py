@@ -43,6 +43,7 @@ from hcsp.core.action import (
     PlanResult,
     Sample,
     abandoned,
+    report_failure,
     resolve_after,
     resolve_root,
 )
@@ -223,7 +224,7 @@ class Planner:
         )
         self.policy.observe(self.tree, node.id)
         self._emit(NodeAdded(it, node))
-        if node.failed and self._learn_failure(expansion.option, node.reason):
+        if node.failed and report_failure(expansion.option, node.reason):
             self._abandon(it, node.id)
         # checkpoints complete only after the node exists for the policy and observers
         for event in checkpoints:
@@ -241,8 +242,8 @@ class Planner:
         memo = {id(self.tree): self.tree, id(self.root_action): self.root_action}
         learned = tuple(a.learned() for a in self._learners)
         return PlannerMark(self.tree.mark(), copy.deepcopy(self.policy, memo), learned,
-                           self.iteration,
-                           self.planning_time_s, self._exhausted, self._solution_announced)
+                           self.iteration, self.planning_time_s, self._exhausted,
+                           self._solution_announced)
 
     def rewind(self, mark: PlannerMark) -> None:
         """Return to ``mark`` (once: its policy copy becomes the planner's). Events
@@ -330,11 +331,6 @@ class Planner:
             **common,
         )
         return node, res.events
-
-    def _learn_failure(self, option: Option, reason: str) -> bool:
-        """Tell the open actions of ``option`` that it failed; did one give something up?"""
-        gave_up = [frame.action.edge_failed(frame.data, reason) for frame in option.agenda]
-        return any(gave_up)
 
     def _abandon(self, iteration: int, failed_node: int) -> None:
         """Lock every node whose options all lead where an action gave up (after the
