@@ -9,6 +9,9 @@ once (e.g. loads the scene) and then many jobs.
 from __future__ import annotations
 
 import multiprocessing
+import os
+import threading
+import time
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any, TypeVar
@@ -16,11 +19,26 @@ from typing import Any, TypeVar
 R = TypeVar("R")
 
 
+#: how often (s) a worker checks that the process that started it still runs
+PARENT_POLL_S = 0.5
+
+
+def _exit_with_parent(parent: int) -> None:
+    """Exit this worker as soon as its parent is gone (killed, or stopped by a signal that
+    never ran the pool's shutdown): a benchmark stopped never leaves workers planning."""
+    while True:
+        time.sleep(PARENT_POLL_S)
+        if os.getppid() != parent:
+            os._exit(1)
+
+
 def start_worker(plugins: tuple[str, ...], initializer: Callable[..., Any] | None,
                  initargs: tuple[Any, ...]) -> None:
-    """A worker process's start: load ``plugins``, then ``initializer(*initargs)``."""
+    """A worker process's start: watch the parent, load ``plugins``, then
+    ``initializer(*initargs)``."""
     from hcsp.scene.plugins import load_plugins
 
+    threading.Thread(target=_exit_with_parent, args=(os.getppid(),), daemon=True).start()
     load_plugins(plugins)
     if initializer is not None:
         initializer(*initargs)
