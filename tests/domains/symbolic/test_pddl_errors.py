@@ -111,7 +111,7 @@ def _edit(change):
                                     "(Graspable ?a - object) (Shiny ?a - object)")),
          "hierarchy.params.domain",
          "PDDL predicate 'shiny' has no geometric definition in domain 'manipulation' "
-         "(known: BaseNear, Graspable, NextTo, On, RobotIsGrasping, arm-empty, clear, "
+         "(known: BaseNear, Graspable, Near, NextTo, On, RobotIsGrasping, arm-empty, clear, "
          "holding, on-surface)"),
         (dict(problem=PROBLEM.replace("A B C - block", "A B C D - block")),
          "hierarchy.params.problem",
