@@ -88,6 +88,33 @@ def test_every_instance_imports_and_loads(tmp_path: Path) -> None:
                 _blockers_offered_are_near_the_pick_or_a_place_to_come(scene)
         finally:
             scene.world.close()
+        if not inst.name.startswith("hanoi"):
+            _blockers_are_set_aside_where_there_is_room(data)
+
+
+def _blockers_are_set_aside_where_there_is_room(data: dict) -> None:
+    """Each blocker is set aside on a surface whose placement region has an area (not on
+    the point-sized target plate non-monotonic's sticks stand on)."""
+    asides: set[tuple[str, str]] = set()
+
+    def walk(node) -> None:
+        if isinstance(node, dict):
+            if str(node.get("name", "")).endswith("_aside") and node.get("type") == \
+                    "sampled_pose_set":
+                args = node["params"]["args"]
+                asides.add((args["object"], args["support"]))
+            for v in node.values():
+                walk(v)
+        elif isinstance(node, list):
+            for v in node:
+                walk(v)
+
+    walk(data["hierarchy"])
+    regions = {b["name"]: b.get("region") for b in data["domain"]["params"]["bodies"]}
+    assert asides and len({o for o, _ in asides}) == len(data["source"]["blockers"])
+    for _, support in asides:
+        lo, hi = np.asarray(regions[support]["min"]), np.asarray(regions[support]["max"])
+        assert np.all((hi - lo)[:2] > 0), support
 
 
 def _blockers_offered_are_near_the_pick_or_a_place_to_come(scene) -> None:

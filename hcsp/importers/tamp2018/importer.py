@@ -122,14 +122,19 @@ def _lift(scene: XmlScene) -> float:
     return round(max(0.03, tallest + 0.02), 3)
 
 
-def _support_of(scene: XmlScene, name: str) -> str | None:
-    """The static object under ``name`` at the start (through the attachment chain)."""
+def _aside_surface(scene: XmlScene, name: str) -> str | None:
+    """Where to set ``name`` aside: the first static object under it at the start
+    (through the attachment chain) whose placement region has room, i.e. an area
+    (non-monotonic's sticks stand on target plates whose region is a point: they are
+    set aside on the table under the plate)."""
     under = {o: s.name for s in scene.objects.values() for o in s.attachments}
     seen = set()
     while name in under and name not in seen:
         seen.add(name)
         name = under[name]
-        if not scene.objects[name].movable:
+        obj = scene.objects[name]
+        if not obj.movable and obj.region is not None \
+                and np.all((obj.region[1] - obj.region[0])[:2] > 0.0):
             return name
     return None
 
@@ -250,8 +255,8 @@ def import_problem(xml: Path, problem: Path, *, out: Path, domain: Path | None =
             if not o.movable or o.name in goal_objects - at_goal:
                 continue
             if close(o, goal_objects | goal_supports):
-                support = _support_of(scene, o.name)
-                if support is not None and scene.objects[support].region is not None:
+                support = _aside_surface(scene, o.name)
+                if support is not None:
                     blockers[o.name] = support
                     if close(o, to_fill):
                         by_supports.add(o.name)
