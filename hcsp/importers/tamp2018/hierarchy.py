@@ -18,8 +18,9 @@ planar-base robot tucks its arm into ``carry`` before each drive.
 
 Blockers (what the PDDL does not say): when the domain has no ``clear``
 predicate, a pick is a Parallel of *pick it now* and *first move one of the
-candidate blockers aside* (pick it, put it elsewhere on the static surface it
-stood on; guarded: offered only while the blocker stands ``Near`` the object
+candidate blockers aside* (pick it, put it elsewhere on the first static surface
+under it with room: a target plate's single point has none, the table under it has;
+guarded: offered only while the blocker stands ``Near`` the object
 picked, unless it blocks a goal support), then the same choice once more
 (``blocker_depth``: up to two blockers, e.g. one in the way of the grasp and one in
 the way of the place).
