@@ -99,8 +99,8 @@ def _blockers_are_set_aside_where_there_is_room(data: dict) -> None:
 
     def walk(node) -> None:
         if isinstance(node, dict):
-            if str(node.get("name", "")).endswith("_aside") and node.get("type") == \
-                    "sampled_pose_set":
+            if str(node.get("name", "")).endswith("_aside") and \
+                    node.get("params", {}).get("sampler") == "place_in_region":
                 args = node["params"]["args"]
                 asides.add((args["object"], args["support"]))
             for v in node.values():
