@@ -443,9 +443,10 @@ def test_a_broken_scene_file_notifies_and_the_previous_scene_keeps_working(
 def test_two_tabs_see_one_run_and_a_tab_closing_mid_run_harms_nothing(
     page: Page, workbench: WorkbenchFactory
 ) -> None:
-    # a seed whose run is long (35 iterations, ~16 s on 2 cores, 2 s to iteration 3): with
-    # seed 0 (16 iterations, ~2 s after iteration 3) a slow tab close could miss the run
-    bench = workbench(SCENES / "pick_and_place.yaml", seed=3171933138)
+    # a run long enough that the tab closes mid-run however slow the close: table clearing
+    # with seed 1 solves at iteration 767, ~10 s after iteration 3 on 2 cores (every
+    # pick-and-place seed solves within about 1 s, too soon for a close under load)
+    bench = workbench(SCENES / "table_clearing.yaml", seed=1)
     other = page.context.new_page()
     try:
         open_bench(page, bench.url)
