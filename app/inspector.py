@@ -23,7 +23,7 @@ from collections.abc import Collection, Mapping
 
 import numpy as np
 
-from hcsp.core.action import abandoned
+from hcsp.core.action import given_up
 from hcsp.core.policy import Policy, Selection
 from hcsp.core.state import State
 from hcsp.core.tree import EdgeStatus, TrajectoryTree
@@ -132,7 +132,7 @@ def node_markdown(
         f"| action path | {path} |",
         f"| created at iteration | {node.iteration} |",
         f"| edge outcome | {outcome} |",
-        *([f"| given up | {why} |"] if node.locked and (why := _given_up(node)) else []),
+        *([f"| given up | {why} |"] if node.locked and (why := given_up(node.options)) else []),
         f"| planning time | {node.planning_time_s * 1e3:.3g} ms |",
         f"| children | {len(node.children)} |",
         f"| times selected | {node.times_selected} |",
@@ -146,12 +146,6 @@ def node_markdown(
         stats_markdown(policy.node_stats(node_id)),
     ]
     return "\n".join(lines)
-
-
-def _given_up(node) -> str:
-    """Why an action gave up on every option of a locked node ("" for a checkpoint's lock)."""
-    whys = [abandoned(o) for o in node.options]
-    return whys[0] if whys and all(whys) else ""
 
 
 def _columns(selection: Selection) -> list[str]:

@@ -156,7 +156,6 @@ class CheckpointAction(MetaAction):
         return [Done((CheckpointReached(self.name, int(entry)),))]
 
 
-
 class GuardAction(MetaAction):
     """The child, offered only from states where ``when`` holds (elsewhere a dead end).
 

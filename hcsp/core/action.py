@@ -250,6 +250,13 @@ def abandoned(option: Option) -> str:
     return ""
 
 
+def given_up(options: Sequence[Option]) -> str:
+    """Why open actions gave up on every one of ``options`` (the first reason); "" when
+    one is still live or there are none."""
+    whys = [abandoned(o) for o in options]
+    return whys[0] if whys and all(whys) else ""
+
+
 def report_failure(option: Option, reason: str) -> bool:
     """Tell every open action of ``option``'s agenda that it failed with ``reason``;
     True when one of them gave something up (:meth:`MetaAction.edge_failed`)."""

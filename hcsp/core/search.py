@@ -43,6 +43,7 @@ from hcsp.core.action import (
     PlanResult,
     Sample,
     abandoned,
+    given_up,
     report_failure,
     resolve_after,
     resolve_root,
@@ -339,13 +340,11 @@ class Planner:
         locked: list[int] = []
         why = ""
         for node in self.tree:
-            if node.locked or not node.options:
-                continue
-            whys = [abandoned(o) for o in node.options]
-            if all(whys):
+            node_why = "" if node.locked else given_up(node.options)
+            if node_why:
                 node.locked = True
                 locked.append(node.id)
-                why = why or whys[0]
+                why = why or node_why
         if locked:
             self.policy.on_locked(self.tree, locked)
             self._emit(NodesLocked(iteration, "gave up", failed_node, tuple(locked), why))

@@ -21,7 +21,7 @@ predicate, a pick is a Parallel of *pick it now* and *first move one of the
 candidate blockers aside* (pick it, put it elsewhere on the first static surface
 under it with room: a target plate's single point has none, the table under it has;
 guarded: offered only while the blocker stands ``Near`` the object
-picked, unless it blocks a goal support), then the same choice once more
+picked, unless it stands in front of a place still to be filled), then the same choice once more
 (``blocker_depth``: up to two blockers, e.g. one in the way of the grasp and one in
 the way of the place).
 Failed edges name the body in the way; the search learns which branch works.
@@ -164,7 +164,7 @@ def move_aside(m: Motions, obj: str, surface: str, level: int = 1) -> dict[str, 
 def guarded_move_aside(m: Motions, obj: str, blocker: str, surface: str, level: int,
                        *, always: bool) -> dict[str, Any]:
     """Move ``blocker`` aside, offered only while it stands near ``obj`` (``Near``)
-    unless ``always`` (a blocker of a goal support, in the way of a later place)."""
+    unless ``always`` (in front of a place still to be filled)."""
     move = move_aside(m, blocker, surface, level)
     if always:
         return move
@@ -199,7 +199,8 @@ def operator_template(m: Motions, name: str, steps: Sequence[Step], *,
     ``blockers``: candidate blocker body -> the surface to set it aside on;
     empty for domains that model obstruction symbolically. Each is offered
     before a pick only while it stands near the object picked, except those in
-    ``always`` (near a goal support: in the way of a place, not of the pick).
+    ``always`` (in front of a place still to be filled: in the way of the place that
+    follows the pick, not of the pick).
     """
     children: list[dict[str, Any]] = []
     for step in steps:

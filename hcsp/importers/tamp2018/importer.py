@@ -241,7 +241,7 @@ def import_problem(xml: Path, problem: Path, *, out: Path, domain: Path | None =
                            planar=not choice.fixed, lift=_lift(scene),
                            carry="carry" if "carry" in model.configurations else "tuck")
     blockers: dict[str, str] = {}
-    by_supports: set[str] = set()  # blockers near a place to come: in the way of a place
+    by_places: set[str] = set()  # blockers in front of a place still to be filled
     if "clear" not in {s.name for s in task.predicates}:
         at_goal = _at_goal(scene, goal, objects)
         to_fill = {objects[a[1][1]] for a in goal if a[0] in hier.SUPPORT_PREDICATES
@@ -259,7 +259,7 @@ def import_problem(xml: Path, problem: Path, *, out: Path, domain: Path | None =
                 if support is not None:
                     blockers[o.name] = support
                     if close(o, to_fill):
-                        by_supports.add(o.name)
+                        by_places.add(o.name)
     operators = {}
     for sig in task.operators:
         try:
@@ -267,7 +267,7 @@ def import_problem(xml: Path, problem: Path, *, out: Path, domain: Path | None =
         except hier.MappingError as exc:
             raise ImportError_(f"{domain}: (:action {sig.name}): {exc}") from None
         operators[sig.name] = hier.operator_template(motions, sig.name, steps, blockers=blockers,
-                                                     always=frozenset(by_supports))
+                                                     always=frozenset(by_places))
     def scene_data(T_mount: np.ndarray, reason: str) -> dict[str, Any]:
         return _scene_data(out, xml, problem, choice.robot, choice.fixed, T_mount, reason,
                            objects, fixed, blockers, scene, out_dir, dom_out, prob_out, static,
