@@ -303,7 +303,8 @@ class ManipulationWorld:
         A cheap 2-D test for samplers (the real check is the collision world):
         the footprint's corners and centre against every static body's
         axis-aligned outline grown by ``clearance``, and the outline corners
-        against the footprint.
+        against the footprint; inside the outline (shrunk by ``clearance``) of
+        every enclosure, a body the base starts within (an arena's walls).
         """
         half = self.robot.base_half_extent + clearance
         c, s = math.cos(theta), math.sin(theta)
@@ -315,9 +316,12 @@ class ManipulationWorld:
         if not all(x0 <= px <= x1 and y0 <= py <= y1 for px, py in corners):
             return False
         for top in self._surfaces.values():
-            if top.name in self.enclosures:
-                continue
             cx, cy = top.T_world_top[:2, 3]
+            if top.name in self.enclosures:  # the base starts inside: it stays inside
+                hx, hy = top.half_x - clearance, top.half_y - clearance
+                if not all(abs(px - cx) <= hx and abs(py - cy) <= hy for px, py in corners):
+                    return False
+                continue
             hx, hy = top.half_x + clearance, top.half_y + clearance
             if any(abs(px - cx) <= hx and abs(py - cy) <= hy for px, py in corners):
                 return False

@@ -226,6 +226,11 @@ def place_on_surface(
         ParamSpec("clearance", "float", default=0.02, minimum=0.0,
                   doc="keep the base footprint this far from static bodies' outlines (m)"),
         ParamSpec("tries", "int", default=50, minimum=1, doc="rejection-sampling attempts"),
+        ParamSpec("scan", "bool", default=False,
+                  doc="check each candidate with the collision world too (the base and arm "
+                      "as in the state); when every try fails, scan the ring around the "
+                      "target (5 degree, 2.5 cm cells) in a random order: fails only when "
+                      "no cell is clear"),
     ),
     doc="Base poses facing a target from a distance, footprint clear of static bodies.",
 )
@@ -234,6 +239,12 @@ def base_near(
 ) -> np.ndarray:
     target = params["target"]
     lo, hi = sorted((params["distance_min"], params["distance_max"]))
+    collides = mw.checker(state, "base") if params["scan"] else None
+
+    def clear(x: float, y: float, theta: float) -> bool:
+        return (mw.base_footprint_clear(x, y, theta, clearance=params["clearance"])
+                and (collides is None or collides(np.array([x, y, theta])) is None))
+
     for _ in range(params["tries"]):
         if target in mw.movable:
             goal_xy = np.asarray(mw.object_pose(state, target)[:2])
@@ -244,6 +255,41 @@ def base_near(
         x, y = goal_xy + d * np.array([math.cos(phi), math.sin(phi)])
         # facing the goal with the arm's mount offset taken into account
         theta = phi + math.pi + rng.uniform(-params["heading_noise"], params["heading_noise"])
-        if mw.base_footprint_clear(x, y, theta, clearance=params["clearance"]):
+        if clear(x, y, theta):
             return np.array([x, y, theta])
+    if params["scan"]:
+        pose = _scan_ring(mw, goal_xy, lo, hi, rng, clearance=params["clearance"], clear=clear)
+        if pose is not None:
+            return pose
+        raise SampleFailure(f"no clear base pose {lo:.2f}-{hi:.2f} m from {target} "
+                            f"(ring scanned)")
     raise SampleFailure(f"no clear base pose near {target} in {params['tries']} tries")
+
+
+def _scan_ring(mw: ManipulationWorld, goal_xy: np.ndarray, lo: float, hi: float,
+               rng: np.random.Generator, *, clearance: float,
+               clear: Callable[[float, float, float], bool]) -> np.ndarray | None:
+    """A base pose ``(x, y, theta)`` facing ``goal_xy`` (world, m) from ``lo``..``hi`` m:
+    the cells of a 5 degree x 2.5 cm grid over that ring whose footprint is clear, in a
+    random order, each tried at a random point inside it and at its centre with ``clear``;
+    None when none passes."""
+    step = 2 * math.pi / 72
+    phis = np.linspace(-math.pi, math.pi, 72, endpoint=False)
+    ds = np.arange(lo, hi + 1e-9, 0.025) if hi > lo else np.array([lo])
+
+    def pose(phi: float, d: float) -> tuple[float, float, float]:
+        x, y = goal_xy + d * np.array([math.cos(phi), math.sin(phi)])
+        return float(x), float(y), phi + math.pi
+
+    cells = [(phi, d) for phi in phis for d in ds
+             if mw.base_footprint_clear(*pose(phi, d), clearance=clearance)]
+    for k in rng.permutation(len(cells)):
+        phi, d = cells[int(k)]
+        jittered = (phi + rng.uniform(-0.5, 0.5) * step,
+                    min(max(d + rng.uniform(-0.0125, 0.0125), lo), hi))
+        for candidate in (pose(*jittered), pose(phi, d)):
+            if clear(*candidate):
+                return np.array(candidate)
+    return None
+
+

@@ -25,6 +25,18 @@ picked, unless it stands in front of a place still to be filled), then the same 
 (``blocker_depth``: up to two blockers, e.g. one in the way of the grasp and one in
 the way of the place).
 Failed edges name the body in the way; the search learns which branch works.
+
+In the same domains (no ``clear``: what is in the way is geometry the blocker
+branches deal with), an operator that ends with a place (the hand empty again)
+is a Checkpoint (thesis §3.1.4): once its steps are done the search commits to
+the state reached and locks the other attempts at it, so a plan of many
+operators (clutter's 14 pick-and-places with drives) is searched about one
+pick-and-place at a time instead of all at once. A pick is not committed on its
+own: whether it was the right one (a blocker moved first or not) shows only when
+the place after it succeeds or fails. Where the domain has ``clear``, the
+symbolic plan stacks objects whose geometry constrains later steps (a block set
+down under blocksworld's ceiling can leave the next place no way out), a
+committed place can be a dead end, and nothing is committed.
 The PDDL action re-plans from the state reached (``rounds``) when the goal
 does not hold after a plan: an object of the goal moved aside is then brought
 back.
@@ -86,6 +98,8 @@ class Motions:
     planar: bool
     standoff: float = 0.05
     lift: float = 0.08
+    #: the base stops this far (m) from what it drives to: up to three quarters of the
+    #: arm's reach beyond its mount (:func:`drive_range`)
     drive_min: float = 0.45
     drive_max: float = 0.70
     carry: str = "carry"
@@ -143,6 +157,13 @@ def place(m: Motions, obj: str, support: str, tag: str) -> list[dict[str, Any]]:
     return out
 
 
+def drive_range(reach: float, mount_x: float) -> tuple[float, float]:
+    """Base-to-target distances (m) for an arm reaching ``reach`` m horizontally from its
+    mount, ``mount_x`` m ahead of the base's centre: from 0.45 m to the mount plus three
+    quarters of the reach (no less than 0.7 m)."""
+    return 0.45, round(max(0.7, mount_x + 0.75 * reach), 2)
+
+
 def _drive(m: Motions, target: str, name: str) -> list[dict[str, Any]]:
     return [
         {"type": "plan_configuration", "name": f"carry_before_{name}",
@@ -150,7 +171,7 @@ def _drive(m: Motions, target: str, name: str) -> list[dict[str, Any]]:
         {"type": "sampled_pose_set", "name": name,
          "params": {"sampler": "base_near",
                     "args": {"target": target, "distance_min": m.drive_min,
-                             "distance_max": m.drive_max}}},
+                             "distance_max": m.drive_max, "scan": True}}},
     ]
 
 
@@ -192,9 +213,11 @@ def _pick_clearing(m: Motions, obj: str, blockers: Mapping[str, str], level: int
 
 
 def operator_template(m: Motions, name: str, steps: Sequence[Step], *,
-                      blockers: Mapping[str, str],
-                      always: frozenset[str] = frozenset()) -> dict[str, Any]:
-    """The sub-hierarchy template of one operator (``{param}`` placeholders).
+                      blockers: Mapping[str, str], always: frozenset[str] = frozenset(),
+                      commit: bool = False) -> dict[str, Any]:
+    """The sub-hierarchy template of one operator (``{param}`` placeholders): the sequence
+    of its steps; with ``commit``, in a Checkpoint when it ends with a place (module
+    docstring).
 
     ``blockers``: candidate blocker body -> the surface to set it aside on;
     empty for domains that model obstruction symbolically. Each is offered
@@ -213,4 +236,7 @@ def operator_template(m: Motions, name: str, steps: Sequence[Step], *,
                 children.extend(pick(m, _ph(step.obj), "it"))
         else:
             children.extend(place(m, _ph(step.obj), _ph(step.support), "it"))
-    return {"type": "sequence", "children": children}
+    sequence = {"type": "sequence", "children": children}
+    if not commit or steps[-1].kind != "place":
+        return sequence
+    return {"type": "checkpoint", "child": {**sequence, "name": "steps"}}

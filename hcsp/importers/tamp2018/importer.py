@@ -28,6 +28,7 @@ import numpy as np
 
 from hcsp.importers.tamp2018 import hierarchy as hier
 from hcsp.importers.tamp2018.names import match_names
+from hcsp.importers.tamp2018.overlaps import separate_overlaps
 from hcsp.importers.tamp2018.pddl_text import repair
 from hcsp.importers.tamp2018.robot_choice import Choice, Target, choose, robot_order
 from hcsp.importers.tamp2018.xml_scene import XmlObject, XmlScene, read_scene
@@ -224,6 +225,7 @@ def import_problem(xml: Path, problem: Path, *, out: Path, domain: Path | None =
     goal = _goal_atoms(task.goal)
     goal_objects = {objects[a[1][0]] for a in goal if a[0] in hier.SUPPORT_PREDICATES}
     goal_supports = {objects[a[1][1]] for a in goal if a[0] in hier.SUPPORT_PREDICATES}
+    changes = (*fixed.changes, *separate_overlaps(scene, goal_objects, xml))
     if not scene.robots:
         raise ImportError_(f"{xml}: robots: no <robot>: give --base-pose")
     T_base = scene.robots[0].T_world_base.copy()
@@ -237,12 +239,15 @@ def import_problem(xml: Path, problem: Path, *, out: Path, domain: Path | None =
     choice = choose(_targets(scene, goal_supports), T_base, robot=robot,
                     order=robot_order(approaches), seed=seed)
     model = _robot_model(choice.robot)
+    drive_min, drive_max = hier.drive_range(choice.reach, float(model.T_base_arm[0, 3]))
     motions = hier.Motions(gripper_open=model.gripper_open, gripper_closed=model.gripper_closed,
                            planar=not choice.fixed, lift=_lift(scene),
+                           drive_min=drive_min, drive_max=drive_max,
                            carry="carry" if "carry" in model.configurations else "tuck")
     blockers: dict[str, str] = {}
     by_places: set[str] = set()  # blockers in front of a place still to be filled
-    if "clear" not in {s.name for s in task.predicates}:
+    geometric_blocking = "clear" not in {s.name for s in task.predicates}
+    if geometric_blocking:
         at_goal = _at_goal(scene, goal, objects)
         to_fill = {objects[a[1][1]] for a in goal if a[0] in hier.SUPPORT_PREDICATES
                    and objects[a[1][0]] not in at_goal}
@@ -267,16 +272,17 @@ def import_problem(xml: Path, problem: Path, *, out: Path, domain: Path | None =
         except hier.MappingError as exc:
             raise ImportError_(f"{domain}: (:action {sig.name}): {exc}") from None
         operators[sig.name] = hier.operator_template(motions, sig.name, steps, blockers=blockers,
-                                                     always=frozenset(by_places))
+                                                     always=frozenset(by_places),
+                                                     commit=geometric_blocking)
     def scene_data(T_mount: np.ndarray, reason: str) -> dict[str, Any]:
         return _scene_data(out, xml, problem, choice.robot, choice.fixed, T_mount, reason,
-                           objects, fixed, blockers, scene, out_dir, dom_out, prob_out, static,
+                           objects, changes, blockers, scene, out_dir, dom_out, prob_out, static,
                            operators, convex)
 
     if choice.fixed and len(choice.mounts) > 1:
         choice = _clear_mount(choice, _targets(scene, goal_supports), out, scene_data)
     _write(out, scene_data(choice.T_world_mount, choice.reason))
-    return Imported(out, choice, fixed.changes, objects)
+    return Imported(out, choice, changes, objects)
 
 
 def _clear_mount(choice: Choice, targets: list[Target], out: Path, scene_data: Any) -> Choice:
@@ -312,7 +318,8 @@ def _clear_mount(choice: Choice, targets: list[Target], out: Path, scene_data: A
 
 
 def _scene_data(out: Path, xml: Path, problem: Path, robot: str, fixed_base: bool,
-                T_mount: np.ndarray, reason: str, objects: Mapping[str, str], fixed: Any,
+                T_mount: np.ndarray, reason: str, objects: Mapping[str, str],
+                changes: tuple[str, ...],
                 blockers: Mapping[str, str], scene: XmlScene, out_dir: Path, dom_out: Path,
                 prob_out: Path, static: list[str], operators: Mapping[str, Any],
                 convex: Mapping[str, bool]) -> dict[str, Any]:
@@ -329,7 +336,7 @@ def _scene_data(out: Path, xml: Path, problem: Path, robot: str, fixed_base: boo
                        f"tamp2018. Robot: {reason}.",
         "source": {"format": "tamp2018", "scene": _rel(xml, out_dir),
                    "problem": _rel(problem, out_dir), "objects": dict(sorted(objects.items())),
-                   "repairs": list(fixed.changes), "robot": reason,
+                   "repairs": list(changes), "robot": reason,
                    "blockers": sorted(blockers)},
         "domain": {"type": "manipulation", "params": {
             "robot": robot_params,

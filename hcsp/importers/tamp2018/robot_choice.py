@@ -57,6 +57,8 @@ class Choice:
     reason: str
     #: every mount (4x4) from which IK (collisions ignored) reaches all targets
     mounts: tuple[np.ndarray, ...] = ()
+    #: the farthest the arm's tool gets horizontally from the arm's base (m)
+    reach: float = float("nan")
 
 
 def _arm_ik(name: str):  # -> ArmIK, RobotModel
@@ -80,12 +82,18 @@ def _reached(ik, T_world_arm: np.ndarray, targets: Sequence[Target],
     return missed
 
 
-def _beyond_reach(ik, T_world_base: np.ndarray, targets: Sequence[Target]) -> list[str]:
-    """Targets horizontally farther from the base than the arm's tool ever gets (from
-    2,000 random configurations, plus 5 %)."""
+def _arm_reach(ik) -> float:
+    """The farthest (m) the tool gets horizontally from the arm's base, over 2,000 random
+    configurations."""
     rng = np.random.default_rng(0)
-    reach = max(float(np.hypot(*ik.fk(rng.uniform(ik.lower, ik.upper))[:2, 3]))
-                for _ in range(2000)) * 1.05
+    return max(float(np.hypot(*ik.fk(rng.uniform(ik.lower, ik.upper))[:2, 3]))
+               for _ in range(2000))
+
+
+def _beyond_reach(reach: float, T_world_base: np.ndarray,
+                  targets: Sequence[Target]) -> list[str]:
+    """Targets horizontally farther from the base than ``reach`` plus 5 %."""
+    reach *= 1.05
     xy = T_world_base[:2, 3]
     return [t.label for t in targets
             if min(float(np.linalg.norm(T[:2, 3] - xy)) for T in t.poses) > reach]
@@ -101,15 +109,16 @@ def choose(targets: Sequence[Target], T_world_base: np.ndarray, *, robot: str | 
     if heights is None:
         heights = np.arange(min(z) - 0.6, max(z) + 0.05, 0.05)
     candidates = [robot] if robot else list(order)
-    best: tuple[int, str, float, list[str]] | None = None
+    best: tuple[int, str, float, list[str], float] | None = None
     for name in candidates:
         ik = _arm_ik(name)
         good: list[np.ndarray] = []
         try:
-            far = _beyond_reach(ik, T_world_base, targets)
+            reach = _arm_reach(ik)
+            far = _beyond_reach(reach, T_world_base, targets)
             if far:  # no height helps: skip the IK search
                 if best is None:
-                    best = (len(targets) - len(far), name, float("nan"), far)
+                    best = (len(targets) - len(far), name, float("nan"), far, reach)
                 continue
             for h in heights:
                 T = np.eye(4)
@@ -121,7 +130,7 @@ def choose(targets: Sequence[Target], T_world_base: np.ndarray, *, robot: str | 
                     good.append(T)
                     continue
                 if best is None or len(targets) - len(missed) > best[0]:
-                    best = (len(targets) - len(missed), name, float(h), missed)
+                    best = (len(targets) - len(missed), name, float(h), missed, reach)
         finally:
             ik.close()
         if good:  # the middle of the heights that reach everything
@@ -129,9 +138,9 @@ def choose(targets: Sequence[Target], T_world_base: np.ndarray, *, robot: str | 
             return Choice(name, True, T, len(targets), len(targets),
                           f"{name} fixed at the benchmark's base x, y, heading, mounted at "
                           f"z = {T[2, 3]:.2f} m (reaching every target from "
-                          f"{good[0][2, 3]:.2f} to {good[-1][2, 3]:.2f} m)", tuple(good))
+                          f"{good[0][2, 3]:.2f} to {good[-1][2, 3]:.2f} m)", tuple(good), reach)
     assert best is not None
-    reached, name, h, missed = best
+    reached, name, h, missed, reach = best
     where = (f"beyond {name}'s reach from the base pose" if math.isnan(h) else
              f"best: {name} at z = {h:.2f} m")
     T = np.eye(4)
@@ -139,4 +148,5 @@ def choose(targets: Sequence[Target], T_world_base: np.ndarray, *, robot: str | 
     return Choice(name, False, T, reached, len(targets),
                   f"no fixed mount reaches the workspace ({where}: {reached} of "
                   f"{len(targets)} targets reached; out of reach: "
-                  f"{', '.join(missed[:4])}{' ...' if len(missed) > 4 else ''}): planar base")
+                  f"{', '.join(missed[:4])}{' ...' if len(missed) > 4 else ''}): planar base",
+                  reach=reach)

@@ -250,3 +250,52 @@ def test_tsr_path_region_the_start_violates_fails_the_edge() -> None:
             break
     result = scene.root.plan(scene.start_state, sample.target, rng, CTX)
     assert not result.ok and "constraint" in result.reason
+
+
+
+def _base_near(scene: Scene, seed: int, **args):
+    """One draw of the base_near sampler in ``scene``'s start state (SampleFailure when it
+    finds nothing)."""
+    from hcsp.domains.manipulation.samplers import sampler
+
+    spec = sampler("base_near")
+    params = {p.name: p.default for p in spec.params} | args
+    return spec.fn(scene.world, scene.start_state, np.random.default_rng(seed), params)
+
+
+def test_base_sampler_scan_finds_the_clear_part_of_a_ring_mostly_over_the_table() -> None:
+    from hcsp.domains.manipulation.samplers import SampleFailure
+
+    scene = small_scene()
+    mw, state = scene.world, scene.start_state
+    ring = {"target": "glass", "distance_min": 0.3, "distance_max": 0.8, "tries": 1}
+    misses = 0
+    for seed in range(30):
+        try:
+            _base_near(scene, seed, **ring)
+        except SampleFailure:
+            misses += 1
+    assert misses > 0  # one rejection try lands on the table now and then
+    collides = mw.checker(state, "base")
+    for seed in range(30):
+        x, y, theta = _base_near(scene, seed, scan=True, **ring)
+        assert 0.3 - 1e-9 <= np.hypot(x - 0.55, y - 0.25) <= 0.8 + 1e-9
+        assert mw.base_footprint_clear(x, y, theta, clearance=0.02)
+        assert collides(np.array([x, y, theta])) is None
+
+
+def test_base_sampler_keeps_the_base_inside_the_floor_it_starts_on() -> None:
+    """A static body whose outline holds the start base (a floor plate, an arena) encloses
+    it: no base pose outside that outline, where the base could never drive."""
+    scene = small_scene(bodies=[
+        *small_scene().data["domain"]["params"]["bodies"],
+        {"name": "floor", "box": [4.0, 4.0, 0.01], "pose": [0, 0, -0.011, 0, 0, 0]}])
+    mw = scene.world
+    assert "floor" in mw.enclosures
+    half = mw.robot.base_half_extent
+    for seed in range(40):
+        x, y, theta = _base_near(scene, seed, target="glass", distance_min=0.4,
+                                 distance_max=2.0, scan=True)
+        c, s = math.cos(theta), math.sin(theta)
+        for dx, dy in ((-half, -half), (half, -half), (half, half), (-half, half)):
+            assert abs(x + c * dx - s * dy) <= 2.0 and abs(y + s * dx + c * dy) <= 2.0
