@@ -162,6 +162,8 @@ class Call:
     child: Action
     data: Hashable
     weight: float = 1.0
+    #: checkpoints completed by taking this step (e.g. a plan step that commits)
+    events: tuple[CheckpointReached, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -286,6 +288,7 @@ def _advance(frame: Frame, rest: Agenda, state: State, ctx: ExpansionContext, ou
         raise ActionError(f"action {frame.action.name!r}: hierarchy loops without a primitive")
     for step in frame.action.advance(frame.data, state, ctx):
         if isinstance(step, Call):
+            out.events.extend(step.events)
             _enter(step.child, (*rest, Frame(frame.action, step.data)), state, ctx, out, d + 1,
                    w * step.weight)
         else:

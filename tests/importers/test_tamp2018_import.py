@@ -90,6 +90,24 @@ def test_every_instance_imports_and_loads(tmp_path: Path) -> None:
             scene.world.close()
         if not inst.name.startswith("hanoi"):
             _blockers_are_set_aside_where_there_is_room(data)
+        _places_commit_only_where_blocking_is_geometric(data, inst.name)
+        if inst.name == "clutter7":  # two pairs of sticks given one place each
+            moved = [c for c in data["source"]["repairs"] if "/pose: overlapped" in c]
+            assert len(moved) == 2 and all("clutter.xml: obj[stick_red" in c for c in moved)
+
+
+def _places_commit_only_where_blocking_is_geometric(data: dict, name: str) -> None:
+    """Clutter and non-monotonic (no ``clear``): the PDDL action commits after each
+    operator that ends with a place (its last primitive the retreat), not after the picks;
+    Hanoi (``clear``): after none."""
+    params = data["hierarchy"]["params"]
+    commits = set(params["commit_after"].split())
+    if name.startswith("hanoi"):
+        assert commits == set()
+        return
+    assert "putdown" in commits and "pickup" not in commits
+    for op, t in params["operators"].items():
+        assert (op in commits) == (t["children"][-1]["name"] == "retreat_it"), op
 
 
 def _blockers_are_set_aside_where_there_is_room(data: dict) -> None:

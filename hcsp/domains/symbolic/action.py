@@ -38,6 +38,7 @@ import numpy as np
 from hcsp.core.action import (
     Action,
     Call,
+    CheckpointReached,
     Done,
     ExpansionContext,
     MetaAction,
@@ -117,6 +118,10 @@ class PDDLAction(MetaAction):
             disjunct) once one of its steps has failed this many times without ever
             succeeding (e.g. a tower that cannot be topped where the plan builds
             it); the search then grows only the others. 0: never give up.
+        commit_after: operators (PDDL names) after which the search commits, as a
+            Checkpoint (§3.1.4) spanning the plan steps since the last commit: once
+            such a step is done, every other attempt at the steps since the previous
+            commit (or since the action began) is locked.
     """
 
     type_name = "pddl"
@@ -134,6 +139,7 @@ class PDDLAction(MetaAction):
         show_operator: Callable[[GroundOperator], str] = lambda op: f"{op[0]}{op[1]}",
         rounds: int = 1,
         abandon_after: int = 0,
+        commit_after: frozenset[str] = frozenset(),
     ) -> None:
         super().__init__(name)
         self.abstraction = abstraction
@@ -145,6 +151,7 @@ class PDDLAction(MetaAction):
         self.show_operator = show_operator
         self.rounds = max(1, int(rounds))
         self.abandon_after = max(0, int(abandon_after))
+        self.commit_after = frozenset(commit_after)
         #: (symbolic state, alternative, step index) -> failed edges under that step
         self._step_failures: dict[tuple[SymbolicState, int, int], int] = {}
         #: the (symbolic state, alternative, step index) steps that have succeeded
@@ -202,7 +209,7 @@ class PDDLAction(MetaAction):
             self._given_up = dict(given_up)
 
     def edge_failed(self, data: Hashable, reason: str) -> bool:
-        key, alt, index, _ = data  # type: ignore[misc]
+        key, alt, index, _, _ = data  # type: ignore[misc]
         step = index - 1  # the frame resumes after step ``index - 1``, the one running
         if self.abandon_after <= 0 or step < 0 or (key, alt) in self._given_up:
             return False
@@ -221,7 +228,7 @@ class PDDLAction(MetaAction):
         return True
 
     def abandons(self, data: Hashable) -> str:
-        key, alt, index, _ = data  # type: ignore[misc]
+        key, alt, index, _, _ = data  # type: ignore[misc]
         given_up = self._given_up.get((key, alt))
         if given_up is None:
             return ""
@@ -237,30 +244,41 @@ class PDDLAction(MetaAction):
         action = self._failures.get((kind, reason))
         if action is None:
             action = self._failures[(kind, reason)] = Unplannable(kind, reason)
-        return [Call(action, (key, 0, _FAILED, 0))]
+        return [Call(action, (key, 0, _FAILED, 0, -1))]
 
     # -- MetaAction ------------------------------------------------------------------
 
     def begin(self, state: State, ctx: ExpansionContext) -> Hashable:
         atoms = self.abstraction(state)
         self.plans_for(atoms)
-        return (atoms, 0, 0, 1)
+        # program counter: (symbolic state, alternative, next step, round, last commit node)
+        return (atoms, 0, 0, 1, ctx.node_id)
 
     def advance(self, data: Hashable, state: State, ctx: ExpansionContext) -> list[Step]:
-        key, alt, index, round_ = data  # type: ignore[misc]
+        key, alt, index, round_, since = data  # type: ignore[misc]
         if index == _FAILED:
             return []  # only reached if an Unplannable succeeded, which it cannot
+        plans = self.plans_for(key)
+        plan = plans[min(alt, len(plans) - 1)]
+        events: tuple[CheckpointReached, ...] = ()
         if index > 0:
             self._step_done.add((key, alt, index - 1))
-        plans = self.plans_for(key)
+            if plan.steps is not None and plan.steps[index - 1][0] in self.commit_after:
+                events, since = (CheckpointReached(self.name, int(since)),), ctx.node_id
         if index == 0 and len(plans) > 1:  # branch over the alternatives (a Parallel)
             live = [a for a in range(len(plans)) if (key, a) not in self._given_up]
-            return [step for a in live
-                    for step in self._step(plans[a], key, a, 0, round_, state, ctx)]
-        return self._step(plans[min(alt, len(plans) - 1)], key, alt, index, round_, state, ctx)
+            steps = [step for a in live
+                     for step in self._step(plans[a], key, a, 0, round_, since, state, ctx)]
+        else:
+            steps = self._step(plan, key, alt, index, round_, since, state, ctx)
+        if events and steps:  # the commit travels with the first step taken from here
+            first = steps[0]
+            steps[0] = (Done(first.events + events) if isinstance(first, Done) else
+                        Call(first.child, first.data, first.weight, first.events + events))
+        return steps
 
     def _step(self, plan: SymbolicPlan, key: SymbolicState, alt: int, index: int, round_: int,
-              state: State, ctx: ExpansionContext) -> list[Step]:
+              since: int, state: State, ctx: ExpansionContext) -> list[Step]:
         if plan.steps is None:
             return self._fail("no_plan", f"{self.name}: no symbolic plan from "
                                          f"{self.show_atoms(key)}: {plan.reason}", key)
@@ -274,12 +292,12 @@ class PDDLAction(MetaAction):
                 why = self.unbuilt.get(op, "no template for the operator")
                 return self._fail("unbuilt", f"{self.name}: plan step {index + 1} "
                                              f"{self.show_operator(op)} was not built: {why}", key)
-            return [Call(action, (key, alt, index + 1, round_))]
+            return [Call(action, (key, alt, index + 1, round_, since))]
         if self.goal_check is not None:
             atoms = self.abstraction(state)
             why = self.goal_check(atoms)
             if why and round_ < self.rounds:
-                return self.advance((atoms, 0, 0, round_ + 1), state, ctx)
+                return self.advance((atoms, 0, 0, round_ + 1, since), state, ctx)
             if why:
                 return self._fail("goal_check", f"{self.name}: after the plan, {why}", key)
         return [Done()]

@@ -74,6 +74,9 @@ from hcsp.core.registry import (
                   doc="with a disjunctive goal (one plan per disjunct), give up a plan once "
                       "one of its steps has failed this many times and never succeeded; "
                       "0: never"),
+        ParamSpec("commit_after", "str", default="",
+                  doc="operators after which the search commits (a checkpoint over the plan "
+                      "steps since the last commit), separated by spaces; empty: none"),
     ),
     doc="§3.3.1: plan symbolically from each start state's predicates, then delegate.",
 )
@@ -89,6 +92,12 @@ def _build_pddl(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Acti
     templates: ActionTemplates = params["operators"]
     keys = _template_keys(templates, task)
     operators, unbuilt = _ground(templates, keys, task, bodies)
+    commit_after = frozenset(p.lower() for p in params["commit_after"].replace(",", " ").split())
+    known = {sig.name for sig in task.operators}
+    unknown = sorted(commit_after - known)
+    if unknown:
+        raise ParamError("commit_after", f"{unknown[0]!r} is not an operator of the domain "
+                                         f"(operators: {', '.join(sorted(known))})")
 
     def show(atom: tuple[str, tuple[str, ...]]) -> str:
         return format_atom(atom, names=lambda p: predicates[p].name if p in predicates else p,
@@ -118,6 +127,7 @@ def _build_pddl(ctx: BuildContext, name: str, params: Mapping[str, Any]) -> Acti
         show_operator=show_operator,
         rounds=params["rounds"],
         abandon_after=params["abandon_after"],
+        commit_after=commit_after,
     )
 
 

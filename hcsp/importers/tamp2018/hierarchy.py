@@ -27,13 +27,14 @@ the way of the place).
 Failed edges name the body in the way; the search learns which branch works.
 
 In the same domains (no ``clear``: what is in the way is geometry the blocker
-branches deal with), an operator that ends with a place (the hand empty again)
-is a Checkpoint (thesis §3.1.4): once its steps are done the search commits to
-the state reached and locks the other attempts at it, so a plan of many
-operators (clutter's 14 pick-and-places with drives) is searched about one
-pick-and-place at a time instead of all at once. A pick is not committed on its
-own: whether it was the right one (a blocker moved first or not) shows only when
-the place after it succeeds or fails. Where the domain has ``clear``, the
+branches deal with), the PDDL action commits after each operator that ends with
+a place (``commit_after``, the hand empty again): a checkpoint (thesis §3.1.4)
+over the plan steps since the last commit, so the other attempts at that
+pick-and-place are locked and a plan of many operators (clutter's 14
+pick-and-places with drives) is searched one pick-and-place at a time instead of
+all at once. A pick is not committed on its own: whether it was the right one (a
+blocker moved first or not) shows only when the place after it succeeds or
+fails. Where the domain has ``clear``, the
 symbolic plan stacks objects whose geometry constrains later steps (a block set
 down under blocksworld's ceiling can leave the next place no way out), a
 committed place can be a dead end, and nothing is committed.
@@ -157,6 +158,11 @@ def place(m: Motions, obj: str, support: str, tag: str) -> list[dict[str, Any]]:
     return out
 
 
+def ends_with_place(steps: Sequence[Step]) -> bool:
+    """Does the operator leave the hand empty (its last step a place)?"""
+    return bool(steps) and steps[-1].kind == "place"
+
+
 def drive_range(reach: float, mount_x: float) -> tuple[float, float]:
     """Base-to-target distances (m) for an arm reaching ``reach`` m horizontally from its
     mount, ``mount_x`` m ahead of the base's centre: from 0.45 m to the mount plus three
@@ -213,11 +219,10 @@ def _pick_clearing(m: Motions, obj: str, blockers: Mapping[str, str], level: int
 
 
 def operator_template(m: Motions, name: str, steps: Sequence[Step], *,
-                      blockers: Mapping[str, str], always: frozenset[str] = frozenset(),
-                      commit: bool = False) -> dict[str, Any]:
+                      blockers: Mapping[str, str],
+                      always: frozenset[str] = frozenset()) -> dict[str, Any]:
     """The sub-hierarchy template of one operator (``{param}`` placeholders): the sequence
-    of its steps; with ``commit``, in a Checkpoint when it ends with a place (module
-    docstring).
+    of its steps.
 
     ``blockers``: candidate blocker body -> the surface to set it aside on;
     empty for domains that model obstruction symbolically. Each is offered
@@ -236,7 +241,4 @@ def operator_template(m: Motions, name: str, steps: Sequence[Step], *,
                 children.extend(pick(m, _ph(step.obj), "it"))
         else:
             children.extend(place(m, _ph(step.obj), _ph(step.support), "it"))
-    sequence = {"type": "sequence", "children": children}
-    if not commit or steps[-1].kind != "place":
-        return sequence
-    return {"type": "checkpoint", "child": {**sequence, "name": "steps"}}
+    return {"type": "sequence", "children": children}

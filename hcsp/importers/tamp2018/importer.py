@@ -266,18 +266,20 @@ def import_problem(xml: Path, problem: Path, *, out: Path, domain: Path | None =
                     if close(o, to_fill):
                         by_places.add(o.name)
     operators = {}
+    commit_after: list[str] = []
     for sig in task.operators:
         try:
             steps = hier.operator_steps(sig.name, task.effects.get(sig.name, ()))
         except hier.MappingError as exc:
             raise ImportError_(f"{domain}: (:action {sig.name}): {exc}") from None
         operators[sig.name] = hier.operator_template(motions, sig.name, steps, blockers=blockers,
-                                                     always=frozenset(by_places),
-                                                     commit=geometric_blocking)
+                                                     always=frozenset(by_places))
+        if geometric_blocking and hier.ends_with_place(steps):
+            commit_after.append(sig.name)
     def scene_data(T_mount: np.ndarray, reason: str) -> dict[str, Any]:
         return _scene_data(out, xml, problem, choice.robot, choice.fixed, T_mount, reason,
                            objects, changes, blockers, scene, out_dir, dom_out, prob_out, static,
-                           operators, convex)
+                           operators, convex, commit_after)
 
     if choice.fixed and len(choice.mounts) > 1:
         choice = _clear_mount(choice, _targets(scene, goal_supports), out, scene_data)
@@ -322,7 +324,7 @@ def _scene_data(out: Path, xml: Path, problem: Path, robot: str, fixed_base: boo
                 changes: tuple[str, ...],
                 blockers: Mapping[str, str], scene: XmlScene, out_dir: Path, dom_out: Path,
                 prob_out: Path, static: list[str], operators: Mapping[str, Any],
-                convex: Mapping[str, bool]) -> dict[str, Any]:
+                convex: Mapping[str, bool], commit_after: list[str]) -> dict[str, Any]:
     yaw = math.atan2(T_mount[1, 0], T_mount[0, 0])
     m = T_mount[:3, 3]
     robot_params: dict[str, Any] = {"model": robot}
@@ -349,7 +351,7 @@ def _scene_data(out: Path, xml: Path, problem: Path, robot: str, fixed_base: boo
             "domain": dom_out.name, "problem": prob_out.name,
             "objects": {k: v for k, v in sorted(objects.items())},
             "static_predicates": " ".join(static), "rounds": 3,
-            "abandon_after": ABANDON_AFTER,
+            "abandon_after": ABANDON_AFTER, "commit_after": " ".join(commit_after),
             "operators": operators}},
         "defaults": {"strategy": "mcts", "seed": 0, "budget": 100000, "time_limit": 300},
     }
