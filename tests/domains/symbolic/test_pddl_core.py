@@ -242,3 +242,43 @@ def test_rewinding_forgets_what_was_learned_since_the_mark() -> None:
     # and a new planner on the same hierarchy starts from nothing
     Planner(action, start(0.0), FixedPolicy(deepest_expandable), seed=0)
     assert action.learned() == ({}, set(), {})
+
+
+class HalvesPlanner(CountingPlanner):
+    """From at(0): half, half (to 1), inc (to 2), half, half (to 3)."""
+
+    def plan(self, atoms: frozenset) -> SymbolicPlan:
+        self.asked.append(atoms)
+        return SymbolicPlan((("half", ()), ("half", ()), ("inc", ()), ("half", ()),
+                             ("half", ())), "solved")
+
+
+def halves(**kw) -> PDDLAction:
+    return PDDLAction(
+        "plan", abstraction=at, planner=HalvesPlanner(),
+        operators={("inc", ()): Increment("inc"), ("half", ()): Increment("half", by=0.5)},
+        goal_check=lambda atoms: "" if atoms == frozenset({("at", ("3",))}) else "not at 3",
+        show_operator=lambda op: op[0], **kw)
+
+
+def test_commit_after_locks_every_attempt_at_the_steps_since_the_last_commit() -> None:
+    events = Recorder()
+    tree_planner = Planner(halves(commit_after=frozenset({"inc"})), start(0.0),
+                           make_policy("random"), seed=3, observers=[events])
+    assert tree_planner.run(budget=400).solved
+    tree = tree_planner.tree
+    (commit,) = events.of(NodesLocked)  # one inc in the plan: one commit
+    assert commit.checkpoint == "plan"
+    reached = tree[commit.at_node]
+    assert reached.action_path == ("plan", "inc") and reached.depth == 3
+    # everything grown before it — the two halves' other attempts, the root — is locked,
+    # and only its subtree grows from then on
+    assert set(commit.node_ids) == set(range(commit.at_node))
+    assert len(commit.node_ids) > 3  # there were other attempts to lock
+    assert all(tree[i].locked for i in commit.node_ids)
+    assert commit.at_node in tree.solution()
+    # without commit_after the same search locks nothing
+    again = Recorder()
+    Planner(halves(), start(0.0), make_policy("random"), seed=3, observers=[again]).run(
+        budget=400)
+    assert not again.of(NodesLocked)

@@ -153,3 +153,13 @@ def test_the_command_line_reports_bad_pddl_in_one_line(tmp_path) -> None:
     shutil.copy(SCENES / "table_rearrangement_domain.pddl", tmp_path)
     ok = run_hcsp("plan", scene, "--budget", "1", cwd=tmp_path)
     assert ok.returncode in (0, 1) and "Traceback" not in ok.stderr, ok.stderr
+
+
+def test_commit_after_an_operator_the_domain_lacks_names_the_key_and_the_operators(
+        tmp_path) -> None:
+    def edit(data) -> None:
+        data["hierarchy"]["params"]["commit_after"] = "PlaceBlockOnTable fly"
+
+    text = _error(_copy(tmp_path, edit=edit))
+    assert "hierarchy.params.commit_after" in text and "'fly' is not an operator" in text
+    assert "placeblockontable" in text  # the operators it has
