@@ -19,6 +19,12 @@ world's; movable: the first waypoint's) the XML pose moved by one common rigid t
 (a static object's, the one most objects agree with) within 1 cm and 0.02 rad, else it is
 listed in ``scene_mismatches`` (the ``sssp`` boxes are in the XML's object frames).
 
+A mismatch the scene declares as a repair (its ``source.repairs`` has a line with
+``obj[NAME]/pose: overlapped OTHER``: the XML puts the two in one another) is accepted
+and listed in ``scene_repairs`` when the claim holds: NAME and OTHER (the solution's own
+shapes) interpenetrate by more than 5 mm at their XML poses, and NAME starts at most
+:data:`REPAIR_MAX_M` from its XML pose, turned no more than 0.02 rad.
+
 Goal atoms, decided in the final geometry (the last waypoint's object poses, the static
 bodies' world poses): ``on-surface(a, s)`` and ``on(a, b)``: ``a`` is not held, its
 frame origin (the meshes' bottom centre) in ``b``'s frame lies in ``b``'s ``sssp`` box
@@ -27,8 +33,8 @@ objects 5 mm off their region) (no ``sssp``: false), and ``a``'s z axis is
 within 0.1 rad of world z; ``clear(x)``: no movable object is on ``x``; ``holding(x)``:
 ``x`` is attached; ``arm-empty``: nothing is attached; any other predicate (``smaller``)
 is true when the problem's ``:init`` has it (atoms naming undeclared objects ignored).
-Passes when there are no collisions, no limit violations, no scene mismatches and the
-goal (``and``/``or``/``not`` of atoms) holds.
+Passes when there are no collisions, no limit violations, no (undeclared) scene mismatches
+and the goal (``and``/``or``/``not`` of atoms) holds.
 """
 
 from __future__ import annotations
@@ -47,6 +53,10 @@ import yaml
 
 REPLAY_PATH = Path(__file__).resolve().parents[1] / "domains/manipulation/replay_solution.py"
 MOVABLE_PENETRATION_M = 3e-3
+#: a declared repair may move an object this far from its XML pose (m)
+REPAIR_MAX_M = 0.3
+#: a declared overlap is real when the two XML poses interpenetrate deeper than this (m)
+OVERLAP_M = 5e-3
 RESTING_COS = math.cos(math.radians(30))
 WIDEN_XY_M, WIDEN_Z_M = 0.010, 0.008
 TILT_RAD = 0.1
@@ -238,14 +248,68 @@ def _scene_mismatches(xml: dict, initial: dict[str, np.ndarray]) -> tuple[list[s
     return missing + best[0], best[1]
 
 
+def _declared_repairs(mismatches: list[str], repairs: list[str], xml: dict,
+                      initial: dict[str, np.ndarray], offset: dict, world: list[dict],
+                      ) -> tuple[list[str], list[str]]:
+    """``(mismatches left, repairs accepted)``: a mismatch of object NAME is accepted when
+    ``repairs`` declares ``obj[NAME]/pose: overlapped OTHER`` and the claim holds (module
+    docstring)."""
+    bodies = {b["name"]: b for b in world}
+    left, accepted = [], []
+    for line in mismatches:
+        name = line.split(":", 1)[0]
+        claim = next((r for r in repairs if f"obj[{name}]/pose: overlapped " in r), None)
+        if claim is None or not offset or name not in bodies:
+            left.append(line)
+            continue
+        other = claim.split(f"obj[{name}]/pose: overlapped ", 1)[1].split()[0]
+        T_offset = np.eye(4)
+        T_offset[:3, 3] = offset["xyz"]
+        xml_pose = {n: T_offset @ xml[n]["pose"] for n in (name, other) if n in xml}
+        if len(xml_pose) < 2 or other not in bodies or offset["angle_rad"] > SCENE_ROT_RAD:
+            left.append(line)
+            continue
+        moved = float(np.linalg.norm(initial[name][:3, 3] - xml_pose[name][:3, 3]))
+        turned = _angle(xml_pose[name][:3, :3].T @ initial[name][:3, :3])
+        depth = _replay_module().penetration(bodies[name], bodies[other],
+                                             _pose_list(xml_pose[name]),
+                                             _pose_list(xml_pose[other]))
+        if depth > OVERLAP_M and moved <= REPAIR_MAX_M and turned <= SCENE_ROT_RAD:
+            accepted.append(f"{name}: moved {moved:.3f} m from its XML pose, where it "
+                            f"overlaps {other} by {depth * 1000:.0f} mm (declared)")
+        else:
+            left.append(line)
+    return left, accepted
+
+
+def _pose_list(T: np.ndarray) -> list[float]:
+    """A 4 x 4 transform as ``[x, y, z, qx, qy, qz, qw]``."""
+    R = T[:3, :3]
+    w = math.sqrt(max(0.0, 1 + R[0, 0] + R[1, 1] + R[2, 2])) / 2
+    if w > 1e-6:
+        q = [(R[2, 1] - R[1, 2]) / (4 * w), (R[0, 2] - R[2, 0]) / (4 * w),
+             (R[1, 0] - R[0, 1]) / (4 * w), w]
+    else:  # a half turn: the axis from the largest diagonal entry
+        i = int(np.argmax(np.diag(R)))
+        axis = np.zeros(3)
+        axis[i] = math.sqrt(max(0.0, (R[i, i] + 1) / 2))
+        for j in range(3):
+            if j != i:
+                axis[j] = R[i, j] / (2 * axis[i])
+        q = [*axis.tolist(), 0.0]
+    return [*T[:3, 3].tolist(), *q]
+
+
 def check(solution_path: Path | str, scene_path: Path | str) -> dict:
     """Replay ``solution_path`` and decide the goal of the benchmark problem ``scene_path``
     imports. Keys: ``passed``, ``goal`` (its text), ``goal_holds``, ``atoms`` (atom text ->
     bool), ``held`` (objects attached at the end), ``collisions``, ``limit_violations``,
-    ``scene_mismatches``, ``scene_offset``, ``ignored_init``, ``waypoints``, ``max_step``,
+    ``scene_mismatches``, ``scene_repairs``, ``scene_offset``, ``ignored_init``, ``waypoints``,
+    ``max_step``,
     ``shape_mismatches`` and ``final`` (object -> ``[x, y, z, qx, qy, qz, qw]``)."""
     scene_path = Path(scene_path)
     source = yaml.safe_load(scene_path.read_text())["source"]
+    repairs = [str(r) for r in source.get("repairs") or []]
     if source.get("format") != "tamp2018":
         raise ValueError(f"{scene_path}: source.format is not tamp2018")
     xml = read_xml(scene_path.parent / source["scene"])
@@ -264,6 +328,8 @@ def check(solution_path: Path | str, scene_path: Path | str) -> dict:
              for a in goal_atoms(problem["goal"])}
     holds = goal_value(problem["goal"], truth)
     mismatches, offset = _scene_mismatches(xml, initial)
+    mismatches, repaired = _declared_repairs(mismatches, repairs, xml, initial, offset,
+                                             sol["world"])
     passed = holds and not (report["collisions"] or report["limit_violations"] or mismatches)
     return {
         "passed": bool(passed),
@@ -274,6 +340,7 @@ def check(solution_path: Path | str, scene_path: Path | str) -> dict:
         "collisions": report["collisions"],
         "limit_violations": report["limit_violations"],
         "scene_mismatches": mismatches,
+        "scene_repairs": repaired,
         "scene_offset": offset,
         "ignored_init": problem["ignored_init"],
         "waypoints": report["waypoints"],

@@ -199,8 +199,11 @@ def _pose(T: np.ndarray, dz: float = 0.0) -> list[float]:
     return [*(T[:3, 3] + [0, 0, dz]).tolist(), 0.0, 0.0, 0.0, 1.0]
 
 
-def _blocks_c(tmp_path: Path, *, stack=(0.08, 0.16), c_dx=0.0, held=None, j1=0.5) -> tuple:
-    xml_path = BENCH / "problem2" / "blocksworld_xml" / "blocksworldC.xml"
+BLOCKS_C_XML = BENCH / "problem2" / "blocksworld_xml" / "blocksworldC.xml"
+
+
+def _blocks_c(tmp_path: Path, *, stack=(0.08, 0.16), c_dx=0.0, held=None, j1=0.5,
+              xml_path: Path = BLOCKS_C_XML, repairs: tuple[str, ...] = ()) -> tuple:
     xml = ct.read_xml(xml_path)
     tmp_path.mkdir(parents=True, exist_ok=True)
     (tmp_path / "stub.urdf").write_text(ROBOT)
@@ -222,7 +225,7 @@ def _blocks_c(tmp_path: Path, *, stack=(0.08, 0.16), c_dx=0.0, held=None, j1=0.5
     scene = {"source": {"format": "tamp2018", "scene": str(xml_path),
                         "problem": os.path.relpath(  # relative to the scene's folder
                             BENCH / "problem2" / "blocksworld_pb_C.pddl", tmp_path),
-                        "objects": BLOCKS_C}}
+                        "objects": BLOCKS_C, "repairs": list(repairs)}}
     (tmp_path / "scene.yaml").write_text(json.dumps(scene))  # JSON is YAML
     return tmp_path / "solution.json", tmp_path / "scene.yaml"
 
@@ -265,6 +268,41 @@ def test_scene_mismatches(tmp_path: Path) -> None:
     assert out["scene_mismatches"] == [
         "red_tray: in the XML, not in the solution",
         "blue_tray: initial pose 0.0500 m, 0.0000 rad from the XML's"]
+
+
+def test_a_declared_repair_of_objects_given_one_place_is_checked_then_accepted(
+        tmp_path: Path) -> None:
+    """An XML that puts block_b where block_a stands: the scene moved block_b 10 cm and
+    says so; accepted only when the XML poses really overlap and the move is declared."""
+    text = BLOCKS_C_XML.read_text()
+    b_pose = "1.000 0.000 0.000 0.300 0.000 1.000 0.000 0.600 0.000 0.000 1.000 -0.200"
+    a_pose = "1.000 0.000 0.000 0.600 0.000 1.000 0.000 -0.100 0.000 0.000 1.000 -0.195"
+    assert b_pose in text and a_pose in text
+    tmp_path.mkdir(parents=True, exist_ok=True)
+    overlapping = tmp_path / "blocksworldC_overlap.xml"
+    overlapping.write_text(text.replace(b_pose, a_pose.replace("0.600", "0.620", 1)))
+    claim = (f"{overlapping}: obj[block_b]/pose: overlapped block_a at the start (at x 0.620, "
+             f"y -0.100): moved 10 cm to x 0.720, y -0.100")
+
+    def run(name: str, xml_path: Path, repairs: tuple[str, ...]) -> dict:
+        solution, scene = _blocks_c(tmp_path / name, xml_path=xml_path, repairs=repairs)
+        record = json.loads(solution.read_text())
+        xml = ct.read_xml(xml_path)
+        start = _pose(xml["block_b"]["pose"])
+        start[0] += 0.1  # where the scene moved it
+        record["solution"]["waypoints"][0]["objects"]["block_b"] = start
+        solution.write_text(json.dumps(record))
+        return ct.check(solution, scene)
+
+    out = run("declared", overlapping, (claim,))
+    assert out["scene_mismatches"] == [], out
+    assert len(out["scene_repairs"]) == 1 and "block_b: moved 0.100 m" in out["scene_repairs"][0]
+    assert "overlaps block_a by" in out["scene_repairs"][0]
+    out = run("undeclared", overlapping, ())
+    assert out["scene_repairs"] == [] and not out["passed"]
+    assert out["scene_mismatches"] == ["block_b: initial pose 0.1000 m, 0.0000 rad from the XML's"]
+    out = run("no_overlap", BLOCKS_C_XML, (claim.replace(str(overlapping), str(BLOCKS_C_XML)),))
+    assert out["scene_repairs"] == [] and not out["passed"] and out["scene_mismatches"]
 
 
 def test_a_scene_moved_as_a_whole_is_no_mismatch(tmp_path: Path) -> None:

@@ -89,6 +89,20 @@ def _shape_body(b: dict, cid: int) -> int:
                               physicsClientId=cid)
 
 
+def penetration(a: dict, b: dict, pose_a: list[float], pose_b: list[float]) -> float:
+    """How deep (m, >= 0) shape bodies ``a`` and ``b`` (world descriptions of a solution
+    record) interpenetrate at the poses ``[x, y, z, qx, qy, qz, qw]`` given, in a fresh
+    pybullet of their own."""
+    cid = pb.connect(pb.DIRECT)
+    try:
+        ids = [_shape_body({**body, "pose": list(pose)}, cid)
+               for body, pose in ((a, pose_a), (b, pose_b))]
+        points = pb.getClosestPoints(ids[0], ids[1], 0.0, physicsClientId=cid)
+        return max([0.0] + [-float(c[8]) for c in points])
+    finally:
+        pb.disconnect(cid)
+
+
 def _obj_vertices(path: str) -> list[tuple[float, float, float]]:
     out = []
     for line in Path(path).read_text(errors="replace").splitlines():
