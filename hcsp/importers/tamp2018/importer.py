@@ -3,7 +3,8 @@
 :func:`import_problem` reads the XML scene (:mod:`.xml_scene`), the PDDL
 domain and problem (repaired where they are not valid PDDL, :mod:`.pddl_text`;
 the repaired copies are written beside the scene), matches the PDDL objects to
-the XML objects (:mod:`.names`), places a robot (:mod:`.robot_choice`) and
+the XML objects (:mod:`.names`), moves apart objects the XML puts in one another
+(:mod:`.overlaps`, reported like the PDDL repairs), places a robot (:mod:`.robot_choice`) and
 writes the scene: mesh bodies with their grasps, placement regions and stable
 placements; the PDDL action with one sub-hierarchy per operator
 (:mod:`.hierarchy`). Paths in the scene are relative to its folder.
