@@ -30,7 +30,7 @@ handed to the action.
 from __future__ import annotations
 
 from collections.abc import Callable, Hashable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Protocol
 
 import numpy as np
@@ -272,9 +272,7 @@ class PDDLAction(MetaAction):
         else:
             steps = self._step(plan, key, alt, index, round_, since, state, ctx)
         if events and steps:  # the commit travels with the first step taken from here
-            first = steps[0]
-            steps[0] = (Done(first.events + events) if isinstance(first, Done) else
-                        Call(first.child, first.data, first.weight, first.events + events))
+            steps[0] = replace(steps[0], events=steps[0].events + events)
         return steps
 
     def _step(self, plan: SymbolicPlan, key: SymbolicState, alt: int, index: int, round_: int,

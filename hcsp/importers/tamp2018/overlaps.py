@@ -18,6 +18,7 @@ on the other (``attachments``: Hanoi's discs nest). The moved one keeps
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Collection
 from pathlib import Path
@@ -36,12 +37,17 @@ SUPPORT_GAP_M = 0.01
 CLEAR_GAP_M = 0.03
 
 
-def _box(obj: XmlObject) -> np.ndarray:
-    """The world AABB ``[[xmin, ymin, zmin], [xmax, ymax, zmax]]`` of ``obj``'s mesh."""
+@functools.lru_cache(maxsize=64)
+def _vertices(path: Path) -> np.ndarray:
+    """The vertices ``(n, 3)`` of a mesh file (objects share meshes: read each once)."""
     import trimesh
 
-    mesh = trimesh.load(str(obj.geom), force="mesh")
-    points = np.asarray(mesh.vertices) @ obj.T_world_obj[:3, :3].T + obj.T_world_obj[:3, 3]
+    return np.asarray(trimesh.load(str(path), force="mesh").vertices)
+
+
+def _box(obj: XmlObject) -> np.ndarray:
+    """The world AABB ``[[xmin, ymin, zmin], [xmax, ymax, zmax]]`` of ``obj``'s mesh."""
+    points = _vertices(obj.geom) @ obj.T_world_obj[:3, :3].T + obj.T_world_obj[:3, 3]
     return np.array([points.min(axis=0), points.max(axis=0)])
 
 
@@ -99,15 +105,15 @@ def separate_overlaps(scene: XmlScene, goal_objects: Collection[str],
             if _overlap(boxes[a], boxes[b]) <= OVERLAP_FRACTION:
                 continue
             move, keep = (a, b) if a not in goal_objects and b in goal_objects else (b, a)
-            shift = _clear_spot(move, boxes)
-            if shift is None:
-                changes.append(f"{xml}: obj[{move}]/pose: overlaps {keep} at the start and no "
-                               f"clear spot within {SEARCH_RADIUS_M:g} m: left as it is")
-                continue
             obj = scene.objects[move]
             if obj.attachments:
                 changes.append(f"{xml}: obj[{move}]/pose: overlaps {keep} at the start with "
                                f"objects resting on it: left as it is")
+                continue
+            shift = _clear_spot(move, boxes)
+            if shift is None:
+                changes.append(f"{xml}: obj[{move}]/pose: overlaps {keep} at the start and no "
+                               f"clear spot within {SEARCH_RADIUS_M:g} m: left as it is")
                 continue
             T = obj.T_world_obj.copy()
             T[:2, 3] += shift
