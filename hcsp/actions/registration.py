@@ -132,8 +132,21 @@ def _atom_test(ctx: BuildContext, text: str, key: str) -> Predicate:
 
 
 def _when(ctx: BuildContext, text: str, key: str) -> Predicate:
-    """A transition rule's condition: ``always``, a registered predicate, a geometric atom
-    (``On(glass, table_2)``), or ``not`` one of the last two."""
+    """A transition rule's or guard's condition: ``always``, a registered predicate, a
+    geometric atom (``On(glass, table_2)``), ``not`` one of the last two, or such terms
+    joined by ``and`` / ``or`` (``and`` binds tighter; no parentheses)."""
+    alternatives = re.split(r"\s+or\s+", text.strip())
+    if len(alternatives) > 1 or re.search(r"\s+and\s+", text.strip()):
+        ors = [[_term(ctx, t, key) for t in re.split(r"\s+and\s+", a.strip())]
+               for a in alternatives]
+        name = " or ".join(" and ".join(t.name for t in ands) for ands in ors)
+        return Predicate(name, lambda state: any(all(t(state) for t in ands) for ands in ors))
+    return _term(ctx, text, key)
+
+
+def _term(ctx: BuildContext, text: str, key: str) -> Predicate:
+    """One term of a condition (:func:`_when`): ``always``, a predicate, an atom, or
+    ``not`` one of the last two."""
     body = text.strip()
     negate = body.startswith("not ")
     if negate:
@@ -146,8 +159,8 @@ def _when(ctx: BuildContext, text: str, key: str) -> Predicate:
     words = body.split()
     name = words[0] if len(words) == 1 else ""
     if not name:
-        raise ParamError(key, f"expected 'always', a predicate, an atom like 'On(a, b)' or "
-                              f"'not ...', got {text!r}")
+        raise ParamError(key, f"expected 'always', a predicate, an atom like 'On(a, b)', "
+                              f"'not ...', or terms joined by 'and' / 'or', got {text!r}")
     if name == "always" and not negate:
         return Predicate("always", lambda state: True)
     if name not in PREDICATES:

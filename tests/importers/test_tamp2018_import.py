@@ -90,6 +90,7 @@ def test_every_instance_imports_and_loads(tmp_path: Path) -> None:
             scene.world.close()
         if not inst.name.startswith("hanoi"):
             _blockers_are_set_aside_where_there_is_room(data)
+            _blockers_set_aside_keep_the_goal_places_free(data, inst.name)
         _places_commit_only_where_blocking_is_geometric(data, inst.name)
         if inst.name == "clutter7":  # two pairs of sticks given one place each
             moved = [c for c in data["source"]["repairs"] if "/pose: overlapped" in c]
@@ -135,10 +136,38 @@ def _blockers_are_set_aside_where_there_is_room(data: dict) -> None:
         assert np.all((hi - lo)[:2] > 0), support
 
 
+def _blockers_set_aside_keep_the_goal_places_free(data: dict, name: str) -> None:
+    """Non-monotonic: every blocker set aside keeps 0.15 m from the goal's target plates
+    and from the green sticks still to be moved; clutter (goal places are tables):
+    no place is kept free."""
+    avoided = set()
+
+    def walk(node) -> None:
+        if isinstance(node, dict):
+            if str(node.get("name", "")).endswith("_aside") and \
+                    node.get("params", {}).get("sampler") == "place_in_region":
+                args = node["params"]["args"]
+                avoided.add((args.get("avoid", ""), args.get("avoid_radius")))
+            for v in node.values():
+                walk(v)
+        elif isinstance(node, list):
+            for v in node:
+                walk(v)
+
+    walk(data["hierarchy"])
+    if name != "nonmono":
+        assert avoided == {("", None)}
+        return
+    bodies = {b["name"] for b in data["domain"]["params"]["bodies"]}
+    expected = {b for b in bodies if b.startswith(("target_", "stick_green"))}
+    assert [(set(a.split()), r) for a, r in avoided] == [(expected, 0.15)]
+
+
 def _blockers_offered_are_near_the_pick_or_a_place_to_come(scene) -> None:
     """Non-monotonic: before the first pick (a green stick behind a red one), the branches
     that move a blocker aside are the red stick standing near it (a guard: ``Near``) and
-    the blue sticks in front of the green sticks' targets (always offered); no other."""
+    the blue stick in front of *its* target (guards ``Same`` and ``NearOrigin``), not the
+    blue sticks in front of the other green sticks' targets."""
     from hcsp.domains.manipulation.predicates import near
 
     options = scene.planner(strategy="mcts", seed=0).tree.root.options
@@ -149,13 +178,10 @@ def _blockers_offered_are_near_the_pick_or_a_place_to_come(scene) -> None:
     reds = {b for b in w.movable if b.startswith("stick_red")}
     assert picked.startswith("stick_green")
     assert offered & reds == {r for r in reds if near(w, s, picked, r)} != set()
-    targets = [t for t in w.bodies if t.startswith("target_green")]
-    def xy(b: str) -> np.ndarray:
-        return np.asarray(w.bodies[b].pose[:2]) if b in targets else w.object_pose(s, b)[:2]
-
+    target = picked.replace("stick_", "target_")
     in_front = {b for b in w.movable if b.startswith("stick_blue")
-                and any(np.hypot(*(xy(b) - xy(t))) <= 0.15 for t in targets)}
-    assert offered - reds == in_front and len(in_front) == 3
+                and np.hypot(*(w.object_pose(s, b)[:2] - w.bodies[target].pose[:2])) <= 0.15}
+    assert offered - reds == in_front and len(in_front) == 1
 
 
 def _copy(tmp_path: Path, family: str) -> Path:

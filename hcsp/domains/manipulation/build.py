@@ -79,6 +79,11 @@ def check_names(world: ManipulationWorld, args: Mapping[str, Any], prefix: str) 
                                     f"(known: {', '.join(movable) or 'none'})")
         if key == "surface" and value not in static:
             raise ParamError(where, f"unknown static body {value!r} (known: {', '.join(static)})")
+        if key == "avoid":
+            for body in str(value).split():
+                if body not in world.bodies:
+                    raise ParamError(where, f"unknown body {body!r} "
+                                            f"(known: {', '.join(world.bodies)})")
         if key == "target" and value not in world.bodies:
             raise ParamError(where, f"unknown body {value!r} (known: {', '.join(world.bodies)})")
         if key == "container":

@@ -25,6 +25,11 @@ geometry. Tolerances (module constants, metres and radians):
 * ``NextTo(a, b)`` — ``a`` and ``b`` differ and rest on one common support
   (``On`` both), their centres at most :data:`NEXT_TO_MAX_M` apart
   horizontally. Symmetric.
+* ``NearOrigin(a, b)`` — movable ``a``'s centre within :data:`NEXT_TO_MAX_M` of
+  body ``b``'s frame origin horizontally (``b`` static or movable: a target plate's
+  placement point).
+* ``Same(a, b)`` — ``a`` and ``b`` name one body (whatever the state): in an operator
+  template, a guard on which object the operator was grounded with.
 * ``RobotIsGrasping(a)`` — ``a`` is attached to the hand in the state.
 * ``Graspable(a)`` — ``a`` is a movable body (a static body never is).
 """
@@ -154,6 +159,29 @@ def near(world: ManipulationWorld, state: State, a: str, b: str) -> bool:
     pa = world.object_pose(state, a)[:2]
     pb = world.object_pose(state, b)[:2]
     return float(np.hypot(*(pa - pb))) <= NEXT_TO_MAX_M
+
+
+@register_geometric_predicate(
+    "NearOrigin", arity=2, domain=DOMAIN,
+    doc=f"movable a's centre at most {NEXT_TO_MAX_M} m from body b's frame origin "
+        f"horizontally (b static or movable)",
+)
+def near_origin(world: ManipulationWorld, state: State, a: str, b: str) -> bool:
+    """Is the movable ``a`` close horizontally to the origin of ``b``'s frame (where ``b``
+    is in ``state``)?"""
+    if a == b or a not in world.movable or b not in world.bodies:
+        return False
+    pa = world.object_pose(state, a)[:2]
+    pb = world.frame_pose(state, b)[:2, 3]
+    return float(np.hypot(*(pa - pb))) <= NEXT_TO_MAX_M
+
+
+@register_geometric_predicate(
+    "Same", arity=2, domain=DOMAIN, doc="a and b name one body (whatever the state)",
+)
+def same(world: ManipulationWorld, state: State, a: str, b: str) -> bool:
+    """Do ``a`` and ``b`` name the same body? (A template's guard on its grounding.)"""
+    return a == b
 
 
 @register_geometric_predicate(

@@ -7,7 +7,8 @@
   placement region (a movable support where it is now), in one of its stable
   placements turned about that placement's axis (none declared: as it stood at
   the start), ``clearance`` above the point and ``lift`` higher for the hand
-  to come down on.
+  to come down on; points within ``avoid_radius`` of an ``avoid`` body's frame
+  origin (horizontally, where it is now) are not drawn: a place set aside for another.
 
 Both draw the angle by rejection (``tries``) so that the tool's approach
 direction, projected on the floor, lies within ``spread`` of the bearing from
@@ -99,6 +100,11 @@ def template_grasp(
                   doc="height of the object's origin above the region point (m)"),
         ParamSpec("lift", "float", default=0.0, minimum=0.0,
                   doc="return the tool this much higher, to come down on the place (m)"),
+        ParamSpec("avoid", "str", default="",
+                  doc="bodies (space-separated) whose frame origin the object must stay "
+                      "`avoid_radius` away from, horizontally: places kept free"),
+        ParamSpec("avoid_radius", "float", default=0.15, minimum=0.0,
+                  doc="the distance kept from each `avoid` body's origin (m)"),
         _SPREAD,
         _TRIES,
         _CHECK,
@@ -127,21 +133,27 @@ def place_in_region(
     T_world_support = mw.frame_pose(state, support)
     T_obj_tool = invert(mw.T_tool_link(attachment.link) @ attachment.T_link_obj)
     lo, hi = region
+    kept = [mw.frame_pose(state, b)[:2, 3] for b in params["avoid"].split()]
     final = _FinalCheck(mw, state, rng, params["check_final"])
+    too_close = 0
     for _ in range(params["tries"]):
         point = np.eye(4)
         point[:3, 3] = rng.uniform(lo, hi) + np.array([0.0, 0.0, params["clearance"]])
         T_point_obj, axis = options[int(rng.integers(len(options)))]
         T_world_obj = (T_world_support @ point
                        @ axis_rotation(axis, rng.uniform(-math.pi, math.pi)) @ T_point_obj)
+        if any(np.hypot(*(T_world_obj[:2, 3] - xy)) < params["avoid_radius"] for xy in kept):
+            too_close += 1
+            continue
         T = T_world_obj @ T_obj_tool
         if _faces_away(mw, state, T, params["spread"]) and final.ok(T):
             T[2, 3] += params["lift"]
             return T
         if final.exhausted:
             break
+    kept_free = f", {too_close} of them at places kept free" if too_close else ""
     raise SampleFailure(final.why(f"no placement of {name} on {support} with the hand facing "
-                                  f"away from the arm in {params['tries']} tries"))
+                                  f"away from the arm in {params['tries']} tries{kept_free}"))
 
 
 class _FinalCheck:

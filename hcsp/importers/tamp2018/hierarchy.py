@@ -21,7 +21,9 @@ predicate, a pick is a Parallel of *pick it now* and *first move one of the
 candidate blockers aside* (pick it, put it elsewhere on the first static surface
 under it with room: a target plate's single point has none, the table under it has;
 guarded: offered only while the blocker stands ``Near`` the object
-picked, unless it stands in front of a place still to be filled), then the same choice once more
+picked, or, when it stands in front of a goal place still to be filled, only before the
+pick of the object that goes there and while it still stands there: ``Same`` and
+``NearOrigin``), then the same choice once more
 (``blocker_depth``: up to two blockers, e.g. one in the way of the grasp and one in
 the way of the place).
 Failed edges name the body in the way; the search learns which branch works.
@@ -111,6 +113,11 @@ class Motions:
     check_final: int = 6
     #: at most this many blockers moved aside before one pick
     blocker_depth: int = 2
+    #: bodies whose origin a blocker set aside keeps ``keep_free_radius`` m away from
+    #: (where they are then): the goal's point places (a target plate) and the goal's
+    #: objects still to be moved, so that a blocker set aside never blocks again
+    keep_free: tuple[str, ...] = ()
+    keep_free_radius: float = 0.15
 
 
 def _ph(param: str) -> str:
@@ -138,8 +145,10 @@ def pick(m: Motions, obj: str, tag: str) -> list[dict[str, Any]]:
     return out
 
 
-def place(m: Motions, obj: str, support: str, tag: str) -> list[dict[str, Any]]:
-    """The primitives of a place of the held ``obj`` on ``support``."""
+def place(m: Motions, obj: str, support: str, tag: str, *, aside: bool = False
+          ) -> list[dict[str, Any]]:
+    """The primitives of a place of the held ``obj`` on ``support`` (``aside``: away from
+    the places kept free)."""
     out: list[dict[str, Any]] = []
     if m.planar:
         out += _drive(m, support, f"drive_to_{tag}")
@@ -147,7 +156,10 @@ def place(m: Motions, obj: str, support: str, tag: str) -> list[dict[str, Any]]:
         {"type": "sampled_pose_set", "name": f"above_{tag}",
          "params": {"sampler": "place_in_region",
                     "args": {"object": obj, "support": support, "lift": m.lift,
-                             "spread": m.spread, "check_final": m.check_final}}},
+                             "spread": m.spread, "check_final": m.check_final,
+                             **({"avoid": " ".join(m.keep_free),
+                                 "avoid_radius": m.keep_free_radius}
+                                if aside and m.keep_free else {})}}},
         {"type": "cartesian_move", "name": f"lower_{tag}",
          "params": {"offset": [0.0, 0.0, -m.lift], "frame": "world"}},
         {"type": "hand", "name": f"open_{tag}", "params": {"opening": m.gripper_open}},
@@ -185,22 +197,24 @@ def move_aside(m: Motions, obj: str, surface: str, level: int = 1) -> dict[str, 
     """Pick ``obj`` and put it elsewhere on ``surface`` (``level``: makes names unique)."""
     tag = obj if level == 1 else f"{obj}_{level}"
     return {"type": "sequence", "name": f"move_{tag}_aside",
-            "children": pick(m, obj, tag) + place(m, obj, surface, f"{tag}_aside")}
+            "children": pick(m, obj, tag) + place(m, obj, surface, f"{tag}_aside", aside=True)}
 
 
 def guarded_move_aside(m: Motions, obj: str, blocker: str, surface: str, level: int,
-                       *, always: bool) -> dict[str, Any]:
-    """Move ``blocker`` aside, offered only while it stands near ``obj`` (``Near``)
-    unless ``always`` (in front of a place still to be filled)."""
+                       *, places: Sequence[tuple[str, str]] = ()) -> dict[str, Any]:
+    """Move ``blocker`` aside before the pick of ``obj``, offered while it stands near
+    ``obj`` (``Near``) or, for a ``(goal object, goal place)`` of ``places``, when ``obj``
+    is that object and the blocker stands at that place (``Same`` and ``NearOrigin``)."""
     move = move_aside(m, blocker, surface, level)
-    if always:
-        return move
-    return {"type": "guard", "name": f"if_{move['name']}",
-            "params": {"when": f"Near({obj}, {blocker})"}, "child": move}
+    when = " or ".join([f"Near({obj}, {blocker})"] + [
+        f"Same({obj}, {goal_obj}) and NearOrigin({blocker}, {spot})"
+        for goal_obj, spot in places])
+    return {"type": "guard", "name": f"if_{move['name']}", "params": {"when": when},
+            "child": move}
 
 
 def _pick_clearing(m: Motions, obj: str, blockers: Mapping[str, str], level: int,
-                   always: frozenset[str]) -> list[dict[str, Any]]:
+                   places: Sequence[tuple[str, str]]) -> list[dict[str, Any]]:
     """Pick ``obj`` now, or first move one candidate blocker aside and recurse (up to
     ``m.blocker_depth`` blockers before the pick)."""
     suffix = "" if level == 1 else str(level)
@@ -209,9 +223,9 @@ def _pick_clearing(m: Motions, obj: str, blockers: Mapping[str, str], level: int
     if level > m.blocker_depth:
         return [now]
     first = {"type": "parallel", "name": f"move_a_blocker{suffix}",
-             "children": [guarded_move_aside(m, obj, b, s, level, always=b in always)
+             "children": [guarded_move_aside(m, obj, b, s, level, places=places)
                           for b, s in sorted(blockers.items())]}
-    rest = _pick_clearing(m, obj, blockers, level + 1, always)
+    rest = _pick_clearing(m, obj, blockers, level + 1, places)
     then = rest[0] if len(rest) == 1 else {"type": "parallel", "name": f"pick{level + 1}",
                                            "children": rest}
     return [now, {"type": "sequence", "name": f"clear_then_pick{suffix}",
@@ -220,15 +234,16 @@ def _pick_clearing(m: Motions, obj: str, blockers: Mapping[str, str], level: int
 
 def operator_template(m: Motions, name: str, steps: Sequence[Step], *,
                       blockers: Mapping[str, str],
-                      always: frozenset[str] = frozenset()) -> dict[str, Any]:
+                      places: Sequence[tuple[str, str]] = ()) -> dict[str, Any]:
     """The sub-hierarchy template of one operator (``{param}`` placeholders): the sequence
     of its steps.
 
     ``blockers``: candidate blocker body -> the surface to set it aside on;
     empty for domains that model obstruction symbolically. Each is offered
-    before a pick only while it stands near the object picked, except those in
-    ``always`` (in front of a place still to be filled: in the way of the place that
-    follows the pick, not of the pick).
+    before a pick while it stands near the object picked, and, for each
+    ``(goal object, goal place)`` of ``places`` (point places still to be filled),
+    before the pick of that goal object while it stands at its place: in the way
+    of the place that follows the pick, not of the pick.
     """
     children: list[dict[str, Any]] = []
     for step in steps:
@@ -236,7 +251,7 @@ def operator_template(m: Motions, name: str, steps: Sequence[Step], *,
             if blockers:
                 children.append({"type": "parallel", "name": "pick",
                                  "children": _pick_clearing(m, _ph(step.obj), blockers, 1,
-                                                            always)})
+                                                            places)})
             else:
                 children.extend(pick(m, _ph(step.obj), "it"))
         else:

@@ -21,7 +21,7 @@ import hashlib
 import math
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -135,10 +135,14 @@ def _aside_surface(scene: XmlScene, name: str) -> str | None:
         seen.add(name)
         name = under[name]
         obj = scene.objects[name]
-        if not obj.movable and obj.region is not None \
-                and np.all((obj.region[1] - obj.region[0])[:2] > 0.0):
+        if not obj.movable and obj.region is not None and not _is_point(obj):
             return name
     return None
+
+
+def _is_point(obj: XmlObject) -> bool:
+    """Is ``obj``'s placement region a single point horizontally (a target plate)?"""
+    return obj.region is not None and not np.all((obj.region[1] - obj.region[0])[:2] > 0.0)
 
 
 def _targets(scene: XmlScene, goal_supports: set[str]) -> list[Target]:
@@ -246,12 +250,20 @@ def import_problem(xml: Path, problem: Path, *, out: Path, domain: Path | None =
                            drive_min=drive_min, drive_max=drive_max,
                            carry="carry" if "carry" in model.configurations else "tuck")
     blockers: dict[str, str] = {}
-    by_places: set[str] = set()  # blockers in front of a place still to be filled
+    #: (goal object, goal place) still to be filled where the place is a point (a target
+    #: plate): whatever stands there is a blocker of that object's place
+    places: list[tuple[str, str]] = []
     geometric_blocking = "clear" not in {s.name for s in task.predicates}
     if geometric_blocking:
         at_goal = _at_goal(scene, goal, objects)
         to_fill = {objects[a[1][1]] for a in goal if a[0] in hier.SUPPORT_PREDICATES
                    and objects[a[1][0]] not in at_goal}
+        points = sorted({objects[a[1][1]] for a in goal if a[0] in hier.SUPPORT_PREDICATES
+                         and _is_point(scene.objects[objects[a[1][1]]])})
+        places = [(objects[a[1][0]], objects[a[1][1]]) for a in goal
+                  if a[0] in hier.SUPPORT_PREDICATES and objects[a[1][1]] in to_fill
+                  and objects[a[1][1]] in points]
+        motions = replace(motions, keep_free=(*points, *sorted(goal_objects - at_goal)))
 
         def close(o: Any, names: set[str]) -> bool:
             return any(np.linalg.norm(o.T_world_obj[:2, 3] - scene.objects[n].T_world_obj[:2, 3])
@@ -264,8 +276,6 @@ def import_problem(xml: Path, problem: Path, *, out: Path, domain: Path | None =
                 support = _aside_surface(scene, o.name)
                 if support is not None:
                     blockers[o.name] = support
-                    if close(o, to_fill):
-                        by_places.add(o.name)
     operators = {}
     commit_after: list[str] = []
     for sig in task.operators:
@@ -274,7 +284,7 @@ def import_problem(xml: Path, problem: Path, *, out: Path, domain: Path | None =
         except hier.MappingError as exc:
             raise ImportError_(f"{domain}: (:action {sig.name}): {exc}") from None
         operators[sig.name] = hier.operator_template(motions, sig.name, steps, blockers=blockers,
-                                                     always=frozenset(by_places))
+                                                     places=places)
         if geometric_blocking and hier.ends_with_place(steps):
             commit_after.append(sig.name)
     def scene_data(T_mount: np.ndarray, reason: str) -> dict[str, Any]:

@@ -16,9 +16,11 @@ from hcsp.domains.manipulation.predicates import (
     ON_TILT_RAD,
     graspable,
     near,
+    near_origin,
     next_to,
     on,
     robot_is_grasping,
+    same,
 )
 from hcsp.domains.manipulation.transforms import matrix_to_quat, rpy_to_matrix
 from hcsp.scene import load_scene
@@ -154,3 +156,22 @@ def test_near_is_the_horizontal_distance_wherever_the_objects_rest(scene) -> Non
     assert near(scene.world, lifted, "A", "B") and not next_to(scene.world, lifted, "A", "B")
     far = _with(scene, B=_pose(a[0] + NEXT_TO_MAX_M + 1e-3, a[1], a[2]))
     assert not near(scene.world, far, "A", "B")
+
+
+def test_near_origin_measures_to_a_static_bodys_frame_origin(scene) -> None:
+    """``NearOrigin(a, T)``: a's centre within NEXT_TO_MAX_M of the table's frame origin
+    (the world origin here) horizontally; a static ``a`` is never near anything."""
+    w = scene.world
+    inside = _with(scene, A=_pose(NEXT_TO_MAX_M - 1e-3, 0.0, TABLE_TOP))
+    outside = _with(scene, A=_pose(0.0, -(NEXT_TO_MAX_M + 1e-3), TABLE_TOP))
+    assert near_origin(w, inside, "A", "T") and not near_origin(w, outside, "A", "T")
+    assert not near_origin(w, inside, "T", "A") and not near_origin(w, inside, "A", "A")
+    # to a movable body: its frame where it stands in the state
+    assert near_origin(w, scene.start_state, "A", "B")  # 9 cm apart
+    far = _with(scene, B=_pose(0.3, -0.25, TABLE_TOP))
+    assert not near_origin(w, far, "A", "B")
+
+
+def test_same_names_one_body_whatever_the_state(scene) -> None:
+    assert same(scene.world, scene.start_state, "A", "A")
+    assert not same(scene.world, scene.start_state, "A", "B")

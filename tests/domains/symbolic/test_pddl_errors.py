@@ -111,8 +111,8 @@ def _edit(change):
                                     "(Graspable ?a - object) (Shiny ?a - object)")),
          "hierarchy.params.domain",
          "PDDL predicate 'shiny' has no geometric definition in domain 'manipulation' "
-         "(known: BaseNear, Graspable, Near, NextTo, On, RobotIsGrasping, arm-empty, clear, "
-         "holding, on-surface)"),
+         "(known: BaseNear, Graspable, Near, NearOrigin, NextTo, On, RobotIsGrasping, Same, "
+         "arm-empty, clear, holding, on-surface)"),
         (dict(problem=PROBLEM.replace("A B C - block", "A B C D - block")),
          "hierarchy.params.problem",
          "PDDL object 'd' is no body of the scene (bodies: T, A, B, C)"),
