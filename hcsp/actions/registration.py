@@ -100,7 +100,8 @@ def _build_checkpoint(ctx: BuildContext, name: str, params: Mapping[str, Any]) -
         ParamSpec("child", "action", required=True, doc="the action offered where `when` holds"),
         ParamSpec("when", "str", required=True,
                   doc="a registered predicate, a geometric atom such as 'NextTo(cup, bowl)', "
-                      "or 'not ...'; tested in the state the guard is entered in"),
+                      "'not ...', or such terms joined by 'and' / 'or' (and binds tighter); "
+                      "tested in the state the guard is entered in"),
     ),
     doc="the child, offered only from states where a predicate holds (elsewhere a dead end)",
 )
@@ -188,7 +189,8 @@ def _term(ctx: BuildContext, text: str, key: str) -> Predicate:
                 ParamSpec("to", "str", required=True, doc="a node name, or goal"),
                 ParamSpec("when", "str", default="always",
                           doc="always, a registered predicate, a geometric atom such as "
-                              "'On(glass, table_2)', or 'not ...'"),
+                              "'On(glass, table_2)', 'not ...', or such terms joined by "
+                              "'and' / 'or' (and binds tighter)"),
             ),
         ),
         ParamSpec("max_rounds", "int", default=100, minimum=1,

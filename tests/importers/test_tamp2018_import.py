@@ -137,9 +137,9 @@ def _blockers_are_set_aside_where_there_is_room(data: dict) -> None:
 
 
 def _blockers_set_aside_keep_the_goal_places_free(data: dict, name: str) -> None:
-    """Non-monotonic: every blocker set aside keeps 0.15 m from the goal's target plates
-    and from the green sticks still to be moved; clutter (goal places are tables):
-    no place is kept free."""
+    """Every blocker set aside keeps 0.15 m from the goal's point places (non-monotonic's
+    target plates; clutter's goal places are tables, regions) and from the goal's objects
+    still to be moved (non-monotonic's green sticks; clutter's blue and green ones)."""
     avoided = set()
 
     def walk(node) -> None:
@@ -155,11 +155,9 @@ def _blockers_set_aside_keep_the_goal_places_free(data: dict, name: str) -> None
                 walk(v)
 
     walk(data["hierarchy"])
-    if name != "nonmono":
-        assert avoided == {("", None)}
-        return
     bodies = {b["name"] for b in data["domain"]["params"]["bodies"]}
-    expected = {b for b in bodies if b.startswith(("target_", "stick_green"))}
+    kept = ("target_", "stick_green") if name == "nonmono" else ("stick_blue", "stick_green")
+    expected = {b for b in bodies if b.startswith(kept)}
     assert [(set(a.split()), r) for a, r in avoided] == [(expected, 0.15)]
 
 
