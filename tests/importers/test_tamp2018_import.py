@@ -111,17 +111,15 @@ def _places_commit_only_where_blocking_is_geometric(data: dict, name: str) -> No
         assert (op in commits) == (t["children"][-1]["name"] == "retreat_it"), op
 
 
-def _blockers_are_set_aside_where_there_is_room(data: dict) -> None:
-    """Each blocker is set aside on a surface whose placement region has an area (not on
-    the point-sized target plate non-monotonic's sticks stand on)."""
-    asides: set[tuple[str, str]] = set()
+def _aside_placements(data: dict) -> list[dict]:
+    """The ``place_in_region`` arguments of every set-aside place in the hierarchy."""
+    found: list[dict] = []
 
     def walk(node) -> None:
         if isinstance(node, dict):
             if str(node.get("name", "")).endswith("_aside") and \
                     node.get("params", {}).get("sampler") == "place_in_region":
-                args = node["params"]["args"]
-                asides.add((args["object"], args["support"]))
+                found.append(node["params"]["args"])
             for v in node.values():
                 walk(v)
         elif isinstance(node, list):
@@ -129,6 +127,13 @@ def _blockers_are_set_aside_where_there_is_room(data: dict) -> None:
                 walk(v)
 
     walk(data["hierarchy"])
+    return found
+
+
+def _blockers_are_set_aside_where_there_is_room(data: dict) -> None:
+    """Each blocker is set aside on a surface whose placement region has an area (not on
+    the point-sized target plate non-monotonic's sticks stand on)."""
+    asides = {(args["object"], args["support"]) for args in _aside_placements(data)}
     regions = {b["name"]: b.get("region") for b in data["domain"]["params"]["bodies"]}
     assert asides and len({o for o, _ in asides}) == len(data["source"]["blockers"])
     for _, support in asides:
@@ -140,21 +145,8 @@ def _blockers_set_aside_keep_the_goal_places_free(data: dict, name: str) -> None
     """Every blocker set aside keeps 0.15 m from the goal's point places (non-monotonic's
     target plates; clutter's goal places are tables, regions) and from the goal's objects
     still to be moved (non-monotonic's green sticks; clutter's blue and green ones)."""
-    avoided = set()
-
-    def walk(node) -> None:
-        if isinstance(node, dict):
-            if str(node.get("name", "")).endswith("_aside") and \
-                    node.get("params", {}).get("sampler") == "place_in_region":
-                args = node["params"]["args"]
-                avoided.add((args.get("avoid", ""), args.get("avoid_radius")))
-            for v in node.values():
-                walk(v)
-        elif isinstance(node, list):
-            for v in node:
-                walk(v)
-
-    walk(data["hierarchy"])
+    avoided = {(args.get("avoid", ""), args.get("avoid_radius"))
+               for args in _aside_placements(data)}
     bodies = {b["name"] for b in data["domain"]["params"]["bodies"]}
     kept = ("target_", "stick_green") if name == "nonmono" else ("stick_blue", "stick_green")
     expected = {b for b in bodies if b.startswith(kept)}
