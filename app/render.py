@@ -90,7 +90,7 @@ class RenderLoop:
         bench: Workbench,
         *,
         wake: threading.Event,
-        fps: float = 20.0,
+        fps: float = 40.0,
         scene_s_per_node: float = 5e-5,
         max_scene_interval_s: float = 1.0,
         text_interval_s: float = 0.25,

@@ -119,7 +119,7 @@ class Workbench:
         seed: int | None = None,
         strategy: str | None = None,
         scenes_dir: str | Path | None = None,
-        fps: float = 20.0,
+        fps: float = 40.0,
         project_dir: str | Path | None = None,
         allow_save_anywhere: bool = False,
         replay: str | Path | None = None,

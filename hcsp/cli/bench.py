@@ -50,6 +50,10 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     for add in BENCHMARKS:
         add(bench_sub)
+    from importlib.metadata import entry_points
+
+    for entry in sorted(entry_points(group="hcsp.benchmarks"), key=lambda e: e.name):
+        entry.load()(bench_sub)  # e.g. the workbench's (app/), which hcsp never imports
     parser.set_defaults(func=lambda args: _missing(parser))
 
 

@@ -20,8 +20,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pytest
-import yaml
 
+from hcsp_app.bench_workbench import never_solving_scene
 from tests.app import browser as b
 from tests.app.conftest import SCENES, WorkbenchFactory
 
@@ -225,21 +225,10 @@ def test_step_advances_by_step_iterations_within_200_ms(
 # -- acceptance 2: updates per second with a 10,000-node tree --------------------------
 
 
-def never_solving_scene(tmp_path: Path) -> Path:
-    """gates_8 with openings of a millionth of each wall: every move fails, nothing solves."""
-    data = yaml.safe_load((SCENES / "gates_8.yaml").read_text())
-    data["name"] = "gates_8_closed"
-    data["domain"]["params"]["gate_fraction"] = 0.000001
-    data["defaults"].update(strategy="normalized", budget=1_000_000)
-    path = tmp_path / "gates_8_closed.yaml"
-    path.write_text(yaml.safe_dump(data))
-    return path
-
-
 def test_page_keeps_receiving_10_updates_per_second_with_10000_nodes(
     page: Page, workbench: WorkbenchFactory, tmp_path: Path
 ) -> None:
-    bench = workbench(never_solving_scene(tmp_path), seed=0)
+    bench = workbench(never_solving_scene(tmp_path), seed=0)  # gates_8, openings closed
     open_bench(page, bench.url)
     b.click_button(page, "Run")
     try:
