@@ -25,7 +25,6 @@ from __future__ import annotations
 import argparse
 import os
 import platform
-import re
 import statistics
 import tempfile
 import threading
@@ -78,31 +77,20 @@ def never_solving_scene(folder: Path) -> Path:
     return path
 
 
-def _settle(page: Any, pattern: str, *, quiet_ms: float, timeout: float = 10.0) -> None:
-    last, since = None, time.monotonic()
-    deadline = since + timeout
-    while time.monotonic() < deadline:
-        m = re.search(pattern, str(page.evaluate("() => document.body.textContent")))
-        now = m.group(1) if m else None
-        if now != last:
-            last, since = now, time.monotonic()
-        elif (time.monotonic() - since) * 1000 >= quiet_ms:
-            return
-        page.wait_for_timeout(20)
-
-
 def _open(page: Any, url: str) -> None:
+    from hcsp_app.page_probe import settle
+
     page.goto(url)
     page.wait_for_function("() => /Iteration:\\s*\\d+/.test(document.body.textContent)",
                            timeout=60_000, polling=50)
     page.evaluate("""() => document.querySelectorAll(
         '.mantine-Notification-root .mantine-Notification-closeButton').forEach(b => b.click())""")
-    _settle(page, r"(Updates: \d+)", quiet_ms=400)
+    settle(page, r"(Updates: \d+)", quiet_ms=400)
 
 
 def measure_step_latency(page: Any, scene: Path, *, clicks: int) -> list[float]:
     """Step click -> new ``Iteration:`` in the page (ms), one iteration each."""
-    from hcsp_app.page_probe import click_latency
+    from hcsp_app.page_probe import click_latency, settle
     from hcsp_app.workbench import Workbench
 
     bench = Workbench(scene, host="127.0.0.1", port=0, seed=0)
@@ -113,7 +101,7 @@ def measure_step_latency(page: Any, scene: Path, *, clicks: int) -> list[float]:
         for k in range(1, clicks + 1):
             lat = click_latency(page, "Step", r"Iteration: (\d+)", str(k))
             out.append(lat.ms)
-            _settle(page, r"(Updates: \d+)", quiet_ms=150)
+            settle(page, r"(Updates: \d+)", quiet_ms=150)
         return out
     finally:
         bench.session.pause()

@@ -11,7 +11,9 @@ a test dependency); these functions only take its ``Page``.
 from __future__ import annotations
 
 import os
+import re
 import shutil
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -131,3 +133,19 @@ def sample_changes(page: Page, pattern: str, seconds: float) -> Samples:
     return Samples(
         [str(v) for v, _ in seen], [float(t) for _, t in seen], float(result["elapsed"]) / 1000
     )
+
+
+def settle(page: Page, pattern: str, *, quiet_ms: float = 400, timeout: float = 10.0) -> str:
+    """Wait until the page text's ``pattern`` (group 1) stops changing for ``quiet_ms``;
+    return it (AssertionError when it keeps changing for ``timeout`` s)."""
+    last, since = None, time.monotonic()
+    deadline = since + timeout
+    while time.monotonic() < deadline:
+        match = re.search(pattern, str(page.evaluate("() => document.body.innerText")))
+        now = match.group(1) if match else None
+        if now != last:
+            last, since = now, time.monotonic()
+        elif (time.monotonic() - since) * 1000 >= quiet_ms:
+            return str(now)
+        page.wait_for_timeout(30)
+    raise AssertionError(f"{pattern!r} kept changing for {timeout} s (last {last!r})")

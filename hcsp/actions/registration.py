@@ -136,13 +136,12 @@ def _when(ctx: BuildContext, text: str, key: str) -> Predicate:
     """A transition rule's or guard's condition: ``always``, a registered predicate, a
     geometric atom (``On(glass, table_2)``), ``not`` one of the last two, or such terms
     joined by ``and`` / ``or`` (``and`` binds tighter; no parentheses)."""
-    alternatives = re.split(r"\s+or\s+", text.strip())
-    if len(alternatives) > 1 or re.search(r"\s+and\s+", text.strip()):
-        ors = [[_term(ctx, t, key) for t in re.split(r"\s+and\s+", a.strip())]
-               for a in alternatives]
-        name = " or ".join(" and ".join(t.name for t in ands) for ands in ors)
-        return Predicate(name, lambda state: any(all(t(state) for t in ands) for ands in ors))
-    return _term(ctx, text, key)
+    terms = [re.split(r"\s+and\s+", a) for a in re.split(r"\s+or\s+", text.strip())]
+    if len(terms) == 1 and len(terms[0]) == 1:
+        return _term(ctx, text, key)
+    ors = [[_term(ctx, t, key) for t in ands] for ands in terms]
+    name = " or ".join(" and ".join(t.name for t in ands) for ands in ors)
+    return Predicate(name, lambda state: any(all(t(state) for t in ands) for ands in ors))
 
 
 def _term(ctx: BuildContext, text: str, key: str) -> Predicate:

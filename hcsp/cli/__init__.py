@@ -47,20 +47,22 @@ def build_parser() -> argparse.ArgumentParser:
     replay.register(sub)
     bench.register(sub)
     import_problem.register(sub)
-    for entry in _plugin_commands():
-        entry.load()(sub)
+    add_plugin_subcommands(sub, "hcsp.commands")
     return parser
 
 
-def _plugin_commands() -> list:
-    """Subcommands other installed packages declare (entry point group ``hcsp.commands``).
+def add_plugin_subcommands(sub: argparse._SubParsersAction, group: str) -> None:
+    """Add the subcommands other installed packages declare in the entry point ``group``
+    (each a ``register(subparsers)``), in name order.
 
-    This is how the web workbench (``app/``) adds ``hcsp app`` while ``hcsp``
-    itself never imports it.
+    This is how the web workbench (``app/``) adds ``hcsp app`` (group ``hcsp.commands``)
+    and ``hcsp bench workbench`` (``hcsp.benchmarks``) while ``hcsp`` itself never
+    imports it.
     """
     from importlib.metadata import entry_points
 
-    return sorted(entry_points(group="hcsp.commands"), key=lambda e: e.name)
+    for entry in sorted(entry_points(group=group), key=lambda e: e.name):
+        entry.load()(sub)
 
 
 def load_plugins(names: Sequence[str]) -> None:

@@ -13,7 +13,7 @@ import argparse
 import sys
 import time
 
-from hcsp.cli import UserError, one_line_errors
+from hcsp.cli import UserError, add_plugin_subcommands, one_line_errors
 from hcsp.cli.bench_common import (
     BENCHMARKS,
     add_strategies,
@@ -50,10 +50,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
     for add in BENCHMARKS:
         add(bench_sub)
-    from importlib.metadata import entry_points
-
-    for entry in sorted(entry_points(group="hcsp.benchmarks"), key=lambda e: e.name):
-        entry.load()(bench_sub)  # e.g. the workbench's (app/), which hcsp never imports
+    add_plugin_subcommands(bench_sub, "hcsp.benchmarks")  # e.g. the workbench's (app/)
     parser.set_defaults(func=lambda args: _missing(parser))
 
 

@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 
 from hcsp_app.bench_workbench import never_solving_scene
+from hcsp_app.page_probe import settle
 from tests.app import browser as b
 from tests.app.conftest import SCENES, WorkbenchFactory
 
@@ -60,21 +61,6 @@ def wait_until(check: Any, *, timeout: float = 10.0, what: str = "condition") ->
             return
         time.sleep(0.02)
     raise AssertionError(f"timed out after {timeout} s waiting for {what}")
-
-
-def settle(page: Page, pattern: str, *, quiet_ms: float = 400, timeout: float = 10.0) -> str:
-    """Wait until the text ``pattern`` (group 1) stops changing for ``quiet_ms``."""
-    last, since = None, time.monotonic()
-    deadline = since + timeout
-    while time.monotonic() < deadline:
-        match = re.search(pattern, b.page_text(page))
-        now = match.group(1) if match else None
-        if now != last:
-            last, since = now, time.monotonic()
-        elif (time.monotonic() - since) * 1000 >= quiet_ms:
-            return str(now)
-        page.wait_for_timeout(30)
-    raise AssertionError(f"{pattern!r} kept changing for {timeout} s (last {last!r})")
 
 
 def aim_camera(bench: Any, client_id: int, *, with_tree: bool = False, fill: float = 0.65) -> None:

@@ -154,11 +154,7 @@ def next_to(world: ManipulationWorld, state: State, a: str, b: str) -> bool:
 )
 def near(world: ManipulationWorld, state: State, a: str, b: str) -> bool:
     """Are the movable ``a`` and ``b`` close horizontally, wherever they rest?"""
-    if a == b or a not in world.movable or b not in world.movable:
-        return False
-    pa = world.object_pose(state, a)[:2]
-    pb = world.object_pose(state, b)[:2]
-    return float(np.hypot(*(pa - pb))) <= NEXT_TO_MAX_M
+    return b in world.movable and near_origin(world, state, a, b)
 
 
 @register_geometric_predicate(

@@ -227,9 +227,11 @@ def import_problem(xml: Path, problem: Path, *, out: Path, domain: Path | None =
                                f"no geometric definition and is not fixed by the problem's "
                                f":init")
         static.append(sig.name)
-    goal = _goal_atoms(task.goal)
-    goal_objects = {objects[a[1][0]] for a in goal if a[0] in hier.SUPPORT_PREDICATES}
-    goal_supports = {objects[a[1][1]] for a in goal if a[0] in hier.SUPPORT_PREDICATES}
+    #: (object, support) body names of the goal's on / on-surface atoms
+    goal_pairs = [(objects[a[1][0]], objects[a[1][1]]) for a in _goal_atoms(task.goal)
+                  if a[0] in hier.SUPPORT_PREDICATES]
+    goal_objects = {o for o, _ in goal_pairs}
+    goal_supports = {s for _, s in goal_pairs}
     changes = (*fixed.changes, *separate_overlaps(scene, goal_objects, xml))
     if not scene.robots:
         raise ImportError_(f"{xml}: robots: no <robot>: give --base-pose")
@@ -255,14 +257,9 @@ def import_problem(xml: Path, problem: Path, *, out: Path, domain: Path | None =
     places: list[tuple[str, str]] = []
     geometric_blocking = "clear" not in {s.name for s in task.predicates}
     if geometric_blocking:
-        at_goal = _at_goal(scene, goal, objects)
-        to_fill = {objects[a[1][1]] for a in goal if a[0] in hier.SUPPORT_PREDICATES
-                   and objects[a[1][0]] not in at_goal}
-        points = sorted({objects[a[1][1]] for a in goal if a[0] in hier.SUPPORT_PREDICATES
-                         and _is_point(scene.objects[objects[a[1][1]]])})
-        places = [(objects[a[1][0]], objects[a[1][1]]) for a in goal
-                  if a[0] in hier.SUPPORT_PREDICATES and objects[a[1][1]] in to_fill
-                  and objects[a[1][1]] in points]
+        at_goal = _at_goal(scene, goal_pairs)
+        points = sorted({s for _, s in goal_pairs if _is_point(scene.objects[s])})
+        places = [(o, s) for o, s in goal_pairs if o not in at_goal and s in points]
         motions = replace(motions, keep_free=(*points, *sorted(goal_objects - at_goal)))
 
         def close(o: Any, names: set[str]) -> bool:
@@ -368,11 +365,10 @@ def _scene_data(out: Path, xml: Path, problem: Path, robot: str, fixed_base: boo
     }
 
 
-def _at_goal(scene: XmlScene, goal: list, objects: Mapping[str, str]) -> set[str]:
+def _at_goal(scene: XmlScene, goal_pairs: list[tuple[str, str]]) -> set[str]:
     """Goal objects whose goal support is already the one under them at the start."""
     under = {o: s.name for s in scene.objects.values() for o in s.attachments}
-    return {objects[a[1][0]] for a in goal if a[0] in hier.SUPPORT_PREDICATES
-            and under.get(objects[a[1][0]]) == objects[a[1][1]]}
+    return {o for o, s in goal_pairs if under.get(o) == s}
 
 
 def _se2(v: list[float]) -> np.ndarray:
