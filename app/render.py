@@ -73,12 +73,13 @@ class RenderLoop:
     Keyword Args:
         wake: the event that wakes the loop (the session sets it on changes).
         fps: most frames per second.
-        scene_s_per_node: the 3-D layers (tree, world, samples) are redrawn at
-            most every ``n * scene_s_per_node`` seconds for an n-node tree
-            (between ``1 / fps`` and ``max_scene_interval_s``): each redraw
-            makes the browser render the whole 3-D view again, which a software
-            renderer does in tens of milliseconds for a 10,000-node tree, while
-            the GUI text keeps updating at ``fps``.
+        scene_base_s, scene_s_per_node: the 3-D layers (tree, world, samples)
+            are redrawn at most every ``scene_base_s + n * scene_s_per_node``
+            seconds for an n-node tree (between ``1 / fps`` and
+            ``max_scene_interval_s``): each 3-D change keeps the browser
+            rendering the whole view for a moment (viser's settle window), which
+            a software renderer pays tens of milliseconds a frame for, while the
+            GUI text keeps updating at ``fps``.
         max_scene_interval_s: the longest wait between 3-D redraws.
         text_interval_s: while the planner runs, the inspector and the last
             selection's table (long markdown) are redrawn at most this often;
@@ -90,13 +91,15 @@ class RenderLoop:
         bench: Workbench,
         *,
         wake: threading.Event,
-        fps: float = 40.0,
-        scene_s_per_node: float = 5e-5,
-        max_scene_interval_s: float = 1.0,
+        fps: float = 60.0,
+        scene_base_s: float = 0.08,
+        scene_s_per_node: float = 4e-6,
+        max_scene_interval_s: float = 0.6,
         text_interval_s: float = 0.25,
     ) -> None:
         self.bench = bench
         self.period = 1.0 / fps
+        self.scene_base_s = scene_base_s
         self.scene_s_per_node = scene_s_per_node
         self.max_scene_interval_s = max_scene_interval_s
         self.text_interval_s = text_interval_s
@@ -160,7 +163,8 @@ class RenderLoop:
 
     def scene_interval(self, n: int) -> float:
         """Least time between 3-D redraws for an ``n``-node tree (seconds)."""
-        return min(self.max_scene_interval_s, max(self.period, n * self.scene_s_per_node))
+        return min(self.max_scene_interval_s,
+                   max(self.period, self.scene_base_s + n * self.scene_s_per_node))
 
     # -- the world ------------------------------------------------------------------------
 

@@ -56,6 +56,8 @@ EDGE_RGB = (150, 170, 150)
 START_RGB = (31, 119, 220)
 WALL_RGB = (120, 120, 130)
 POINT_RGB = (255, 140, 0)
+#: diameter of a sample's dot (m).
+SAMPLE_SIZE = 0.035
 
 _Bounds = tuple[np.ndarray, np.ndarray]
 
@@ -77,21 +79,40 @@ def _union(boxes: list[_Bounds]) -> _Bounds:
     return (np.min([b[0] for b in boxes], axis=0), np.max([b[1] for b in boxes], axis=0))
 
 
+def fresh_in_cells(points: np.ndarray, occupied: set[tuple[int, ...]], cell: float) -> np.ndarray:
+    """Indices of the ``points`` (k, 3) (m) to draw: the first of each cubic cell of
+    side ``cell`` (m) not in ``occupied`` yet; their cells are added to ``occupied``.
+    Every point left out lies within ``cell * sqrt(3)`` of a point drawn now or before.
+    """
+    keep = []
+    for i, key in enumerate(map(tuple, np.floor(np.asarray(points) / cell).astype(np.int64))):
+        if key not in occupied:
+            occupied.add(key)
+            keep.append(i)
+    return np.array(keep, dtype=np.int64)
+
+
 class _Samples:
     """Per-node drawing data of a tree, grown incrementally (tree nodes are append-only).
 
     Attributes:
-        points: (N, 3) world points of the reached samples (m).
-        failed: (K, 3) world points of the failed samples (m).
+        points: (N, 3) world points of the reached samples (m), at most one per
+            cubic cell of side ``cell``.
+        failed: (K, 3) world points of the failed samples (m), likewise.
         edges: (M, 2, 3) world segments of the reached edges (gates only).
         seen: how many tree nodes have been gathered.
+
+    A sample whose cell already holds one of its colour is not drawn again: it
+    lies within ``cell * sqrt(3)`` of a drawn dot (``cell`` is half a dot's
+    width), and the browser pays for every dot on every frame.
 
     Reached and failed samples are separate uniform-colour layers: a browser
     rebuilds a point cloud's material whenever its per-point colours change,
     which made every update of a mixed-colour layer expensive.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, *, cell: float) -> None:
+        self.cell = cell
         self.tree: TrajectoryTree | None = None
         self.reset_for(None)
 
@@ -103,10 +124,15 @@ class _Samples:
             self.failed = np.zeros((0, 3), dtype=np.float32)
             self.edges = np.zeros((0, 2, 3), dtype=np.float32)
             self.seen = 0
+            self._cells: tuple[set[tuple[int, ...]], set[tuple[int, ...]]] = (set(), set())
+
+    def _fresh(self, points: np.ndarray, cells: set[tuple[int, ...]]) -> np.ndarray:
+        """The points (k, 3) whose cell holds no drawn point yet (marked drawn now)."""
+        return points[fresh_in_cells(points, cells, self.cell)].astype(np.float32)
 
     def extend(self, points: np.ndarray, failed: np.ndarray, edges: np.ndarray) -> None:
-        self.points = np.concatenate([self.points, points.astype(np.float32)])
-        self.failed = np.concatenate([self.failed, failed.astype(np.float32)])
+        self.points = np.concatenate([self.points, self._fresh(points, self._cells[0])])
+        self.failed = np.concatenate([self.failed, self._fresh(failed, self._cells[1])])
         self.edges = np.concatenate([self.edges, edges.astype(np.float32)])
 
 
@@ -118,22 +144,28 @@ class SceneView:
         scene: the loaded scene ("manipulation" or "gates"; other domains get
             the ground grid only).
         root: the view's root node; it and its children belong to the view.
+        sample_cell: side (m) of the cubic cells in which at most one sample dot
+            of each colour is drawn (:func:`fresh_in_cells`); half a dot's width
+            by default.
 
     The methods may be called from any thread; they serialise on a lock.
     """
 
-    def __init__(self, server: viser.ViserServer, scene: Scene, *, root: str = "/world") -> None:
+    def __init__(self, server: viser.ViserServer, scene: Scene, *, root: str = "/world",
+                 sample_cell: float = SAMPLE_SIZE / 2) -> None:
         self.server = server
         self.scene = scene
         self.root = root.rstrip("/") or "/world"
         self._lock = threading.Lock()
         self._removed = False
-        self._samples = _Samples()
+        self._samples = _Samples(cell=sample_cell)
         self._root_frame = server.scene.add_frame(self.root, show_axes=False)
         self._point_layer = Layer(server, f"{self.root}/samples/points", "points",
-                                   point_size=0.035, point_shape="circle", precision="float32")
+                                   point_size=SAMPLE_SIZE, point_shape="circle",
+                                   precision="float32")
         self._failed_layer = Layer(server, f"{self.root}/samples/failed", "points",
-                                    point_size=0.035, point_shape="circle", precision="float32")
+                                    point_size=SAMPLE_SIZE, point_shape="circle",
+                                    precision="float32")
         self._edge_layer = Layer(server, f"{self.root}/samples/edges", "lines", thickness=0.004)
         self._path_layer = Layer(server, f"{self.root}/samples/solution", "lines",
                                   thickness=0.015)

@@ -8,7 +8,10 @@ or, with **Shading** on, one of :data:`SHADE_BINS` bins of the policy's μ or
 σ. Each layer is one point cloud of one colour, each edge status one line
 segments node of one colour, plus a thicker line for the solution path and a
 ring on the node inspected — about a dozen scene nodes whatever the tree's
-size. Edges are drawn orthogonally (:class:`hcsp_app.tree_layout.Edges`: a bar
+size. Beyond ``thin_above`` nodes, each layer draws one point per cell half a
+point wide (:func:`thinned`): points drawn on top of each other show nothing
+more, and the browser pays for every one of them on every frame (picking still
+uses every node). Edges are drawn orthogonally (:class:`hcsp_app.tree_layout.Edges`: a bar
 per parent, one vertical connector per node), and failed samples lose their
 connectors beyond ``failed_edges`` of them: a software renderer (headless
 chromium) pays per segment. A redraw sends only new point
@@ -126,6 +129,23 @@ def node_colors(
     return LAYER_COLORS[assign_layers(snap, solution, shade)]
 
 
+def thinned(across: np.ndarray, down: np.ndarray, group: np.ndarray, cell: float) -> np.ndarray:
+    """Mask of the nodes to draw: the first of each ``group`` in each square cell.
+
+    ``across``, ``down``: (N,) panel coordinates (m); ``group``: (N,) int layer
+    or status of each node; ``cell``: the cell's side (m, > 0). Every node left
+    out lies within ``cell * sqrt(2)`` of a drawn node of its group.
+    """
+    a = np.floor(np.asarray(across, dtype=float) / cell).astype(np.int64)
+    d = np.floor(np.asarray(down, dtype=float) / cell).astype(np.int64)
+    g = np.asarray(group, dtype=np.int64)
+    keys = np.stack([g, d, a], axis=1)
+    _, first = np.unique(keys, axis=0, return_index=True)
+    keep = np.zeros(len(g), dtype=bool)
+    keep[first] = True
+    return keep
+
+
 def dashed(segments: np.ndarray, dashes: int) -> np.ndarray:
     """Each segment of ``segments`` (M, 2, 3) cut into ``dashes`` dashes with gaps
     between them: (M * dashes, 2, 3), every dash 60 % of its share of the length."""
@@ -152,6 +172,8 @@ class TreeView:
             this many; beyond, they are red points under their parent's bar
             only (a software renderer pays for each segment about ten times
             what it pays for a point).
+        thin_above: trees with more nodes draw one point per layer and half-point
+            cell (:func:`thinned`), and one connector per status and cell.
     """
 
     def __init__(
@@ -162,12 +184,14 @@ class TreeView:
         edge_px: float = 1.2,
         solution_px: float = 4.0,
         failed_edges: int = 2000,
+        thin_above: int = 4000,
     ) -> None:
         self.server = server
         self.root = root
         self.edge_px = edge_px
         self.solution_px = solution_px
         self.failed_edges = failed_edges
+        self.thin_above = thin_above
         self.panel = Panel.beside(np.array([-1.0, -1.0, 0.0]), np.array([1.0, 1.0, 1.0]))
         self._lock = threading.Lock()
         self._positions = np.zeros((0, 3))
@@ -254,24 +278,30 @@ class TreeView:
                              0.0008 * self.panel.width, 0.015 * self.panel.width))
         edges = Edges.of(layout, snap.parent, self.panel)
         ids = np.arange(len(snap))
+        drawn = connected = np.ones(len(snap), dtype=bool)
+        if len(snap) > self.thin_above:
+            across, down = self.panel.plane(layout)
+            drawn = thinned(across, down, layers, size / 2)
+            connected = thinned(across, down, snap.status, size / 2)
         failed = snap.status == FAILED
         with self.server.atomic():
             self._lines("edges_links", np.concatenate(
-                [edges.bars, edges.connectors(ids[snap.status == SUCCEEDED])]),
+                [edges.bars, edges.connectors(ids[(snap.status == SUCCEEDED) & connected])]),
                 STATUS_COLORS[SUCCEEDED], self.edge_px)
-            self._lines("edges_pending", edges.connectors(ids[snap.status == PENDING]),
+            self._lines("edges_pending",
+                        edges.connectors(ids[(snap.status == PENDING) & connected]),
                         STATUS_COLORS[PENDING], self.edge_px)
             self._lines("edges_in_flight",
                         dashed(edges.connectors(ids[snap.status == IN_FLIGHT]), DASHES),
                         STATUS_COLORS[IN_FLIGHT], 1.5 * self.edge_px)
             n_failed = int(failed.sum())
             self._lines("edges_failed",
-                        edges.connectors(ids[failed]) if n_failed <= self.failed_edges
+                        edges.connectors(ids[failed & connected]) if n_failed <= self.failed_edges
                         else np.zeros((0, 2, 3)), STATUS_COLORS[FAILED], self.edge_px)
             self._lines("edges_solution", edges.path(solution), SOLUTION_COLOR,
                         self.solution_px)
             for layer, color in enumerate(LAYER_COLORS):
-                self._points(f"nodes_{layer}", pos[layers == layer], color, size)
+                self._points(f"nodes_{layer}", pos[(layers == layer) & drawn], color, size)
             ring = pos[[selected]] if selected is not None and 0 <= selected < len(pos) else None
             self._points("selected", ring, SELECTED_COLOR, 2.5 * size)
         with self._lock:

@@ -119,7 +119,7 @@ class Workbench:
         seed: int | None = None,
         strategy: str | None = None,
         scenes_dir: str | Path | None = None,
-        fps: float = 40.0,
+        fps: float = 60.0,
         project_dir: str | Path | None = None,
         allow_save_anywhere: bool = False,
         replay: str | Path | None = None,
@@ -189,10 +189,17 @@ class Workbench:
                 hint="Colour nodes by the MCTS posterior mean μ or its uncertainty σ "
                 "(dark purple low, yellow high; MCTS only)",
             )
+            self.shadows = gui.add_checkbox(
+                "Shadows", False,
+                hint="Cast shadows in the 3-D view (off by default: a software renderer "
+                "draws every frame about a quarter slower with them)")
             self.select_input = gui.add_number("Select node", 0, step=1,
                                                hint="Type a node id to inspect it")
             gui.add_markdown(LEGEND)
         self.shading.on_update(lambda _: self.render.wake())
+        self.shadows.on_update(lambda _: self.server.scene.configure_default_lights(
+            True, cast_shadow=bool(self.shadows.value)))
+        self.server.scene.configure_default_lights(True, cast_shadow=False)
         self.select_input.on_update(self._on_select_input)
         self.execution = ExecutionView(self)  # the Execution folder (hcsp_app.execution_view)
         with gui.add_folder("Inspector"):

@@ -13,12 +13,14 @@ import trimesh
 import viser
 
 from hcsp.core.search import Planner
+from hcsp.core.tree import EdgeStatus
+from hcsp.domains.gates.geometry import gate_point
 from hcsp.domains.manipulation.solution import SPEED, joint_values
 from hcsp.domains.manipulation.transforms import invert, pose_to_matrix
 from hcsp.domains.manipulation.urdf_models import load_urdf
 from hcsp.scene import Scene, load_scene
 from hcsp.scene.frames import GATE_STEP, Frame, path_frames
-from hcsp_app.scene_view import WALL_LENGTH, SceneView
+from hcsp_app.scene_view import SAMPLE_SIZE, WALL_LENGTH, SceneView, fresh_in_cells
 
 SCENES = Path(__file__).resolve().parents[2] / "scenes"
 
@@ -135,7 +137,7 @@ def test_path_frames_rejects_a_broken_path(gates) -> None:
 
 def test_manipulation_view_shows_states(server, pick, pick_frames) -> None:
     scene, planner = pick
-    view = SceneView(server, scene, root="/pick")
+    view = SceneView(server, scene, root="/pick", sample_cell=1e-9)  # every sample drawn
     try:
         lo, hi = view.bounds()
         for table in ("table_1", "table_2"):  # the tables' tops are 1.5 x 1.0 m at 0.625 m
@@ -158,9 +160,12 @@ def test_manipulation_view_shows_states(server, pick, pick_frames) -> None:
         view.set_samples(planner.tree)
         points = server.scene.get_handle_by_name("/pick/samples/points")
         failed = server.scene.get_handle_by_name("/pick/samples/failed")
-        n_failed = planner.tree.failed_count
-        assert points is not None and len(points.points) == len(planner.tree) - 1 - n_failed
-        assert n_failed == 0 or len(failed.points) == n_failed
+        def bases(failed: bool) -> set[tuple[float, ...]]:  # one dot per distinct base (x, y)
+            return {tuple(n.state["base"][:2]) for n in planner.tree.nodes[1:]
+                    if (n.status is EdgeStatus.FAILED) == failed}
+
+        assert points is not None and len(points.points) == len(bases(False)) > 1
+        assert len(failed.points) == len(bases(True))
         assert server.scene.get_handle_by_name("/pick/samples/solution") is not None
         position, look_at = view.default_camera()
         assert position[2] > look_at[2] and np.all(lo <= look_at) and np.all(look_at <= hi)
@@ -173,10 +178,17 @@ def test_manipulation_view_shows_states(server, pick, pick_frames) -> None:
     view.remove()
 
 
+def distinct_points(tree, *, failed: bool) -> int:
+    """How many distinct gate points (wall, p) the tree's failed or reached samples have."""
+    points = (gate_point(n.state) for n in tree.nodes[1:]
+              if (n.status is EdgeStatus.FAILED) == failed)
+    return len({tuple(p) for p in points if p is not None})
+
+
 def test_gate_view_draws_walls_points_and_samples(server, gates) -> None:
     scene, planner = gates
     tree = planner.tree
-    view = SceneView(server, scene, root="/gates")
+    view = SceneView(server, scene, root="/gates", sample_cell=1e-9)  # every sample drawn
     try:
         lo, hi = view.bounds()
         np.testing.assert_allclose(lo[:2], [0, 0])
@@ -195,23 +207,61 @@ def test_gate_view_draws_walls_points_and_samples(server, gates) -> None:
         cloud = server.scene.get_handle_by_name("/gates/samples/points")
         red = server.scene.get_handle_by_name("/gates/samples/failed")
         assert tree.failed_count > 0
-        assert cloud is not None and len(cloud.points) == len(tree) - 1 - tree.failed_count
-        assert len(red.points) == tree.failed_count
+        assert tree.failed_count > 0
+        assert cloud is not None and len(cloud.points) == distinct_points(tree, failed=False)
+        assert len(red.points) == distinct_points(tree, failed=True)
         assert np.all(red.colors == [214, 39, 40]) and np.all(cloud.colors != [214, 39, 40])
         solution = server.scene.get_handle_by_name("/gates/samples/solution")
         assert solution is not None and len(solution.points) == len(tree.solution()) - 1
         # the tree grows: only the new nodes are added; another tree starts over
         planner.run(budget=20, until_solved=False)
         view.set_samples(tree)
-        assert len(cloud.points) + len(red.points) == len(tree) - 1
+        assert len(cloud.points) == distinct_points(tree, failed=False)
+        assert len(red.points) == distinct_points(tree, failed=True)
         fresh = scene.planner(seed=1)
         fresh.run(budget=5, until_solved=False)
         view.set_samples(fresh.tree)
-        assert len(cloud.points) == len(fresh.tree) - 1 - fresh.tree.failed_count
+        assert len(cloud.points) == distinct_points(fresh.tree, failed=False)
     finally:
         view.remove()
     assert server.scene.get_handle_by_name("/gates") is None
     assert server.scene.get_handle_by_name("/gates/samples/points") is None
+
+
+def test_fresh_in_cells_keeps_one_point_per_cell_near_every_point() -> None:
+    rng = np.random.default_rng(0)
+    cell = 0.02
+    occupied: set[tuple[int, ...]] = set()
+    drawn = np.zeros((0, 3))
+    for _ in range(5):  # batches arrive as the tree grows
+        batch = rng.uniform(-0.3, 0.3, size=(400, 3)) * [1, 1, 0.05]
+        keep = fresh_in_cells(batch, occupied, cell)
+        drawn = np.concatenate([drawn, batch[keep]])
+        gaps = np.linalg.norm(batch[:, None, :] - drawn[None, :, :], axis=2).min(axis=1)
+        assert gaps.max() <= cell * np.sqrt(3)  # each left-out point is near a drawn one
+    cells = np.floor(drawn / cell).astype(np.int64)
+    assert len(np.unique(cells, axis=0)) == len(drawn) == len(occupied)  # one per cell
+    assert len(drawn) < 2000
+    assert len(fresh_in_cells(drawn, occupied, cell)) == 0  # nothing drawn twice
+    assert len(fresh_in_cells(np.zeros((0, 3)), occupied, cell)) == 0
+
+
+def test_world_samples_are_thinned_by_default(server, gates) -> None:
+    scene, planner = gates
+    every = SceneView(server, scene, root="/every", sample_cell=1e-9)
+    thin = SceneView(server, scene, root="/thin")
+    try:
+        for view in (every, thin):
+            view.set_samples(planner.tree)
+        for layer in ("points", "failed"):
+            full = server.scene.get_handle_by_name(f"/every/samples/{layer}").points
+            few = server.scene.get_handle_by_name(f"/thin/samples/{layer}").points
+            assert 0 < len(few) <= len(full)
+            gaps = np.linalg.norm(full[:, None, :] - few[None, :, :], axis=2).min(axis=1)
+            assert gaps.max() <= SAMPLE_SIZE / 2 * np.sqrt(3) + 1e-6
+    finally:
+        every.remove()
+        thin.remove()
 
 
 def test_load_urdf_scales_the_whole_model(pick) -> None:

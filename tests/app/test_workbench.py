@@ -28,8 +28,10 @@ from hcsp_app.tree_view import (
     LAYER_COLORS,
     SOLUTION_COLOR,
     STATUS_COLORS,
+    TreeView,
     assign_layers,
     node_colors,
+    thinned,
 )
 from hcsp_app.workbench import Workbench
 
@@ -150,6 +152,55 @@ def test_edges_have_a_bar_per_parent_and_a_connector_per_node() -> None:
     np.testing.assert_allclose(path[0, 0], pos[0])
     np.testing.assert_allclose(path[-1, 1], pos[3])
     np.testing.assert_allclose(path[1:, 0], path[:-1, 1])  # one connected polyline
+
+
+def test_thinned_keeps_one_node_per_group_and_cell_near_every_node() -> None:
+    rng = np.random.default_rng(1)
+    across, down = rng.uniform(0, 1, 5000), rng.uniform(0, 0.3, 5000)
+    group = rng.integers(0, 3, 5000)
+    cell = 0.01
+    keep = thinned(across, down, group, cell)
+    assert 0 < keep.sum() < len(keep)
+    for g in range(3):
+        kept = np.stack([across[keep & (group == g)], down[keep & (group == g)]], axis=1)
+        every = np.stack([across[group == g], down[group == g]], axis=1)
+        gaps = np.linalg.norm(every[:, None] - kept[None], axis=2).min(axis=1)
+        assert gaps.max() <= cell * np.sqrt(2)  # a dropped node is near a drawn one of its group
+        cells = np.floor(kept / cell).astype(int)
+        assert len(np.unique(cells, axis=0)) == len(kept)  # one per cell
+    spread = thinned(np.arange(50) * 1.0, np.zeros(50), np.zeros(50, dtype=int), 0.5)
+    assert spread.all()  # nodes a cell apart are all drawn
+
+
+def test_a_big_tree_draws_fewer_points_and_picks_every_node() -> None:
+    import viser
+
+    from hcsp.scene import load_scene
+
+    planner = load_scene(GATES).planner(seed=0)
+    planner.run(budget=4000, until_solved=False)  # > 2,500 leaves: points overlap
+    snap = snapshot(planner.tree)
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+
+    def drawn(root: str) -> int:
+        handles = (server.scene.get_handle_by_name(f"{root}/nodes_{i}")
+                   for i in range(len(LAYER_COLORS)))
+        return sum(len(h.points) for h in handles if h is not None and h.visible)
+
+    try:
+        full = TreeView(server, root="/full", thin_above=10**9)
+        thin = TreeView(server, root="/thin", thin_above=50)
+        for view in (full, thin):
+            assert view.update(snap)
+        assert drawn("/full") == len(snap) > 3000
+        assert 0 < drawn("/thin") < len(snap)
+        direction = np.array([0.0, 1.0, 0.0])
+        for node in range(0, len(snap), 7):  # picking still sees the nodes left undrawn
+            at = thin.node_position(node)
+            assert thin.pick(at - 5.0 * direction, direction) is not None
+            np.testing.assert_allclose(at, full.node_position(node))
+    finally:
+        server.stop()
 
 
 # -- picking and projection ----------------------------------------------------------------
