@@ -1,10 +1,12 @@
-"""One flush's worth of iterations as arrays, and the per-iteration figures derived from it.
+"""Iterations as arrays, and the per-iteration figures derived from them.
 
 The recorder's hot path only appends plain numbers to lists; at a flush they
-become a :class:`Block` and these functions turn it into columns with a
-handful of numpy calls: each changed node's α, β, μ, σ, score and visit
-count *as of its iteration*, and the run's metrics. Counts that carry from
-one block to the next (children, visits, failures) live in :class:`Counts`.
+become a :class:`Block`, whose raw changes (node, μ, σ) go to the file as they
+are, and :func:`block_metrics` gives the run's metrics. The reader turns the
+whole recorded run into one :class:`Block` and :func:`block_stats` derives
+each changed node's α, β, score and visit count *as of its iteration*. Counts
+that carry from one block to the next (children, visits, failures) live in
+:class:`Counts`, so any split into blocks gives the same figures.
 """
 
 from __future__ import annotations
@@ -12,8 +14,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-
-from hcsp.core.tree import Node
 
 _NEVER = np.iinfo(np.int64).max
 
@@ -76,14 +76,15 @@ class Counts:
             grown[: len(old)] = old
             setattr(self, name, grown)
 
-    def add_nodes(self, nodes: list[Node], locks: list[tuple[int, tuple[int, ...]]]) -> None:
-        """Note new nodes (could a policy grow them?) and checkpoint locks (iteration, ids)."""
-        if nodes:
-            self.grow(nodes[-1].id + 1)
-        for node in nodes:
-            self.open[node.id] = not node.failed and not node.is_goal and bool(node.options)
-        for it, ids in locks:
-            idx = np.asarray(ids, dtype=np.int64)
+    def add_nodes(self, ids: np.ndarray, can_grow: np.ndarray,
+                  locks: list[tuple[int, tuple[int, ...]]]) -> None:
+        """Note new nodes ``ids`` (``can_grow``: not failed, not a goal, with options:
+        could a policy grow them?) and checkpoint locks (iteration, ids)."""
+        if len(ids):
+            self.grow(int(ids[-1]) + 1)
+            self.open[ids] = can_grow
+        for it, locked in locks:
+            idx = np.asarray(locked, dtype=np.int64)
             self.lock_it[idx] = np.minimum(self.lock_it[idx], it)
 
 
@@ -130,6 +131,19 @@ def _change_rows(block: Block) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.n
     _, last = np.unique(key[::-1], return_index=True)  # sorted by (k, id)
     keep = len(key) - 1 - last
     return ks[keep], rows[keep, 0].astype(np.int64), rows[keep, 1], rows[keep, 2]
+
+
+def root_changes(block: Block) -> np.ndarray:
+    """Per iteration of ``block``, the root's last changed μ in it (NaN: unchanged)."""
+    counts = block.change_counts
+    out = np.full(len(counts), np.nan)
+    ks = np.repeat(np.arange(len(counts)), np.maximum(counts, 0))
+    is_root = block.changes[:, 0] == 0
+    k, mu = ks[is_root], block.changes[is_root, 1]
+    if len(k):
+        last = np.r_[k[1:] != k[:-1], True]
+        out[k[last]] = mu[last]
+    return out
 
 
 @dataclass(frozen=True)
@@ -179,19 +193,23 @@ def block_stats(block: Block, parents: np.ndarray, counts: Counts) -> BlockStats
     return BlockStats(steps, lengths[steps], columns, block_root)
 
 
-def block_metrics(block: Block, nodes: dict[int, Node], root_mu: np.ndarray,
-                  counts: Counts) -> dict[str, np.ndarray]:
+def block_metrics(block: Block, first_id: int, failed: np.ndarray, depth: np.ndarray,
+                  root_mu: np.ndarray, counts: Counts) -> dict[str, np.ndarray]:
     """Per iteration: nodes, failed edges, best succeeded depth, root success estimate μ₀.
 
-    ``nodes`` holds the block's new nodes by id, ``root_mu`` the root's changed
-    μ per iteration (:attr:`BlockStats.root_mu`); advances ``counts``.
+    The block's new nodes are ids ``first_id, first_id + 1, ...`` with ``failed``
+    and ``depth`` (arrays by new node); ``root_mu`` is the root's changed μ per
+    iteration (:func:`root_changes`); advances ``counts``.
     """
     new = block.new
-    failed = np.array([nodes[i].failed if i in nodes else False for i in new.tolist()])
-    depth = np.array([nodes[i].depth if i in nodes and not nodes[i].failed else 0
-                      for i in new.tolist()])
-    failed_total = counts.failed + np.cumsum(failed)
-    best_depth = np.maximum.accumulate(np.maximum(depth, counts.best_depth))
+    k = new - first_id
+    known = (new >= 0) & (k >= 0) & (k < len(failed))
+    kk = np.where(known, k, 0)
+    failed_step = known & failed[kk] if len(failed) else np.zeros(len(new), dtype=bool)
+    depth_step = np.where(known & ~failed_step, depth[kk], 0) if len(depth) else \
+        np.zeros(len(new), dtype=np.int64)
+    failed_total = counts.failed + np.cumsum(failed_step)
+    best_depth = np.maximum.accumulate(np.maximum(depth_step, counts.best_depth))
     n_nodes = np.maximum.accumulate(new + 1)
     root = root_mu.copy()
     if np.isnan(root[0]):

@@ -24,8 +24,9 @@ from hcsp.core.trajectory import Trajectory
 from hcsp.core.tree import EdgeStatus, TrajectoryTree
 from hcsp.record import schema as S
 from hcsp.record.errors import RecordingError
+from hcsp.record.recorded_stats import derive_stats
 from hcsp.record.rrd_file import RrdLayout, inspect_rrd, version_text
-from hcsp.record.state_codec import decode_state, decode_trajectory
+from hcsp.record.state_codec import TRAJECTORY_COLUMNS, decode_state, decode_trajectory
 
 
 @dataclass(frozen=True)
@@ -40,9 +41,11 @@ class NodeRecord:
     reason: str
     is_goal: bool
     expandable: bool
-    state_text: str
+    can_grow: bool
+    state_layout: str
+    state_values: tuple[float, ...]
     state_extra: str
-    trajectory_text: str
+    trajectory_fields: tuple[Any, ...]
     planning_time_s: float
     iteration: int
 
@@ -53,10 +56,12 @@ class NodeRecord:
                 self.reason, self.is_goal)
 
     def state(self) -> State:
-        return decode_state(self.state_text, self.state_extra)
+        return decode_state(self.state_layout, self.state_values, self.state_extra)
 
     def trajectory(self) -> Trajectory | None:
-        return decode_trajectory(self.trajectory_text)
+        """The edge's trajectory (from ``trajectory_fields``: group, virtual, duration,
+        rows, columns, values as :mod:`hcsp.record.state_codec` writes them)."""
+        return decode_trajectory(*self.trajectory_fields)
 
 
 @dataclass
@@ -282,7 +287,9 @@ def _assemble(name: str, meta: dict[str, Any], rows: dict[str, dict[str, list]],
               committed: int, layout: RrdLayout) -> RecordedRun:
     node_rows = rows.get(S.NODES, {})
     its = node_rows.get(S.ITERATION, [])
-    cols = {c: _one(node_rows.get(c, [])) for c in S.NODE_COLUMNS}
+    cols = {c: node_rows.get(c, []) if c in S.NODE_LIST_COLUMNS else _one(node_rows.get(c, []))
+            for c in S.NODE_COLUMNS}
+    trajectory = [cols[c] for c in TRAJECTORY_COLUMNS]
     by_id: dict[int, NodeRecord] = {}
     for k, it in enumerate(its):
         if it > committed:
@@ -291,8 +298,11 @@ def _assemble(name: str, meta: dict[str, Any], rows: dict[str, dict[str, list]],
             id=int(cols["node_id"][k]), parent=int(cols["parent"][k]), depth=int(cols["depth"][k]),
             status=str(cols["status"][k]), action_path=_path(cols["action_path"][k]),
             reason=str(cols["reason"][k]), is_goal=bool(cols["is_goal"][k]),
-            expandable=bool(cols["expandable"][k]), state_text=str(cols["state"][k]),
-            state_extra=str(cols["state_extra"][k]), trajectory_text=str(cols["trajectory"][k]),
+            expandable=bool(cols["expandable"][k]), can_grow=bool(cols["can_grow"][k]),
+            state_layout=str(cols["state_layout"][k]),
+            state_values=tuple(cols["state_values"][k]),
+            state_extra=str(cols["state_extra"][k]),
+            trajectory_fields=tuple(c[k] for c in trajectory),
             planning_time_s=float(cols["planning_time_s"][k]), iteration=int(it),
         )
         by_id[rec.id] = rec
@@ -311,16 +321,12 @@ def _assemble(name: str, meta: dict[str, Any], rows: dict[str, dict[str, list]],
                          rows.get(entity, {}).get(S.PLANNING_TIME, []), strict=True):
             if it <= committed:
                 run.planning_time[int(it)] = _seconds(t)
-    stat_rows = rows.get(S.STATS, {})
-    for k, it in enumerate(stat_rows.get(S.ITERATION, [])):
-        if it <= committed:
-            run.stats[int(it)] = {c: np.asarray(stat_rows[c][k], dtype=float)
-                                  for c in S.STAT_COLUMNS}
     lock_rows = rows.get(S.LOCKS, {})
     for it, ids in zip(lock_rows.get(S.ITERATION, []), _one(lock_rows.get("node_ids", [])),
                        strict=True):
         if it <= committed:
             run.locks.append((int(it), tuple(json.loads(ids))))
+    run.stats = derive_stats(it_rows, rows.get(S.STATS, {}), nodes, run.locks, committed)
     result_rows = rows.get(S.RESULT, {})
     if result_rows.get(S.ITERATION) and max(result_rows[S.ITERATION]) <= committed:
         run.result = {

@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pyarrow as pa
 import rerun as rr
 
 from hcsp.core.events import (
@@ -40,9 +41,18 @@ from hcsp.core.events import (
 from hcsp.core.search import Planner, RunResult
 from hcsp.core.tree import Node, TrajectoryTree
 from hcsp.record import schema as S
-from hcsp.record.block import Block, Counts, block_metrics, block_stats
+from hcsp.record.block import Block, Counts, block_metrics, root_changes
+from hcsp.record.columns import (
+    SCALARS,
+    TEXT_LOG,
+    any_column,
+    any_columns,
+    index,
+    offsets_of,
+    unit_offsets,
+)
 from hcsp.record.meta import run_meta
-from hcsp.record.state_codec import encode_state, encode_trajectory
+from hcsp.record.node_columns import NodeBlock
 from hcsp.record.tree_graph import TreeGraph
 from hcsp.record.world3d import world_logger
 from hcsp.scene.loader import Scene
@@ -67,26 +77,6 @@ class RunInfo:
     time_limit: float | None = None
     until_solved: bool = True
     command: Sequence[str] = field(default=())
-
-
-def _any_columns(**columns: Any) -> Any:
-    """``rr.AnyValues.columns`` from arrow arrays (rerun converts other inputs per element)."""
-    import pyarrow as pa
-
-    return rr.AnyValues.columns(**{k: pa.array(v) for k, v in columns.items()})
-
-
-def node_columns(nodes: Sequence[Node]) -> Any:
-    """The ``tree/nodes`` columns of ``nodes`` (one row each; states as in :mod:`.state_codec`)."""
-    sep = S.PATH_SEPARATOR
-    rows = [
-        (n.id, -1 if n.parent is None else n.parent, n.depth, n.status.value,
-         sep.join(n.action_path), n.reason, n.is_goal, n.expandable, *encode_state(n.state),
-         encode_trajectory(n.trajectory), n.planning_time_s)
-        for n in nodes
-    ]
-    return _any_columns(**dict(zip(S.NODE_COLUMNS, map(list, zip(*rows, strict=True)),
-                                   strict=True)))
 
 
 class RunRecorder:
@@ -123,8 +113,7 @@ class RunRecorder:
         self._counts = Counts()
         self._reset_buffers()
         self._handlers: dict[type, Any] = defaultdict(lambda: self._ignore, {
-            StepFinished: self._on_step, NodeAdded: self._on_node,
-            NodeSelected: self._on_selected, NodesLocked: self._on_locked,
+            NodesLocked: self._on_locked,
             SolutionFound: self._on_solution, SearchStarted: self._on_started,
         })
         self._log_static()
@@ -153,14 +142,24 @@ class RunRecorder:
 
     # -- events ---------------------------------------------------------------
     def __call__(self, event: Event) -> None:
-        self._handlers[type(event)](event)
-
-    def _on_step(self, event: StepFinished) -> None:
-        self._planning_time += event.elapsed_s
-        self._add_step(event.iteration, self._planning_time, event.elapsed_s)
-        self._selected = self._new_node = -1
-        if time.perf_counter() - self._last_flush >= self.flush_every_s:
-            self._flush()
+        # the three events of every iteration inline (this is the planner's hot path)
+        kind = type(event)
+        if kind is StepFinished:
+            elapsed = event.elapsed_s  # type: ignore[attr-defined]
+            self._planning_time += elapsed
+            self._add_step(event.iteration, self._planning_time, elapsed)  # type: ignore[attr-defined]
+            self._selected = self._new_node = -1
+            if time.perf_counter() - self._last_flush >= self.flush_every_s:
+                self._flush()
+        elif kind is NodeAdded:
+            node = event.node  # type: ignore[attr-defined]
+            self._nodes.append(node)
+            self._node_its.append(event.iteration)  # type: ignore[attr-defined]
+            self._new_node = node.id
+        elif kind is NodeSelected:
+            self._selected = event.selection.node_id  # type: ignore[attr-defined]
+        else:
+            self._handlers[kind](event)
 
     def _add_step(self, iteration: int, planning_time: float, step_s: float) -> None:
         self._step_its.append(iteration)
@@ -174,14 +173,6 @@ class RunRecorder:
         else:
             self._change_counts.append(len(changes) // 3)
             self._changes += changes
-
-    def _on_node(self, event: NodeAdded) -> None:
-        self._nodes.append(event.node)
-        self._node_its.append(event.iteration)
-        self._new_node = event.node.id
-
-    def _on_selected(self, event: NodeSelected) -> None:
-        self._selected = event.selection.node_id
 
     def _on_locked(self, event: NodesLocked) -> None:
         self._locks.append((event.iteration, event.checkpoint, event.node_ids))
@@ -225,14 +216,6 @@ class RunRecorder:
         self._world.log_solution(self.rec, path_frames(self.scene, self._tree, list(path)))
 
     # -- writing --------------------------------------------------------------
-    @staticmethod
-    def _index(its: Sequence[int], seconds: Sequence[float]) -> list[rr.TimeColumn]:
-        nanos = np.round(np.asarray(seconds, dtype=float) * 1e9).astype("timedelta64[ns]")
-        return [
-            rr.TimeColumn(S.ITERATION, sequence=np.asarray(its, dtype=np.int64)),
-            rr.TimeColumn(S.PLANNING_TIME, duration=nanos),
-        ]
-
     def _flush(self) -> None:
         """Send the buffers, flush the file, then commit their last iteration."""
         if not self._step_its:
@@ -245,58 +228,64 @@ class RunRecorder:
         nodes = self._nodes
         node_its = self._node_its
         node_times = [times[it] for it in node_its]
-        for node in nodes:
-            self._graph.add(node)
+        new = NodeBlock.of(nodes)
+        self._graph.add_block(new.ids, new.parents, new.depths, new.failed, new.goal,
+                              new.labels)
         if nodes:
-            rec.send_columns(S.NODES, indexes=self._index(node_its, node_times),
-                             columns=node_columns(nodes))
-        if self._world is not None:
-            for it, node in zip(node_its, nodes, strict=True):
-                self._world.add_state(it, node)
-            self._world.flush(rec, times)
-        failed = [(it, t, n) for it, t, n in zip(node_its, node_times, nodes, strict=True)
-                  if n.failed]
+            rec.send_columns(S.NODES, indexes=index(node_its, node_times),
+                             columns=new.columns())
+        if self._world is not None and nodes:
+            self._world.log_block(rec, node_its, nodes, node_times)
+        failed = np.flatnonzero(new.failed).tolist()
         if failed:
+            text = [f"node {nodes[k].id} ({'/'.join(nodes[k].action_path)}) failed: "
+                    f"{nodes[k].reason}" for k in failed]
+            unit = unit_offsets(len(failed))
             rec.send_columns(
-                S.FAILURES, indexes=self._index([f[0] for f in failed], [f[1] for f in failed]),
-                columns=rr.TextLog.columns(
-                    text=[f"node {n.id} ({'/'.join(n.action_path)}) failed: {n.reason}"
-                          for _, _, n in failed],
-                    level=["WARN"] * len(failed)))
-        index = self._index(block.its, block.times)
-        rec.send_columns(S.ITERATIONS, indexes=index, columns=_any_columns(
-            selected=block.selected, new_node=block.new, step_s=block.step_s))
-        self._counts.add_nodes(nodes, [(it, ids) for it, _, ids in self._locks])
-        stats = block_stats(block, np.asarray(self._graph.parents, dtype=np.int64), self._counts)
-        if len(stats.steps):
-            cols = stats.columns
+                S.FAILURES, indexes=index([node_its[k] for k in failed],
+                                          [node_times[k] for k in failed]),
+                columns=[TEXT_LOG.column("text", pa.array(text), unit),
+                         TEXT_LOG.column("level", pa.array(["WARN"] * len(failed)), unit)])
+        its = index(block.its, block.times)
+        rec.send_columns(S.ITERATIONS, indexes=its, columns=any_columns(
+            selected=block.selected, new_node=block.new, step_s=block.step_s,
+            changes=block.change_counts))
+        changed = np.flatnonzero(block.change_counts > 0)
+        if len(changed):  # the raw (node, μ, σ) rows; the reader derives α, β, score, visits
+            offsets = offsets_of(block.change_counts[changed])
             rec.send_columns(
-                S.STATS, indexes=self._index(block.its[stats.steps], block.times[stats.steps]),
-                columns=_any_columns(
-                    node_id=cols["node_id"].astype(np.int32),
-                    **{k: v.astype(np.float32) for k, v in cols.items() if k != "node_id"},
-                ).partition(stats.lengths))
-        metrics = block_metrics(block, {n.id: n for n in nodes}, stats.root_mu, self._counts)
+                S.STATS, indexes=index(block.its[changed], block.times[changed]),
+                columns=[any_column("node_id", block.changes[:, 0].astype(np.int64), offsets),
+                         any_column("mu", block.changes[:, 1], offsets),
+                         any_column("sigma", block.changes[:, 2], offsets)])
+        first = int(new.ids[0]) if len(new.ids) else len(self._graph)
+        metrics = block_metrics(block, first, new.failed, new.depths, root_changes(block),
+                                self._counts)
+        unit = unit_offsets(len(block.its))
         for name, values in metrics.items():
-            rec.send_columns(f"{S.METRICS}/{name}", indexes=index,
-                             columns=rr.Scalars.columns(scalars=values))
+            rec.send_columns(f"{S.METRICS}/{name}", indexes=its,
+                             columns=[SCALARS.column("scalars", values, unit)])
         if self._locks:
             for _, _, ids in self._locks:
                 self._graph.lock(ids)
             rec.send_columns(
                 S.LOCKS,
-                indexes=self._index([k[0] for k in self._locks],
-                                    [times.get(k[0], self._planning_time) for k in self._locks]),
-                columns=_any_columns(checkpoint=[c for _, c, _ in self._locks],
-                                     node_ids=[json.dumps(list(n)) for _, _, n in self._locks]))
-        for it, t, n in zip(block.its.tolist(), block.times.tolist(),
-                            metrics["nodes"].astype(int).tolist(), strict=True):
-            if self._graph.due(n):
-                self._graph.log_snapshot(rec, n, it, t)
+                indexes=index([k[0] for k in self._locks],
+                              [times.get(k[0], self._planning_time) for k in self._locks]),
+                columns=any_columns(checkpoint=[c for _, c, _ in self._locks],
+                                    node_ids=[json.dumps(list(n)) for _, _, n in self._locks]))
+        due = [k for k, n in enumerate(metrics["nodes"].astype(int).tolist())
+               if self._graph.due(n)]
+        if due:
+            self._graph.log_snapshots(rec, metrics["nodes"][due].astype(int),
+                                      block.its[due], block.times[due])
         last, last_t = int(block.its[-1]), float(block.times[-1])
-        rec.flush()  # the block is on disk; its commit mark goes out with the next flush
-        rec.send_columns(S.COMMITTED, indexes=self._index([last], [last_t]),
-                         columns=_any_columns(committed=[last]))
+        # the block goes to the file ahead of anything sent later (rerun keeps the order of
+        # a flush and what follows it), so its commit mark, which the next flush writes,
+        # never lands before it; not waiting for the write keeps it off the planner's time
+        rec.flush(timeout_sec=0.0)
+        rec.send_columns(S.COMMITTED, indexes=index([last], [last_t]),
+                         columns=any_columns(committed=[last]))
         self._committed, self._committed_t = last, last_t
         self._reset_buffers()
         self._last_flush = time.perf_counter()
@@ -333,12 +322,12 @@ class RunRecorder:
         self._closed = True
         if self._tree is not None:
             self._flush()
-            n = len(self._tree)
-            self._graph.log_snapshot(self.rec, n, self._committed, self._committed_t)
+            self._graph.log_snapshots(self.rec, [len(self._graph)], [self._committed],
+                                      [self._committed_t])
             if result is not None:
                 self.rec.send_columns(
-                    S.RESULT, indexes=self._index([self._committed], [self._committed_t]),
-                    columns=_any_columns(
+                    S.RESULT, indexes=index([self._committed], [self._committed_t]),
+                    columns=any_columns(
                         solved=[result.solved], stopped_by=[result.stopped_by],
                         iterations=[result.iterations], planning_time_s=[result.planning_time_s],
                         solution=[json.dumps(list(result.solution))]))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 #: what ``meta/run`` says a file is, and the layout version of its entities.
 FORMAT = "hcsp-run"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 #: the Rerun application id of every recording.
 APPLICATION_ID = "hcsp"
 
@@ -26,7 +26,8 @@ METRICS = "metrics"
 WORLD = "world"
 
 #: the node columns of ``tree/nodes`` (each row one node; the action path's names
-#: joined by :data:`PATH_SEPARATOR`, the state as :mod:`hcsp.record.state_codec` writes it).
+#: joined by :data:`PATH_SEPARATOR`, the state and trajectory columns as
+#: :mod:`hcsp.record.state_codec` writes them).
 NODE_COLUMNS = (
     "node_id",
     "parent",
@@ -36,12 +37,24 @@ NODE_COLUMNS = (
     "reason",
     "is_goal",
     "expandable",
-    "state",
+    "can_grow",
+    "state_layout",
+    "state_values",
     "state_extra",
-    "trajectory",
+    "trajectory_group",
+    "trajectory_virtual",
+    "trajectory_duration_s",
+    "trajectory_rows",
+    "trajectory_cols",
+    "trajectory_values",
     "planning_time_s",
 )
-#: the statistics columns of ``tree/stats``.
+#: node columns whose rows are lists of values (the others hold one value per row).
+NODE_LIST_COLUMNS = ("state_values", "trajectory_values")
+#: the columns of ``tree/stats``: per iteration, the policy's changes in order (a node
+#: changed twice keeps its last row).
+CHANGE_COLUMNS = ("node_id", "mu", "sigma")
+#: the statistics the reader derives from them (:func:`hcsp.record.block.block_stats`).
 STAT_COLUMNS = ("node_id", "alpha", "beta", "mu", "sigma", "score", "visits")
 
 # status colours (RGB), the workbench's palette

@@ -4,7 +4,8 @@ Rerun's graph view shows the latest graph logged at the time cursor, so the
 recorder logs snapshots of the whole tree: at every iteration while the tree
 is small (≤ :data:`EVERY_ITERATION_UP_TO` nodes), then whenever it has grown
 by :data:`GROWTH` since the last one, and at the end — about 1/(GROWTH − 1)
-times the final node count in all.
+times the final node count in all. The snapshots due in one flush go out in
+one ``send_columns`` (one row each).
 
 Layout (m-free graph units): x = depth · :data:`DX`; y = the node's rank in
 depth-first (creation-ordered) preorder · :data:`DY`, so every subtree is a
@@ -17,9 +18,10 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+import pyarrow as pa
 import rerun as rr
 
-from hcsp.core.tree import Node
+from hcsp.record.columns import DIRECTED, GRAPH_EDGES, GRAPH_NODES, index, offsets_of, rgb_u32
 from hcsp.record.schema import (
     FAILED_RGB,
     GOAL_RGB,
@@ -32,6 +34,10 @@ from hcsp.record.schema import (
 EVERY_ITERATION_UP_TO = 10
 GROWTH = 2.0
 DX, DY = 120.0, 30.0
+
+ROOT, SUCCEEDED, FAILED, GOAL, LOCKED = range(5)
+#: packed RGBA colour of each kind of node (index: ROOT … LOCKED).
+PALETTE = rgb_u32(np.array([ROOT_RGB, SUCCEEDED_RGB, FAILED_RGB, GOAL_RGB, LOCKED_RGB]))
 
 
 def indented_layout(rank_paths: np.ndarray) -> np.ndarray:
@@ -47,51 +53,69 @@ def indented_layout(rank_paths: np.ndarray) -> np.ndarray:
 
 
 class TreeGraph:
-    """Incremental bookkeeping for the graph snapshots of one tree."""
+    """Incremental bookkeeping for the graph snapshots of one tree (arrays by node id)."""
 
     def __init__(self) -> None:
-        self.parents: list[int] = []
-        self.id_text: list[str] = []
-        self.parent_text: list[str] = []
-        self.labels: list[str] = []
-        self.rgb: list[tuple[int, int, int]] = []
+        self.n = 0
+        self.parents = np.zeros(64, dtype=np.int64)
+        self.kinds = np.zeros(64, dtype=np.int8)
         self.paths = np.full((64, 8), -1, dtype=np.int32)
-        self._child_count: list[int] = []
+        self.labels: list[str] = []
+        self._child_count = np.zeros(64, dtype=np.int64)
         self._last_snapshot = 0
 
-    def add(self, node: Node) -> None:
-        """Note a node just added (ids arrive in order)."""
-        i = node.id
-        if i >= len(self.paths) or node.depth > self.paths.shape[1]:
-            rows = max(len(self.paths), 2 * (i + 1))
-            cols = max(self.paths.shape[1], 2 * node.depth)
-            grown = np.full((rows, cols), -1, dtype=np.int32)
-            grown[: len(self.paths), : self.paths.shape[1]] = self.paths
-            self.paths = grown
-        if node.parent is not None:
-            p = node.parent
-            self.paths[i, : node.depth - 1] = self.paths[p, : node.depth - 1]
-            self.paths[i, node.depth - 1] = self._child_count[p]
-            self._child_count[p] += 1
-        self._child_count.append(0)
-        self.parents.append(-1 if node.parent is None else node.parent)
-        self.id_text.append(str(i))
-        self.parent_text.append("" if node.parent is None else self.id_text[node.parent])
-        self.labels.append(node.action_path[-1] if node.action_path else "start")
-        if node.parent is None:
-            rgb = ROOT_RGB
-        elif node.failed:
-            rgb = FAILED_RGB
-        elif node.is_goal:
-            rgb = GOAL_RGB
-        else:
-            rgb = SUCCEEDED_RGB
-        self.rgb.append(rgb)
+    def __len__(self) -> int:
+        return self.n
+
+    def _grow(self, rows: int, cols: int) -> None:
+        if rows <= len(self.paths) and cols <= self.paths.shape[1]:
+            return
+        rows = max(rows, 2 * len(self.paths)) if rows > len(self.paths) else len(self.paths)
+        cols = max(cols, 2 * self.paths.shape[1]) if cols > self.paths.shape[1] \
+            else self.paths.shape[1]
+        paths = np.full((rows, cols), -1, dtype=np.int32)
+        paths[: len(self.paths), : self.paths.shape[1]] = self.paths
+        self.paths = paths
+        for name in ("parents", "kinds", "_child_count"):
+            old = getattr(self, name)
+            grown = np.zeros(rows, dtype=old.dtype)
+            grown[: len(old)] = old
+            setattr(self, name, grown)
+
+    def add_block(self, ids: np.ndarray, parents: np.ndarray, depths: np.ndarray,
+                  failed: np.ndarray, goal: np.ndarray, labels: list[str]) -> None:
+        """Note nodes just added: ids ``n, n + 1, ...`` with their parents (−1: the root),
+        depths, failed and goal flags and labels (arrays of one length)."""
+        if not len(ids):
+            return
+        if int(ids[0]) != self.n:
+            raise ValueError(f"node {int(ids[0])} after {self.n} nodes")
+        total = self.n + len(ids)
+        self._grow(total, int(depths.max()))
+        real = parents >= 0
+        rows, p, d = ids[real], parents[real], depths[real]
+        # each child's rank among its parent's children, in id order
+        order = np.argsort(p, kind="stable")
+        sp = p[order]
+        starts = np.flatnonzero(np.r_[True, sp[1:] != sp[:-1]])
+        within = np.arange(len(sp)) - np.repeat(starts, np.diff(np.r_[starts, len(sp)]))
+        rank = np.empty(len(sp), dtype=np.int64)
+        rank[order] = self._child_count[sp] + within
+        self._child_count[:total] += np.bincount(p, minlength=total)[:total]
+        for depth in np.unique(d):  # parents' rows are complete before their children's
+            m = d == depth
+            self.paths[rows[m]] = self.paths[p[m]]
+            self.paths[rows[m], depth - 1] = rank[m]
+        self.parents[self.n: total] = parents
+        kinds = np.where(failed, FAILED, np.where(goal, GOAL, SUCCEEDED))
+        self.kinds[self.n: total] = np.where(real, kinds, ROOT)
+        self.labels += labels
+        self.n = total
 
     def lock(self, node_ids: Sequence[int]) -> None:
-        for i in node_ids:
-            if self.rgb[i] != FAILED_RGB:
-                self.rgb[i] = LOCKED_RGB
+        idx = np.asarray(node_ids, dtype=np.int64)
+        kinds = self.kinds[idx]
+        self.kinds[idx] = np.where(kinds == FAILED, FAILED, LOCKED)
 
     def due(self, n_nodes: int) -> bool:
         """Is a snapshot due now that the tree has ``n_nodes`` nodes?"""
@@ -100,23 +124,35 @@ class TreeGraph:
             return True
         return False
 
-    def log_snapshot(self, rec: rr.RecordingStream, n_nodes: int, iteration: int,
-                     planning_time_s: float) -> None:
-        """Log the first ``n_nodes`` nodes and their edges as of ``iteration``."""
-        from hcsp.record.schema import ITERATION, PLANNING_TIME
-
-        rec.set_time(ITERATION, sequence=iteration)
-        rec.set_time(PLANNING_TIME, duration=planning_time_s)
-        ids = np.array(self.id_text[:n_nodes])
-        edges = np.column_stack([np.array(self.parent_text[1:n_nodes], dtype=ids.dtype), ids[1:]])
-        rec.log(
-            GRAPH,
-            rr.GraphNodes(
-                node_ids=ids,
-                positions=indented_layout(self.paths[:n_nodes]),
-                colors=np.array(self.rgb[:n_nodes], dtype=np.uint8),
-                labels=np.array(self.labels[:n_nodes]),
-            ),
-            rr.GraphEdges(edges=edges, graph_type="directed"),
-        )
-        rec.reset_time()
+    def log_snapshots(self, rec: rr.RecordingStream, sizes: Sequence[int],
+                      iterations: Sequence[int], planning_time_s: Sequence[float]) -> None:
+        """Log one snapshot per entry: the first ``sizes[k]`` nodes and their edges as of
+        ``iterations[k]`` (planning time in s), in one ``send_columns``."""
+        if not len(sizes):
+            return
+        sizes = [int(n) for n in sizes]
+        total = self.n
+        ids = pa.array(np.arange(total, dtype=np.int64)).cast(pa.string())
+        parent_ids = pa.array(np.maximum(self.parents[:total], 0)).cast(pa.string())
+        labels = pa.array(self.labels, type=pa.string())
+        colors = PALETTE[self.kinds[:total]]
+        positions = np.concatenate([indented_layout(self.paths[:n]) for n in sizes])
+        node_offsets = offsets_of(sizes)
+        edge_counts = [max(n - 1, 0) for n in sizes]
+        edges = pa.StructArray.from_arrays(
+            [pa.concat_arrays([parent_ids.slice(1, m) for m in edge_counts]),
+             pa.concat_arrays([ids.slice(1, m) for m in edge_counts])],
+            fields=list(GRAPH_EDGES.item_type("edges")))
+        columns = [
+            GRAPH_NODES.column("node_ids", pa.concat_arrays([ids.slice(0, n) for n in sizes]),
+                               node_offsets),
+            GRAPH_NODES.column("positions", positions, node_offsets),
+            GRAPH_NODES.column("colors", np.concatenate([colors[:n] for n in sizes]),
+                               node_offsets),
+            GRAPH_NODES.column("labels", pa.concat_arrays([labels.slice(0, n) for n in sizes]),
+                               node_offsets),
+            GRAPH_EDGES.column("edges", edges, offsets_of(edge_counts)),
+            GRAPH_EDGES.column("graph_type", np.full(len(sizes), DIRECTED),
+                               offsets_of([1] * len(sizes))),
+        ]
+        rec.send_columns(GRAPH, indexes=index(iterations, planning_time_s), columns=columns)

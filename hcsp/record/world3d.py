@@ -1,9 +1,9 @@
 """The 3-D scene of a recording: static geometry, the world at each new state, the solution.
 
-:func:`world_logger` picks the logger for a scene's domain. A logger buffers
-rows as the planner reaches states (:meth:`add_state`, cheap) and sends them
-as columns on :meth:`flush`; every pose is in the world frame (m, quaternions
-``xyzw``).
+:func:`world_logger` picks the logger for a scene's domain. At each of the
+recorder's flushes a logger gets the block's new nodes (:meth:`WorldLogger.log_block`)
+and sends their rows as columns, one ``send_columns`` per entity; every pose
+is in the world frame (m, quaternions ``xyzw``).
 
 * **gates** (``world/walls``, ``world/openings``, ``world/start``): each new
   node's point goes to ``world/samples`` (green reached, red failed; a 3-D
@@ -13,8 +13,8 @@ as columns on :meth:`flush`; every pose is in the world frame (m, quaternions
   ``Mesh3D`` in their link frames under ``world/robot/<geometry>`` and
   ``world/bodies/<name>/<geometry>``; at each reached state, one
   ``Transform3D`` per robot geometry (forward kinematics of the composed URDF,
-  :class:`hcsp.domains.manipulation.urdf_kinematics.UrdfKinematics`) and per movable
-  object.
+  :class:`hcsp.domains.manipulation.urdf_kinematics.UrdfKinematics`, of the
+  block's states in one batch) and per movable object.
 
 Both log the solution on the ``solution_time`` timeline, frame by frame
 (:func:`hcsp.scene.frames.path_frames`).
@@ -28,13 +28,12 @@ import numpy as np
 import rerun as rr
 
 from hcsp.core.state import State
-from hcsp.core.tree import Node
-from hcsp.domains.manipulation.transforms import matrices_to_quats, quat_to_matrix
+from hcsp.core.tree import EdgeStatus, Node
+from hcsp.domains.manipulation.transforms import matrices_to_quats
+from hcsp.record.columns import POINTS, TRANSFORM, duration_index, index, rgb_u32, unit_offsets
 from hcsp.record.schema import (
     FAILED_RGB,
     GOAL_RGB,
-    ITERATION,
-    PLANNING_TIME,
     ROOT_RGB,
     SOLUTION_TIME,
     SUCCEEDED_RGB,
@@ -46,12 +45,21 @@ from hcsp.scene.loader import Scene
 WALL_RGB = (120, 120, 130)
 
 
-def _times(iterations: list[int], times: list[float]) -> list[rr.TimeColumn]:
-    nanos = np.round(np.asarray(times, dtype=float) * 1e9).astype("timedelta64[ns]")
-    return [
-        rr.TimeColumn(ITERATION, sequence=np.asarray(iterations, dtype=np.int64)),
-        rr.TimeColumn(PLANNING_TIME, duration=nanos),
-    ]
+def _points(xyz: np.ndarray, radius: float, rgb: np.ndarray | None = None) -> list[Any]:
+    """``Points3D`` columns of one point per row."""
+    offsets = unit_offsets(len(xyz))
+    columns = [POINTS.column("positions", xyz, offsets),
+               POINTS.column("radii", np.full(len(xyz), radius), offsets)]
+    if rgb is not None:
+        columns.append(POINTS.column("colors", rgb_u32(rgb), offsets))
+    return columns
+
+
+def _transforms(translations: np.ndarray, quaternions: np.ndarray) -> list[Any]:
+    """``Transform3D`` columns ``(n, 3)`` translations, ``(n, 4)`` quaternions ``xyzw``."""
+    offsets = unit_offsets(len(translations))
+    return [TRANSFORM.column("translation", translations, offsets),
+            TRANSFORM.column("quaternion", quaternions, offsets)]
 
 
 class WorldLogger:
@@ -60,11 +68,10 @@ class WorldLogger:
     def log_static(self, rec: rr.RecordingStream) -> None:
         """Log what never moves."""
 
-    def add_state(self, iteration: int, node: Node) -> None:
-        """Buffer the world at a node just added (succeeded or failed)."""
-
-    def flush(self, rec: rr.RecordingStream, planning_time: dict[int, float]) -> None:
-        """Send the buffered rows; ``planning_time`` maps iteration -> planning time (s)."""
+    def log_block(self, rec: rr.RecordingStream, iterations: list[int], nodes: list[Node],
+                  planning_time: list[float]) -> None:
+        """Log the world at the block's new ``nodes`` (succeeded or failed), each at its
+        iteration and planning time (s)."""
 
     def log_solution(self, rec: rr.RecordingStream, frames: list[Frame]) -> None:
         """Log the solution's frames on the ``solution_time`` timeline."""
@@ -76,9 +83,6 @@ class GateWorldLogger(WorldLogger):
 
         self.geo = geo
         self.world = scene.world
-        self._its: list[int] = []
-        self._xy: list[np.ndarray] = []
-        self._rgb: list[tuple[int, int, int]] = []
 
     def log_static(self, rec: rr.RecordingStream) -> None:
         centres, sizes = self.geo.blocked_boxes(self.world)
@@ -89,25 +93,20 @@ class GateWorldLogger(WorldLogger):
         rec.log(f"{WORLD}/start", rr.LineStrips3D(self.geo.start_segment(), colors=ROOT_RGB),
                 static=True)
 
-    def add_state(self, iteration: int, node: Node) -> None:
-        xy = self.geo.gate_point(node.state)
-        if xy is None:
+    def log_block(self, rec: rr.RecordingStream, iterations: list[int], nodes: list[Node],
+                  planning_time: list[float]) -> None:
+        keep = [k for k, n in enumerate(nodes) if "p" in n.state.parts]  # not the root
+        if not keep:
             return
-        self._its.append(iteration)
-        self._xy.append(xy)
-        rgb = FAILED_RGB if node.failed else GOAL_RGB if node.is_goal else SUCCEEDED_RGB
-        self._rgb.append(rgb)
-
-    def flush(self, rec: rr.RecordingStream, planning_time: dict[int, float]) -> None:
-        if not self._its:
-            return
-        xyz = self.geo.gate_xyz(np.array(self._xy))
-        times = _times(self._its, [planning_time[i] for i in self._its])
-        columns = rr.Points3D.columns(positions=xyz, colors=self._rgb, radii=[0.03] * len(xyz))
-        rec.send_columns(f"{WORLD}/samples", indexes=times, columns=columns)
-        rec.send_columns(f"{WORLD}/state", indexes=times,
-                         columns=rr.Points3D.columns(positions=xyz, radii=[0.07] * len(xyz)))
-        self._its, self._xy, self._rgb = [], [], []
+        states = [nodes[k].state.parts for k in keep]
+        xy = np.array([(s["wall"].item(0), s["p"].item(0)) for s in states])
+        kind = {EdgeStatus.FAILED: FAILED_RGB}
+        rgb = np.array([kind.get(nodes[k].status, GOAL_RGB if nodes[k].is_goal
+                                 else SUCCEEDED_RGB) for k in keep])
+        xyz = self.geo.gate_xyz(xy)
+        times = index([iterations[k] for k in keep], [planning_time[k] for k in keep])
+        rec.send_columns(f"{WORLD}/samples", indexes=times, columns=_points(xyz, 0.03, rgb))
+        rec.send_columns(f"{WORLD}/state", indexes=times, columns=_points(xyz, 0.07))
 
     def log_solution(self, rec: rr.RecordingStream, frames: list[Frame]) -> None:
         pts = [self.geo.gate_point(f.state) for f in frames]
@@ -117,9 +116,8 @@ class GateWorldLogger(WorldLogger):
         xyz = self.geo.gate_xyz(np.array([p for _, p in rows]))
         rec.send_columns(
             f"{WORLD}/solution/state",
-            indexes=[rr.TimeColumn(SOLUTION_TIME, duration=np.array([t for t, _ in rows]))],
-            columns=rr.Points3D.columns(positions=xyz, colors=[GOAL_RGB] * len(xyz),
-                                        radii=[0.07] * len(xyz)),
+            indexes=duration_index(SOLUTION_TIME, [t for t, _ in rows]),
+            columns=_points(xyz, 0.07, np.tile(GOAL_RGB, (len(xyz), 1))),
         )
         rec.log(f"{WORLD}/solution/path", rr.LineStrips3D([xyz], colors=GOAL_RGB), static=True)
 
@@ -154,8 +152,6 @@ class ManipulationWorldLogger(WorldLogger):
         self._geometry_nodes = list(self.robot.scene.graph.nodes_geometry)
         self.movable = tuple(self.world.movable)
         self._bodies = {spec.name: spec for spec in self.world.bodies.values()}
-        # per entity path: (iterations, translations, rotations)
-        self._rows: dict[str, tuple[list[int], list[np.ndarray], list[np.ndarray]]] = {}
 
     def _entity(self, node_name: str) -> str:
         return f"{WORLD}/robot/{node_name.replace('/', '_')}"
@@ -184,58 +180,45 @@ class ManipulationWorldLogger(WorldLogger):
                 rec.log(root, rr.Transform3D(translation=T[:3, 3], mat3x3=T[:3, :3]),
                         static=True)
 
-    def _poses(self, state: State) -> list[tuple[str, np.ndarray, np.ndarray]]:
-        """(entity, translation (3,), rotation (3, 3)) of every robot geometry and movable
-        object, in the world frame."""
-        transforms = self._kinematics.geometry_transforms(self._joint_values(self.world, state))
-        out = [(self._entity(node), T[:3, 3], T[:3, :3]) for node, T in transforms.items()]
+    def _transforms(self, states: list[State]) -> list[tuple[str, np.ndarray, np.ndarray]]:
+        """(entity, translations ``(n, 3)``, quaternions ``(n, 4)`` xyzw) of every robot
+        geometry and of each movable object that all ``states`` hold, in the world frame:
+        forward kinematics of all states at once, one quaternion conversion for all.
+        (Every state of a manipulation world holds every movable object's pose.)"""
+        n = len(states)
+        rows = [self._joint_values(self.world, s) for s in states]
+        names = {name for row in rows for name in row}
+        values = {name: np.array([row.get(name, 0.0) for row in rows]) for name in names}
+        transforms = self._kinematics.geometry_transforms_batch(values, n=n)
+        nodes = list(transforms)
+        if not nodes:
+            return []
+        T = np.stack([transforms[node] for node in nodes])  # (g, n, 4, 4)
+        quats = matrices_to_quats(T[:, :, :3, :3].reshape(-1, 3, 3)).reshape(len(nodes), n, 4)
+        out = [(self._entity(node), T[k, :, :3, 3], quats[k]) for k, node in enumerate(nodes)]
         for name in self.movable:
-            if name in state.parts:
-                pose = np.asarray(state[name], dtype=float)
-                out.append((f"{WORLD}/bodies/{name.replace('/', '_')}", pose[:3],
-                            quat_to_matrix(pose[3:])))
+            if all(name in s.parts for s in states):
+                poses = np.array([s[name] for s in states], dtype=float)
+                out.append((f"{WORLD}/bodies/{name.replace('/', '_')}", poses[:, :3],
+                            poses[:, 3:]))
         return out
 
-    def add_state(self, iteration: int, node: Node) -> None:
-        if node.failed and node.parent is not None:
-            return  # a failed edge's state may be an unreachable sample: not shown
-        for path, t, q in self._poses(node.state):
-            its, ts, qs = self._rows.setdefault(path, ([], [], []))
-            its.append(iteration)
-            ts.append(t)
-            qs.append(q)
-
-    def flush(self, rec: rr.RecordingStream, planning_time: dict[int, float]) -> None:
-        for path, (its, ts, qs) in self._rows.items():
-            rec.send_columns(
-                path,
-                indexes=_times(its, [planning_time[i] for i in its]),
-                columns=rr.Transform3D.columns(translation=np.array(ts),
-                                               quaternion=matrices_to_quats(np.array(qs))),
-            )
-        self._rows = {}
+    def log_block(self, rec: rr.RecordingStream, iterations: list[int], nodes: list[Node],
+                  planning_time: list[float]) -> None:
+        # a failed edge's state may be an unreachable sample: not shown
+        keep = [k for k, n in enumerate(nodes) if not n.failed or n.parent is None]
+        if not keep:
+            return
+        times = index([iterations[k] for k in keep], [planning_time[k] for k in keep])
+        for path, t, q in self._transforms([nodes[k].state for k in keep]):
+            rec.send_columns(path, indexes=times, columns=_transforms(t, q))
 
     def log_solution(self, rec: rr.RecordingStream, frames: list[Frame]) -> None:
         if not frames:
             return
-        index = [rr.TimeColumn(SOLUTION_TIME, duration=np.array([f.t for f in frames]))]
-        rows = [self._joint_values(self.world, f.state) for f in frames]
-        names = sorted({name for row in rows for name in row})
-        values = {name: np.array([row.get(name, 0.0) for row in rows]) for name in names}
-        transforms = self._kinematics.geometry_transforms_batch(values, n=len(frames))
-        for node, T in transforms.items():
-            rec.send_columns(self._entity(node), indexes=index, columns=rr.Transform3D.columns(
-                translation=T[:, :3, 3], quaternion=matrices_to_quats(T[:, :3, :3])))
-        for name in self.movable:
-            poses = [np.asarray(f.state[name], dtype=float) if name in f.state.parts else None
-                     for f in frames]
-            if any(p is None for p in poses):
-                continue
-            rec.send_columns(
-                f"{WORLD}/bodies/{name.replace('/', '_')}", indexes=index,
-                columns=rr.Transform3D.columns(
-                    translation=np.array([p[:3] for p in poses]),
-                    quaternion=np.array([p[3:] for p in poses])))
+        times = duration_index(SOLUTION_TIME, [f.t for f in frames])
+        for path, t, q in self._transforms([f.state for f in frames]):
+            rec.send_columns(path, indexes=times, columns=_transforms(t, q))
 
 
 def world_logger(scene: Scene) -> WorldLogger:
