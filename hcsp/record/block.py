@@ -11,6 +11,7 @@ that carry from one block to the next (children, visits, failures) live in
 
 from __future__ import annotations
 
+from array import array
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -42,6 +43,13 @@ class Block:
     change_counts: np.ndarray
     changes: np.ndarray
 
+    def times_of(self, iterations: np.ndarray) -> np.ndarray:
+        """The planning time (s) after each of ``iterations`` (int array): its entry in
+        :attr:`times`, or for an iteration the block lacks, that of the block's last
+        iteration before it (the first's for one before them all)."""
+        at = np.searchsorted(self.its, np.asarray(iterations, dtype=np.int64), side="right") - 1
+        return self.times[np.maximum(at, 0)]
+
     @classmethod
     def from_lists(cls, its: list[int], times: list[float], selected: list[int], new: list[int],
                    step_s: list[float], change_counts: list[int], changes: list[float]) -> Block:
@@ -51,6 +59,56 @@ class Block:
             np.asarray(step_s, dtype=float), np.asarray(change_counts, dtype=np.int64),
             np.asarray(changes, dtype=float).reshape(-1, 3),
         )
+
+
+class StepBuffer:
+    """The per-iteration numbers the recorder's hot path appends, until a flush takes them
+    as a :class:`Block`.
+
+    Typed ``array.array`` buffers: an append stores the raw number (no object kept
+    alive, no container for the garbage collector to walk while the planner runs)
+    and :meth:`take` reads them with ``np.frombuffer``. The arrays are emptied in
+    place, so their bound ``append`` methods stay valid across flushes.
+
+    Attributes:
+        its, selected, new, change_counts: int64 per iteration (see :class:`Block`).
+        step_s: float64 per iteration (s).
+        changes: float64, the policy's flat ``(node id, μ, σ)`` triples in order.
+    """
+
+    def __init__(self) -> None:
+        self.its = array("q")
+        self.selected = array("q")
+        self.new = array("q")
+        self.step_s = array("d")
+        self.change_counts = array("q")
+        self.changes = array("d")
+
+    def __len__(self) -> int:
+        return len(self.its)
+
+    def take(self, planning_time_s: float) -> Block:
+        """The buffered iterations as a :class:`Block` (emptying the buffers).
+
+        ``times`` is ``planning_time_s`` (the time before the first buffered
+        iteration) plus the running sum of ``step_s``, added one by one as a
+        running total of the steps would be (``np.cumsum`` adds sequentially).
+        """
+        def ints(buf: array) -> np.ndarray:
+            out = np.frombuffer(buf, dtype=np.int64).copy() if len(buf) else \
+                np.zeros(0, dtype=np.int64)
+            del buf[:]
+            return out
+
+        def floats(buf: array) -> np.ndarray:
+            out = np.frombuffer(buf, dtype=np.float64).copy() if len(buf) else np.zeros(0)
+            del buf[:]
+            return out
+
+        step_s = floats(self.step_s)
+        times = np.cumsum(np.concatenate([[planning_time_s], step_s]))[1:]
+        return Block(ints(self.its), times, ints(self.selected), ints(self.new), step_s,
+                     ints(self.change_counts), floats(self.changes).reshape(-1, 3))
 
 
 @dataclass

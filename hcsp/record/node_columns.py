@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 import pyarrow as pa
 
+from hcsp.core.state import State
 from hcsp.core.tree import EdgeStatus, Node
 from hcsp.record import schema as S
 from hcsp.record.columns import Column, any_column, unit_offsets
@@ -26,19 +27,22 @@ class NodeBlock:
 
     Attributes:
         arrays: column name (:data:`~hcsp.record.schema.NODE_COLUMNS`) -> arrow values.
-        ids, parents (−1: the root), depths: int64.
+        ids, parents (−1: the root), depths, iterations (the one that added each): int64.
         failed, goal, has_options: bool.
         labels: the last action name of each node ("start" for the root).
+        states: each node's state.
     """
 
     arrays: dict[str, pa.Array]
     ids: np.ndarray
     parents: np.ndarray
     depths: np.ndarray
+    iterations: np.ndarray
     failed: np.ndarray
     goal: np.ndarray
     has_options: np.ndarray
     labels: list[str]
+    states: list[State]
 
     @classmethod
     def of(cls, nodes: Sequence[Node]) -> NodeBlock:
@@ -47,6 +51,7 @@ class NodeBlock:
         parents = np.fromiter((-1 if x.parent is None else x.parent for x in nodes),
                               dtype=np.int64, count=n)
         depths = np.fromiter((x.depth for x in nodes), dtype=np.int64, count=n)
+        iterations = np.fromiter((x.iteration for x in nodes), dtype=np.int64, count=n)
         statuses = [x.status for x in nodes]
         failed = np.fromiter((s is EdgeStatus.FAILED for s in statuses), dtype=bool, count=n)
         succeeded = np.fromiter((s is EdgeStatus.SUCCEEDED for s in statuses), dtype=bool,
@@ -69,12 +74,14 @@ class NodeBlock:
             # could a policy ever grow it (not failed, not a goal, with options)?
             "can_grow": pa.array(~failed & ~goal & has_options),
         }
-        arrays.update(encode_states([x.state for x in nodes]))
+        states = [x.state for x in nodes]
+        arrays.update(encode_states(states))
         arrays.update(encode_trajectories([x.trajectory for x in nodes]))
         arrays["planning_time_s"] = pa.array([x.planning_time_s for x in nodes],
                                              type=pa.float64())
         labels = [p[-1] if p else "start" for p in paths]
-        return cls(arrays, ids, parents, depths, failed, goal, has_options, labels)
+        return cls(arrays, ids, parents, depths, iterations, failed, goal, has_options, labels,
+                   states)
 
     def columns(self) -> list[Column]:
         """The ``tree/nodes`` component columns: one value per row, except the list

@@ -41,7 +41,7 @@ from hcsp.core.events import (
 from hcsp.core.search import Planner, RunResult
 from hcsp.core.tree import Node, TrajectoryTree
 from hcsp.record import schema as S
-from hcsp.record.block import Block, Counts, block_metrics, root_changes
+from hcsp.record.block import Counts, StepBuffer, block_metrics, root_changes
 from hcsp.record.columns import (
     SCALARS,
     TEXT_LOG,
@@ -87,15 +87,21 @@ class RunRecorder:
         scene: the loaded scene (its data is embedded for re-running).
         info: the run's parameters.
         flush_every_s: wall seconds between flushes to disk (the most a kill loses).
+        world_every_s: wall seconds between sends of the 3-D scene's rows, which are
+            buffered meanwhile (a manipulation world is one entity per robot geometry,
+            so these sends cost more than a flush's others; the tree and its
+            statistics, all that replaying needs, go out at every flush).
         world: also log the 3-D scene.
     """
 
     def __init__(self, path: str | Path, scene: Scene, info: RunInfo, *,
-                 flush_every_s: float = 0.25, world: bool = True) -> None:
+                 flush_every_s: float = 0.25, world_every_s: float = 2.0,
+                 world: bool = True) -> None:
         self.path = Path(path)
         self.scene = scene
         self.info = info
         self.flush_every_s = float(flush_every_s)
+        self.world_every_s = float(world_every_s)
         self.rec = rr.RecordingStream(S.APPLICATION_ID, recording_id=f"hcsp-{time.time_ns()}")
         self.rec.save(str(self.path))
         self._world = world_logger(scene) if world else None
@@ -104,13 +110,14 @@ class RunRecorder:
         self._tree: TrajectoryTree | None = None
         self._planning_time = 0.0
         self._selected = -1
-        self._last_flush = time.perf_counter()
+        self._last_flush = self._last_world_flush = time.perf_counter()
         self._committed = -1
         self._closed = False
         self._solution_logged = False
         self._committed_t = 0.0
         self._tracked = False
         self._counts = Counts()
+        self._steps = StepBuffer()
         self._reset_buffers()
         self._handlers: dict[type, Any] = defaultdict(lambda: self._ignore, {
             NodesLocked: self._on_locked,
@@ -128,15 +135,6 @@ class RunRecorder:
 
     def _reset_buffers(self) -> None:
         self._nodes: list[Node] = []
-        self._node_its: list[int] = []
-        # per iteration (parallel lists, so the GC has no container per step to track)
-        self._step_its: list[int] = []
-        self._step_times: list[float] = []
-        self._step_selected: list[int] = []
-        self._step_new: list[int] = []
-        self._step_s: list[float] = []
-        self._change_counts: list[int] = []  # triples of _changes per step (-1: untracked)
-        self._changes: list[float] = []
         self._locks: list[tuple[int, str, tuple[int, ...]]] = []
         self._new_node = -1
 
@@ -145,34 +143,31 @@ class RunRecorder:
         # the three events of every iteration inline (this is the planner's hot path)
         kind = type(event)
         if kind is StepFinished:
-            elapsed = event.elapsed_s  # type: ignore[attr-defined]
-            self._planning_time += elapsed
-            self._add_step(event.iteration, self._planning_time, elapsed)  # type: ignore[attr-defined]
-            self._selected = self._new_node = -1
+            self._add_step(event.iteration, event.elapsed_s)  # type: ignore[attr-defined]
             if time.perf_counter() - self._last_flush >= self.flush_every_s:
                 self._flush()
         elif kind is NodeAdded:
             node = event.node  # type: ignore[attr-defined]
             self._nodes.append(node)
-            self._node_its.append(event.iteration)  # type: ignore[attr-defined]
             self._new_node = node.id
         elif kind is NodeSelected:
             self._selected = event.selection.node_id  # type: ignore[attr-defined]
         else:
             self._handlers[kind](event)
 
-    def _add_step(self, iteration: int, planning_time: float, step_s: float) -> None:
-        self._step_its.append(iteration)
-        self._step_times.append(planning_time)
-        self._step_selected.append(self._selected)
-        self._step_new.append(self._new_node)
-        self._step_s.append(step_s)
+    def _add_step(self, iteration: int, step_s: float) -> None:
+        steps = self._steps
+        steps.its.append(iteration)
+        steps.selected.append(self._selected)
+        steps.new.append(self._new_node)
+        steps.step_s.append(step_s)
         changes = self._policy.drain_changes() if self._tracked else None
         if changes is None:
-            self._change_counts.append(-1)
+            steps.change_counts.append(-1)
         else:
-            self._change_counts.append(len(changes) // 3)
-            self._changes += changes
+            steps.change_counts.append(len(changes) // 3)
+            steps.changes.extend(changes)
+        self._selected = self._new_node = -1
 
     def _on_locked(self, event: NodesLocked) -> None:
         self._locks.append((event.iteration, event.checkpoint, event.node_ids))
@@ -201,10 +196,8 @@ class RunRecorder:
     def _started(self, tree: TrajectoryTree) -> None:
         self._tree = tree
         self._nodes.append(tree.root)
-        self._node_its.append(0)
         self._selected, self._new_node = -1, 0
-        self._add_step(0, 0.0, 0.0)
-        self._new_node = -1
+        self._add_step(0, 0.0)
         self._flush()
 
     def _log_solution(self, path: tuple[int, ...]) -> None:
@@ -218,32 +211,33 @@ class RunRecorder:
     # -- writing --------------------------------------------------------------
     def _flush(self) -> None:
         """Send the buffers, flush the file, then commit their last iteration."""
-        if not self._step_its:
+        if not len(self._steps):
             return
         rec = self.rec
-        block = Block.from_lists(self._step_its, self._step_times, self._step_selected,
-                                 self._step_new, self._step_s, self._change_counts,
-                                 self._changes)
-        times = dict(zip(self._step_its, self._step_times, strict=True))
+        block = self._steps.take(self._planning_time)
+        self._planning_time = float(block.times[-1])
         nodes = self._nodes
-        node_its = self._node_its
-        node_times = [times[it] for it in node_its]
         new = NodeBlock.of(nodes)
+        node_its = new.iterations
+        node_times = block.times_of(node_its)
         self._graph.add_block(new.ids, new.parents, new.depths, new.failed, new.goal,
                               new.labels)
         if nodes:
             rec.send_columns(S.NODES, indexes=index(node_its, node_times),
                              columns=new.columns())
-        if self._world is not None and nodes:
-            self._world.log_block(rec, node_its, nodes, node_times)
-        failed = np.flatnonzero(new.failed).tolist()
-        if failed:
+        if self._world is not None:
+            if nodes:
+                self._world.add_block(new, node_times)
+            if time.perf_counter() - self._last_world_flush >= self.world_every_s:
+                self._world.flush(rec)
+                self._last_world_flush = time.perf_counter()
+        failed = np.flatnonzero(new.failed)
+        if len(failed):
             text = [f"node {nodes[k].id} ({'/'.join(nodes[k].action_path)}) failed: "
-                    f"{nodes[k].reason}" for k in failed]
+                    f"{nodes[k].reason}" for k in failed.tolist()]
             unit = unit_offsets(len(failed))
             rec.send_columns(
-                S.FAILURES, indexes=index([node_its[k] for k in failed],
-                                          [node_times[k] for k in failed]),
+                S.FAILURES, indexes=index(node_its[failed], node_times[failed]),
                 columns=[TEXT_LOG.column("text", pa.array(text), unit),
                          TEXT_LOG.column("level", pa.array(["WARN"] * len(failed)), unit)])
         its = index(block.its, block.times)
@@ -253,11 +247,12 @@ class RunRecorder:
         changed = np.flatnonzero(block.change_counts > 0)
         if len(changed):  # the raw (node, μ, σ) rows; the reader derives α, β, score, visits
             offsets = offsets_of(block.change_counts[changed])
-            rec.send_columns(
+            rec.send_columns(  # int32 ids, float32 values: what the workbench shows
                 S.STATS, indexes=index(block.its[changed], block.times[changed]),
-                columns=[any_column("node_id", block.changes[:, 0].astype(np.int64), offsets),
-                         any_column("mu", block.changes[:, 1], offsets),
-                         any_column("sigma", block.changes[:, 2], offsets)])
+                columns=[any_column("node_id", block.changes[:, 0].astype(np.int32), offsets),
+                         any_column("mu", block.changes[:, 1].astype(np.float32), offsets),
+                         any_column("sigma", block.changes[:, 2].astype(np.float32),
+                                    offsets)])
         first = int(new.ids[0]) if len(new.ids) else len(self._graph)
         metrics = block_metrics(block, first, new.failed, new.depths, root_changes(block),
                                 self._counts)
@@ -271,7 +266,7 @@ class RunRecorder:
             rec.send_columns(
                 S.LOCKS,
                 indexes=index([k[0] for k in self._locks],
-                              [times.get(k[0], self._planning_time) for k in self._locks]),
+                              block.times_of(np.array([k[0] for k in self._locks]))),
                 columns=any_columns(checkpoint=[c for _, c, _ in self._locks],
                                     node_ids=[json.dumps(list(n)) for _, _, n in self._locks]))
         due = [k for k, n in enumerate(metrics["nodes"].astype(int).tolist())
@@ -322,6 +317,8 @@ class RunRecorder:
         self._closed = True
         if self._tree is not None:
             self._flush()
+            if self._world is not None:
+                self._world.flush(self.rec)
             self._graph.log_snapshots(self.rec, [len(self._graph)], [self._committed],
                                       [self._committed_t])
             if result is not None:

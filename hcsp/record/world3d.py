@@ -1,9 +1,11 @@
 """The 3-D scene of a recording: static geometry, the world at each new state, the solution.
 
 :func:`world_logger` picks the logger for a scene's domain. At each of the
-recorder's flushes a logger gets the block's new nodes (:meth:`WorldLogger.log_block`)
-and sends their rows as columns, one ``send_columns`` per entity; every pose
-is in the world frame (m, quaternions ``xyzw``).
+recorder's flushes a logger gets the block's new nodes (:meth:`WorldLogger.add_block`,
+buffered); :meth:`WorldLogger.flush`, which the recorder calls less often (a
+manipulation world is one entity per robot geometry), sends the rows as columns,
+one ``send_columns`` per entity. Every pose is in the world frame (m,
+quaternions ``xyzw``).
 
 * **gates** (``world/walls``, ``world/openings``, ``world/start``): each new
   node's point goes to ``world/samples`` (green reached, red failed; a 3-D
@@ -28,9 +30,9 @@ import numpy as np
 import rerun as rr
 
 from hcsp.core.state import State
-from hcsp.core.tree import EdgeStatus, Node
 from hcsp.domains.manipulation.transforms import matrices_to_quats
 from hcsp.record.columns import POINTS, TRANSFORM, duration_index, index, rgb_u32, unit_offsets
+from hcsp.record.node_columns import NodeBlock
 from hcsp.record.schema import (
     FAILED_RGB,
     GOAL_RGB,
@@ -68,10 +70,12 @@ class WorldLogger:
     def log_static(self, rec: rr.RecordingStream) -> None:
         """Log what never moves."""
 
-    def log_block(self, rec: rr.RecordingStream, iterations: list[int], nodes: list[Node],
-                  planning_time: list[float]) -> None:
-        """Log the world at the block's new ``nodes`` (succeeded or failed), each at its
-        iteration and planning time (s)."""
+    def add_block(self, block: NodeBlock, planning_time: np.ndarray) -> None:
+        """Buffer the world at a flush's new nodes (``block``; succeeded or failed), each
+        at its iteration and ``planning_time`` (s, one per node)."""
+
+    def flush(self, rec: rr.RecordingStream) -> None:
+        """Send the buffered rows (one ``send_columns`` per entity)."""
 
     def log_solution(self, rec: rr.RecordingStream, frames: list[Frame]) -> None:
         """Log the solution's frames on the ``solution_time`` timeline."""
@@ -83,6 +87,8 @@ class GateWorldLogger(WorldLogger):
 
         self.geo = geo
         self.world = scene.world
+        # buffered rows: (iterations, planning times, xyz (k, 3), rgb (k, 3)) per block
+        self._rows: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
 
     def log_static(self, rec: rr.RecordingStream) -> None:
         centres, sizes = self.geo.blocked_boxes(self.world)
@@ -93,18 +99,24 @@ class GateWorldLogger(WorldLogger):
         rec.log(f"{WORLD}/start", rr.LineStrips3D(self.geo.start_segment(), colors=ROOT_RGB),
                 static=True)
 
-    def log_block(self, rec: rr.RecordingStream, iterations: list[int], nodes: list[Node],
-                  planning_time: list[float]) -> None:
-        keep = [k for k, n in enumerate(nodes) if "p" in n.state.parts]  # not the root
-        if not keep:
+    def add_block(self, block: NodeBlock, planning_time: np.ndarray) -> None:
+        parts = [s.parts for s in block.states]
+        keep = np.array(["p" in p for p in parts], dtype=bool)  # not the root
+        if not keep.any():
             return
-        states = [nodes[k].state.parts for k in keep]
-        xy = np.array([(s["wall"].item(0), s["p"].item(0)) for s in states])
-        kind = {EdgeStatus.FAILED: FAILED_RGB}
-        rgb = np.array([kind.get(nodes[k].status, GOAL_RGB if nodes[k].is_goal
-                                 else SUCCEEDED_RGB) for k in keep])
-        xyz = self.geo.gate_xyz(xy)
-        times = index([iterations[k] for k in keep], [planning_time[k] for k in keep])
+        xy = np.array([(p["wall"].item(0), p["p"].item(0))
+                       for p, k in zip(parts, keep.tolist(), strict=True) if k])
+        rgb = np.where(block.failed[keep, None], FAILED_RGB,
+                       np.where(block.goal[keep, None], GOAL_RGB, SUCCEEDED_RGB))
+        self._rows.append((block.iterations[keep], planning_time[keep], self.geo.gate_xyz(xy),
+                           rgb))
+
+    def flush(self, rec: rr.RecordingStream) -> None:
+        if not self._rows:
+            return
+        its, seconds, xyz, rgb = (np.concatenate(c) for c in zip(*self._rows, strict=True))
+        self._rows = []
+        times = index(its, seconds)
         rec.send_columns(f"{WORLD}/samples", indexes=times, columns=_points(xyz, 0.03, rgb))
         rec.send_columns(f"{WORLD}/state", indexes=times, columns=_points(xyz, 0.07))
 
@@ -152,6 +164,10 @@ class ManipulationWorldLogger(WorldLogger):
         self._geometry_nodes = list(self.robot.scene.graph.nodes_geometry)
         self.movable = tuple(self.world.movable)
         self._bodies = {spec.name: spec for spec in self.world.bodies.values()}
+        # buffered rows: the states shown, their iterations and planning times (s)
+        self._states: list[State] = []
+        self._its: list[np.ndarray] = []
+        self._seconds: list[np.ndarray] = []
 
     def _entity(self, node_name: str) -> str:
         return f"{WORLD}/robot/{node_name.replace('/', '_')}"
@@ -203,14 +219,19 @@ class ManipulationWorldLogger(WorldLogger):
                             poses[:, 3:]))
         return out
 
-    def log_block(self, rec: rr.RecordingStream, iterations: list[int], nodes: list[Node],
-                  planning_time: list[float]) -> None:
+    def add_block(self, block: NodeBlock, planning_time: np.ndarray) -> None:
         # a failed edge's state may be an unreachable sample: not shown
-        keep = [k for k, n in enumerate(nodes) if not n.failed or n.parent is None]
-        if not keep:
+        keep = np.flatnonzero(~block.failed | (block.parents < 0))
+        self._states += [block.states[k] for k in keep.tolist()]
+        self._its.append(block.iterations[keep])
+        self._seconds.append(planning_time[keep])
+
+    def flush(self, rec: rr.RecordingStream) -> None:
+        if not self._states:
             return
-        times = index([iterations[k] for k in keep], [planning_time[k] for k in keep])
-        for path, t, q in self._transforms([nodes[k].state for k in keep]):
+        times = index(np.concatenate(self._its), np.concatenate(self._seconds))
+        states, self._states, self._its, self._seconds = self._states, [], [], []
+        for path, t, q in self._transforms(states):
             rec.send_columns(path, indexes=times, columns=_transforms(t, q))
 
     def log_solution(self, rec: rr.RecordingStream, frames: list[Frame]) -> None:
