@@ -55,6 +55,7 @@ from hcsp.record.meta import run_meta
 from hcsp.record.node_columns import NodeBlock
 from hcsp.record.tree_graph import TreeGraph
 from hcsp.record.world3d import world_logger
+from hcsp.scene.frames import path_frames
 from hcsp.scene.loader import Scene
 
 
@@ -204,8 +205,6 @@ class RunRecorder:
         if self._solution_logged or self._world is None or self._tree is None:
             return
         self._solution_logged = True
-        from hcsp.scene.frames import path_frames
-
         self._world.log_solution(self.rec, path_frames(self.scene, self._tree, list(path)))
 
     # -- writing --------------------------------------------------------------
@@ -328,7 +327,6 @@ class RunRecorder:
                         solved=[result.solved], stopped_by=[result.stopped_by],
                         iterations=[result.iterations], planning_time_s=[result.planning_time_s],
                         solution=[json.dumps(list(result.solution))]))
-            self.rec.flush()
         self.rec.flush()
         self.rec.disconnect()
 

@@ -19,6 +19,7 @@ from collections.abc import Sequence
 
 import numpy as np
 import pyarrow as pa
+import pyarrow.compute as pc  # imported here, not at a run's first snapshot (~30 ms)
 import rerun as rr
 
 from hcsp.record.columns import DIRECTED, GRAPH_EDGES, GRAPH_NODES, index, offsets_of, rgb_u32
@@ -132,8 +133,8 @@ class TreeGraph:
             return
         sizes = [int(n) for n in sizes]
         total = self.n
-        ids = pa.array(np.arange(total, dtype=np.int64)).cast(pa.string())
-        parent_ids = pa.array(np.maximum(self.parents[:total], 0)).cast(pa.string())
+        ids = pc.cast(pa.array(np.arange(total, dtype=np.int64)), pa.string())
+        parent_ids = pc.cast(pa.array(np.maximum(self.parents[:total], 0)), pa.string())
         labels = pa.array(self.labels, type=pa.string())
         colors = PALETTE[self.kinds[:total]]
         positions = np.concatenate([indented_layout(self.paths[:n]) for n in sizes])
