@@ -71,7 +71,7 @@ def encode_states(states: Sequence[State]) -> dict[str, pa.Array]:
     for state in states:
         parts = state.parts
         values = list(parts.values())
-        names, shapes = tuple(parts), tuple([v.shape for v in values])
+        names, shapes = tuple(parts.keys()), tuple([v.shape for v in values])  # dict views
         found = get((names, shapes)) or _layout(names, shapes)
         layouts.append(found[0])
         sizes.append(found[1])

@@ -153,12 +153,12 @@ def _mesh_of(geometry: Any) -> rr.Mesh3D:
 
 class ManipulationWorldLogger(WorldLogger):
     def __init__(self, scene: Scene) -> None:
-        from hcsp.domains.manipulation.solution import joint_values
+        from hcsp.domains.manipulation.solution import joint_value_columns
         from hcsp.domains.manipulation.urdf_kinematics import UrdfKinematics
         from hcsp.domains.manipulation.urdf_models import load_urdf
 
         self.world = scene.world
-        self._joint_values = joint_values
+        self._joint_value_columns = joint_value_columns
         self.robot = load_urdf(self.world.robot.urdf_path, max_texture_px=64)
         self._kinematics = UrdfKinematics(self.robot)
         self._geometry_nodes = list(self.robot.scene.graph.nodes_geometry)
@@ -202,9 +202,7 @@ class ManipulationWorldLogger(WorldLogger):
         forward kinematics of all states at once, one quaternion conversion for all.
         (Every state of a manipulation world holds every movable object's pose.)"""
         n = len(states)
-        rows = [self._joint_values(self.world, s) for s in states]
-        names = {name for row in rows for name in row}
-        values = {name: np.array([row.get(name, 0.0) for row in rows]) for name in names}
+        values = self._joint_value_columns(self.world, states)
         transforms = self._kinematics.geometry_transforms_batch(values, n=n)
         nodes = list(transforms)
         if not nodes:

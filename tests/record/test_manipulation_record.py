@@ -111,6 +111,29 @@ def test_recorded_link_poses_are_the_robot_forward_kinematics(pick_run: Path) ->
         np.testing.assert_allclose(R, T[:3, :3], atol=1e-5)
 
 
+def test_batched_joint_values_are_joint_values(pick_run: Path) -> None:
+    """The world logger's joint values of many states at once are, bit for bit, those
+    of each state on its own (reached nodes and the solution's frames)."""
+    import numpy as np
+
+    from hcsp.domains.manipulation.solution import joint_value_columns, joint_values
+    from hcsp.record import load_run
+    from hcsp.scene import load_scene
+    from hcsp.scene.frames import path_frames
+
+    run = load_run(pick_run)
+    scene = load_scene(REPO / "scenes" / "pick_and_place.yaml")
+    tree = run.tree_at()
+    states = [r.state() for r in run.nodes]
+    states += [f.state for f in path_frames(scene, tree, list(run.result["solution"]))]
+    columns = joint_value_columns(scene.world, states)
+    for k, state in enumerate(states):
+        one = joint_values(scene.world, state)
+        assert list(one) == list(columns)
+        assert all(np.float64(v).tobytes() == columns[name][k].tobytes()
+                   for name, v in one.items())
+
+
 @pytest.mark.slow
 def test_another_robot_is_recorded_and_replays_identically(tmp_path: Path) -> None:
     """The fixed-base xArm 6: its own links are the recorded meshes; the check re-plans

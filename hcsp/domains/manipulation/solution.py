@@ -61,6 +61,24 @@ def joint_values(world: ManipulationWorld, state: State) -> dict[str, float]:
     return out
 
 
+def joint_value_columns(world: ManipulationWorld, states: list[State]) -> dict[str, np.ndarray]:
+    """URDF joint name -> its value in each of ``states`` ``(n,)``: :func:`joint_values`
+    of many states at once (the same numbers, read part by part instead of state by
+    state)."""
+    r = world.robot
+    n = len(states)
+    out: dict[str, np.ndarray] = {}
+    for names, part in ((r.base_joints, "base"), (r.arm_joints, "arm")):
+        if names:
+            block = np.array([s[part] for s in states], dtype=float).reshape(n, len(names))
+            for k, name in enumerate(names):
+                out[name] = block[:, k]
+    g = np.array([s["gripper"][0] for s in states], dtype=float).reshape(n)
+    for name, (a, b) in zip(r.gripper_joints, r.gripper_map, strict=True):
+        out[name] = a * g + b
+    return out
+
+
 def _waypoint(world: ManipulationWorld, state: State, t: float) -> dict[str, Any]:
     return {
         "t": round(t, 6),
