@@ -44,8 +44,8 @@ GATES_SCENE = REPO_ROOT / "scenes" / "gates_8.yaml"
 PICK_PLACE_SCENE = REPO_ROOT / "scenes" / "pick_and_place.yaml"
 """The pick and place case's scene (thesis §4.1)."""
 
-TARGET_OVERHEAD = 0.15
-"""The acceptance target: recording adds at most 15 % to planning wall time."""
+TARGET_OVERHEAD = 0.05
+"""The acceptance target: recording adds at most 5 % to planning wall time."""
 STRATEGY = "mcts"
 """The strategy every case plans with."""
 CASES = ("gates", "pick_place")

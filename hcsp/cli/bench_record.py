@@ -42,7 +42,7 @@ what is measured:
   overhead   median over repeats of (recorded - baseline) / baseline
   min-based  min(recorded) / min(baseline) - 1
   file       size of the last recorded .rrd file
-  target     overhead <= 15 % (the PASS/FAIL column; the exit code is 0
+  target     overhead <= 5 % (the PASS/FAIL column; the exit code is 0
              whenever the bench ran: it reports, it does not gate)
 
   Every run of a case must grow the same tree (same scene, strategy and seed;

@@ -12,14 +12,18 @@ planner's own accumulated time, s); the solution is also laid out on a
                       budget, package versions — enough to re-run it
 ``meta/scene``        static: the scene file's text, for reading in the viewer
 ``tree/nodes``        one row per node at its iteration: id, parent, depth,
-                      status, action path, reason, goal, state (JSON), state
-                      digest, trajectory (JSON), planning time
+                      status, action path, reason, goal, expandable, can grow,
+                      state (layout text + float64 values + facts JSON),
+                      trajectory (group, virtual, duration, shape, float64
+                      values), planning time (:mod:`hcsp.record.state_codec`)
 ``tree/graph``        ``GraphNodes``/``GraphEdges`` with status colours and a
                       layered 2-D layout (x = depth), snapshots of the whole tree
-``tree/stats``        per iteration, the nodes whose statistics changed: α, β,
-                      μ, σ, score, visits (MCTS; μ, σ for any policy with values)
+``tree/stats``        per iteration, the policy's changes as it made them: node,
+                      μ, σ (float32); the reader derives α, β, score and visits
+                      (:mod:`hcsp.record.recorded_stats`)
 ``tree/locks``        nodes a checkpoint froze
-``run/iterations``    per iteration: selected node, new node, step time
+``run/iterations``    per iteration: selected node, new node, step time, number
+                      of ``tree/stats`` changes (−1: a policy without values)
 ``run/committed``     the last iteration whose data is completely on disk
 ``run/result``        at the end: solved, stopped by, solution
 ``log/failures``      ``TextLog`` per failed edge, with its reason
@@ -31,7 +35,8 @@ planner's own accumulated time, s); the solution is also laid out on a
 Rows reach the file in blocks; after each block is flushed to disk the
 recorder logs ``run/committed`` (written with the next block), so a file cut
 short (a killed run, a truncated copy) reads back up to its last committed
-iteration and no further.
+iteration and no further. The ``world/*`` rows of new states, which only the
+viewer shows, are buffered longer (``world_every_s``, 2 s) and sent at close.
 """
 
 from hcsp.record.errors import RecordingError

@@ -89,7 +89,7 @@ def test_cli_json_and_plot(tmp_path: Path) -> None:
     assert res.returncode == 0, res.stderr
     assert "Traceback" not in res.stderr
     data = json.loads(out.read_text())
-    assert data["target"] == 0.15
+    assert data["target"] == 0.05
     assert set(data["machine"]) == {"cpus", "python", "platform"}
     assert list(data["cases"]) == ["gates"]
     gates = data["cases"]["gates"]
