@@ -27,7 +27,8 @@ planner's own accumulated time, s); the solution is also laid out on a
 ``run/committed``     the last iteration whose data is completely on disk
 ``run/result``        at the end: solved, stopped by, solution
 ``log/failures``      ``TextLog`` per failed edge, with its reason
-``metrics/*``         ``Scalars``: nodes, failed, best depth, root success
+``metrics``           ``Scalars``, one row of four named series per iteration:
+                      nodes, failed, best depth, root success
 ``world/*``           the 3-D scene: static geometry, the robot and objects at
                       each new state, the samples so far, the solution
 ====================  ==========================================================

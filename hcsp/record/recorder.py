@@ -189,6 +189,7 @@ class RunRecorder:
                      static=True)
         self.rec.log(S.META_SCENE, rr.TextDocument(meta["scene_text"], media_type="text/plain"),
                      static=True)
+        self.rec.log(S.METRICS, rr.SeriesLines(names=list(S.METRIC_NAMES)), static=True)
         self._send_blueprint()
         if self._world is not None:
             self._world.log_static(self.rec)
@@ -255,10 +256,10 @@ class RunRecorder:
         first = int(new.ids[0]) if len(new.ids) else len(self._graph)
         metrics = block_metrics(block, first, new.failed, new.depths, root_changes(block),
                                 self._counts)
-        unit = unit_offsets(len(block.its))
-        for name, values in metrics.items():
-            rec.send_columns(f"{S.METRICS}/{name}", indexes=its,
-                             columns=[SCALARS.column("scalars", values, unit)])
+        # one entity, a row of the four series per iteration (named once, in _log_static)
+        values = np.column_stack([metrics[name] for name in S.METRIC_NAMES])
+        rec.send_columns(S.METRICS, indexes=its, columns=[SCALARS.column(
+            "scalars", values.ravel(), offsets_of(np.full(len(values), values.shape[1])))])
         if self._locks:
             for _, _, ids in self._locks:
                 self._graph.lock(ids)

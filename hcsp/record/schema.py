@@ -23,6 +23,8 @@ COMMITTED = "run/committed"
 RESULT = "run/result"
 FAILURES = "log/failures"
 METRICS = "metrics"
+#: the series of ``metrics`` (one ``Scalars`` row of these per iteration), in order.
+METRIC_NAMES = ("nodes", "failed", "best_depth", "root_success")
 WORLD = "world"
 
 #: the node columns of ``tree/nodes`` (each row one node; the action path's names
