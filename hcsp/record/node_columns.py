@@ -84,9 +84,20 @@ class NodeBlock:
                    states)
 
     def columns(self) -> list[Column]:
-        """The ``tree/nodes`` component: one struct per row (a node), its fields
-        :data:`~hcsp.record.schema.NODE_COLUMNS` (one column, not one per field: rerun
-        handles a column with many fields for about half the cost of as many columns)."""
-        node = pa.StructArray.from_arrays([self.arrays[name] for name in S.NODE_COLUMNS],
-                                          names=list(S.NODE_COLUMNS))
-        return [any_column(S.NODE_COMPONENT, node, unit_offsets(len(self.ids)))]
+        """The ``tree/nodes`` component columns: one value per row, except the list
+        columns (:data:`~hcsp.record.schema.NODE_LIST_COLUMNS`), whose row is the node's
+        list of values."""
+        unit = unit_offsets(len(self.ids))
+        columns = []
+        for name in S.NODE_COLUMNS:
+            arr = self.arrays[name]
+            if name in S.NODE_LIST_COLUMNS:
+                columns.append(any_column(name, arr.values, arr.offsets))
+            else:
+                columns.append(any_column(name, arr, unit))
+        return columns
+
+
+def node_columns(nodes: Sequence[Node]) -> list[Column]:
+    """The ``tree/nodes`` component columns of ``nodes`` (see :meth:`NodeBlock.columns`)."""
+    return NodeBlock.of(nodes).columns()

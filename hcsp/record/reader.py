@@ -287,24 +287,23 @@ def _assemble(name: str, meta: dict[str, Any], rows: dict[str, dict[str, list]],
               committed: int, layout: RrdLayout) -> RecordedRun:
     node_rows = rows.get(S.NODES, {})
     its = node_rows.get(S.ITERATION, [])
-    fields = _one(node_rows.get(S.NODE_COMPONENT, []))
-    if len(fields) != len(its):
-        raise RecordingError(name, "corrupt hcsp run record: tree/nodes rows without a node")
+    cols = {c: node_rows.get(c, []) if c in S.NODE_LIST_COLUMNS else _one(node_rows.get(c, []))
+            for c in S.NODE_COLUMNS}
+    trajectory = [cols[c] for c in TRAJECTORY_COLUMNS]
     by_id: dict[int, NodeRecord] = {}
-    for it, f in zip(its, fields, strict=True):
+    for k, it in enumerate(its):
         if it > committed:
             continue
-        if not isinstance(f, dict) or any(c not in f for c in S.NODE_COLUMNS):
-            raise RecordingError(name, "corrupt hcsp run record: a tree/nodes row lacks fields")
         rec = NodeRecord(
-            id=int(f["node_id"]), parent=int(f["parent"]), depth=int(f["depth"]),
-            status=str(f["status"]), action_path=_path(f["action_path"]),
-            reason=str(f["reason"]), is_goal=bool(f["is_goal"]),
-            expandable=bool(f["expandable"]), can_grow=bool(f["can_grow"]),
-            state_layout=str(f["state_layout"]), state_values=tuple(f["state_values"]),
-            state_extra=str(f["state_extra"]),
-            trajectory_fields=tuple(f[c] for c in TRAJECTORY_COLUMNS),
-            planning_time_s=float(f["planning_time_s"]), iteration=int(it),
+            id=int(cols["node_id"][k]), parent=int(cols["parent"][k]), depth=int(cols["depth"][k]),
+            status=str(cols["status"][k]), action_path=_path(cols["action_path"][k]),
+            reason=str(cols["reason"][k]), is_goal=bool(cols["is_goal"][k]),
+            expandable=bool(cols["expandable"][k]), can_grow=bool(cols["can_grow"][k]),
+            state_layout=str(cols["state_layout"][k]),
+            state_values=tuple(cols["state_values"][k]),
+            state_extra=str(cols["state_extra"][k]),
+            trajectory_fields=tuple(c[k] for c in trajectory),
+            planning_time_s=float(cols["planning_time_s"][k]), iteration=int(it),
         )
         by_id[rec.id] = rec
     nodes = [by_id[i] for i in sorted(by_id)]

@@ -27,13 +27,9 @@ METRICS = "metrics"
 METRIC_NAMES = ("nodes", "failed", "best_depth", "root_success")
 WORLD = "world"
 
-#: the one component of ``tree/nodes``: a struct per row (one node) with the fields
-#: :data:`NODE_COLUMNS`.
-NODE_COMPONENT = "node"
-#: the fields of a ``tree/nodes`` row (the action path's names joined by
-#: :data:`PATH_SEPARATOR`, the state and trajectory fields as
-#: :mod:`hcsp.record.state_codec` writes them; ``state_values`` and
-#: ``trajectory_values`` are lists of float64).
+#: the node columns of ``tree/nodes`` (each row one node; the action path's names
+#: joined by :data:`PATH_SEPARATOR`, the state and trajectory columns as
+#: :mod:`hcsp.record.state_codec` writes them).
 NODE_COLUMNS = (
     "node_id",
     "parent",
@@ -55,6 +51,8 @@ NODE_COLUMNS = (
     "trajectory_values",
     "planning_time_s",
 )
+#: node columns whose rows are lists of values (the others hold one value per row).
+NODE_LIST_COLUMNS = ("state_values", "trajectory_values")
 #: the columns of ``tree/stats``: per iteration, the policy's changes in order (a node
 #: changed twice keeps its last row).
 CHANGE_COLUMNS = ("node_id", "mu", "sigma")
