@@ -97,7 +97,3 @@ class NodeBlock:
                 columns.append(any_column(name, arr, unit))
         return columns
 
-
-def node_columns(nodes: Sequence[Node]) -> list[Column]:
-    """The ``tree/nodes`` component columns of ``nodes`` (see :meth:`NodeBlock.columns`)."""
-    return NodeBlock.of(nodes).columns()
