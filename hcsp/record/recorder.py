@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pyarrow as pa
 import rerun as rr
 
 from hcsp.core.events import (
@@ -40,11 +41,21 @@ from hcsp.core.events import (
 from hcsp.core.search import Planner, RunResult
 from hcsp.core.tree import Node, TrajectoryTree
 from hcsp.record import schema as S
-from hcsp.record.block import Block, Counts, block_metrics, block_stats
+from hcsp.record.block import Counts, StepBuffer, block_metrics, root_changes
+from hcsp.record.columns import (
+    SCALARS,
+    TEXT_LOG,
+    any_column,
+    any_columns,
+    index,
+    offsets_of,
+    unit_offsets,
+)
 from hcsp.record.meta import run_meta
-from hcsp.record.state_codec import encode_state, encode_trajectory
+from hcsp.record.node_columns import NodeBlock
 from hcsp.record.tree_graph import TreeGraph
 from hcsp.record.world3d import world_logger
+from hcsp.scene.frames import path_frames
 from hcsp.scene.loader import Scene
 
 
@@ -69,26 +80,6 @@ class RunInfo:
     command: Sequence[str] = field(default=())
 
 
-def _any_columns(**columns: Any) -> Any:
-    """``rr.AnyValues.columns`` from arrow arrays (rerun converts other inputs per element)."""
-    import pyarrow as pa
-
-    return rr.AnyValues.columns(**{k: pa.array(v) for k, v in columns.items()})
-
-
-def node_columns(nodes: Sequence[Node]) -> Any:
-    """The ``tree/nodes`` columns of ``nodes`` (one row each; states as in :mod:`.state_codec`)."""
-    sep = S.PATH_SEPARATOR
-    rows = [
-        (n.id, -1 if n.parent is None else n.parent, n.depth, n.status.value,
-         sep.join(n.action_path), n.reason, n.is_goal, n.expandable, *encode_state(n.state),
-         encode_trajectory(n.trajectory), n.planning_time_s)
-        for n in nodes
-    ]
-    return _any_columns(**dict(zip(S.NODE_COLUMNS, map(list, zip(*rows, strict=True)),
-                                   strict=True)))
-
-
 class RunRecorder:
     """Records one planning run of ``scene`` to ``path`` (see :mod:`hcsp.record`).
 
@@ -97,15 +88,21 @@ class RunRecorder:
         scene: the loaded scene (its data is embedded for re-running).
         info: the run's parameters.
         flush_every_s: wall seconds between flushes to disk (the most a kill loses).
+        world_every_s: wall seconds between sends of the 3-D scene's rows, which are
+            buffered meanwhile (a manipulation world is one entity per robot geometry,
+            so these sends cost more than a flush's others; the tree and its
+            statistics, all that replaying needs, go out at every flush).
         world: also log the 3-D scene.
     """
 
     def __init__(self, path: str | Path, scene: Scene, info: RunInfo, *,
-                 flush_every_s: float = 0.25, world: bool = True) -> None:
+                 flush_every_s: float = 0.25, world_every_s: float = 2.0,
+                 world: bool = True) -> None:
         self.path = Path(path)
         self.scene = scene
         self.info = info
         self.flush_every_s = float(flush_every_s)
+        self.world_every_s = float(world_every_s)
         self.rec = rr.RecordingStream(S.APPLICATION_ID, recording_id=f"hcsp-{time.time_ns()}")
         self.rec.save(str(self.path))
         self._world = world_logger(scene) if world else None
@@ -114,17 +111,17 @@ class RunRecorder:
         self._tree: TrajectoryTree | None = None
         self._planning_time = 0.0
         self._selected = -1
-        self._last_flush = time.perf_counter()
+        self._last_flush = self._last_world_flush = time.perf_counter()
         self._committed = -1
         self._closed = False
         self._solution_logged = False
         self._committed_t = 0.0
         self._tracked = False
         self._counts = Counts()
+        self._steps = StepBuffer()
         self._reset_buffers()
         self._handlers: dict[type, Any] = defaultdict(lambda: self._ignore, {
-            StepFinished: self._on_step, NodeAdded: self._on_node,
-            NodeSelected: self._on_selected, NodesLocked: self._on_locked,
+            NodesLocked: self._on_locked,
             SolutionFound: self._on_solution, SearchStarted: self._on_started,
         })
         self._log_static()
@@ -139,49 +136,39 @@ class RunRecorder:
 
     def _reset_buffers(self) -> None:
         self._nodes: list[Node] = []
-        self._node_its: list[int] = []
-        # per iteration (parallel lists, so the GC has no container per step to track)
-        self._step_its: list[int] = []
-        self._step_times: list[float] = []
-        self._step_selected: list[int] = []
-        self._step_new: list[int] = []
-        self._step_s: list[float] = []
-        self._change_counts: list[int] = []  # triples of _changes per step (-1: untracked)
-        self._changes: list[float] = []
         self._locks: list[tuple[int, str, tuple[int, ...]]] = []
         self._new_node = -1
 
     # -- events ---------------------------------------------------------------
     def __call__(self, event: Event) -> None:
-        self._handlers[type(event)](event)
+        # the three events of every iteration inline (this is the planner's hot path)
+        kind = type(event)
+        if kind is StepFinished:
+            self._add_step(event.iteration, event.elapsed_s)  # type: ignore[attr-defined]
+            if time.perf_counter() - self._last_flush >= self.flush_every_s:
+                self._flush()
+        elif kind is NodeAdded:
+            node = event.node  # type: ignore[attr-defined]
+            self._nodes.append(node)
+            self._new_node = node.id
+        elif kind is NodeSelected:
+            self._selected = event.selection.node_id  # type: ignore[attr-defined]
+        else:
+            self._handlers[kind](event)
 
-    def _on_step(self, event: StepFinished) -> None:
-        self._planning_time += event.elapsed_s
-        self._add_step(event.iteration, self._planning_time, event.elapsed_s)
-        self._selected = self._new_node = -1
-        if time.perf_counter() - self._last_flush >= self.flush_every_s:
-            self._flush()
-
-    def _add_step(self, iteration: int, planning_time: float, step_s: float) -> None:
-        self._step_its.append(iteration)
-        self._step_times.append(planning_time)
-        self._step_selected.append(self._selected)
-        self._step_new.append(self._new_node)
-        self._step_s.append(step_s)
+    def _add_step(self, iteration: int, step_s: float) -> None:
+        steps = self._steps
+        steps.its.append(iteration)
+        steps.selected.append(self._selected)
+        steps.new.append(self._new_node)
+        steps.step_s.append(step_s)
         changes = self._policy.drain_changes() if self._tracked else None
         if changes is None:
-            self._change_counts.append(-1)
+            steps.change_counts.append(-1)
         else:
-            self._change_counts.append(len(changes) // 3)
-            self._changes += changes
-
-    def _on_node(self, event: NodeAdded) -> None:
-        self._nodes.append(event.node)
-        self._node_its.append(event.iteration)
-        self._new_node = event.node.id
-
-    def _on_selected(self, event: NodeSelected) -> None:
-        self._selected = event.selection.node_id
+            steps.change_counts.append(len(changes) // 3)
+            steps.changes.extend(changes)
+        self._selected = self._new_node = -1
 
     def _on_locked(self, event: NodesLocked) -> None:
         self._locks.append((event.iteration, event.checkpoint, event.node_ids))
@@ -202,6 +189,7 @@ class RunRecorder:
                      static=True)
         self.rec.log(S.META_SCENE, rr.TextDocument(meta["scene_text"], media_type="text/plain"),
                      static=True)
+        self.rec.log(S.METRICS, rr.SeriesLines(names=list(S.METRIC_NAMES)), static=True)
         self._send_blueprint()
         if self._world is not None:
             self._world.log_static(self.rec)
@@ -210,93 +198,89 @@ class RunRecorder:
     def _started(self, tree: TrajectoryTree) -> None:
         self._tree = tree
         self._nodes.append(tree.root)
-        self._node_its.append(0)
         self._selected, self._new_node = -1, 0
-        self._add_step(0, 0.0, 0.0)
-        self._new_node = -1
+        self._add_step(0, 0.0)
         self._flush()
 
     def _log_solution(self, path: tuple[int, ...]) -> None:
         if self._solution_logged or self._world is None or self._tree is None:
             return
         self._solution_logged = True
-        from hcsp.scene.frames import path_frames
-
         self._world.log_solution(self.rec, path_frames(self.scene, self._tree, list(path)))
 
     # -- writing --------------------------------------------------------------
-    @staticmethod
-    def _index(its: Sequence[int], seconds: Sequence[float]) -> list[rr.TimeColumn]:
-        nanos = np.round(np.asarray(seconds, dtype=float) * 1e9).astype("timedelta64[ns]")
-        return [
-            rr.TimeColumn(S.ITERATION, sequence=np.asarray(its, dtype=np.int64)),
-            rr.TimeColumn(S.PLANNING_TIME, duration=nanos),
-        ]
-
     def _flush(self) -> None:
         """Send the buffers, flush the file, then commit their last iteration."""
-        if not self._step_its:
+        if not len(self._steps):
             return
         rec = self.rec
-        block = Block.from_lists(self._step_its, self._step_times, self._step_selected,
-                                 self._step_new, self._step_s, self._change_counts,
-                                 self._changes)
-        times = dict(zip(self._step_its, self._step_times, strict=True))
+        block = self._steps.take(self._planning_time)
+        self._planning_time = float(block.times[-1])
         nodes = self._nodes
-        node_its = self._node_its
-        node_times = [times[it] for it in node_its]
-        for node in nodes:
-            self._graph.add(node)
+        new = NodeBlock.of(nodes)
+        node_its = new.iterations
+        node_times = block.times_of(node_its)
+        self._graph.add_block(new.ids, new.parents, new.depths, new.failed, new.goal,
+                              new.labels)
         if nodes:
-            rec.send_columns(S.NODES, indexes=self._index(node_its, node_times),
-                             columns=node_columns(nodes))
+            rec.send_columns(S.NODES, indexes=index(node_its, node_times),
+                             columns=new.columns())
         if self._world is not None:
-            for it, node in zip(node_its, nodes, strict=True):
-                self._world.add_state(it, node)
-            self._world.flush(rec, times)
-        failed = [(it, t, n) for it, t, n in zip(node_its, node_times, nodes, strict=True)
-                  if n.failed]
-        if failed:
+            if nodes:
+                self._world.add_block(new, node_times)
+            if time.perf_counter() - self._last_world_flush >= self.world_every_s:
+                self._world.flush(rec)
+                self._last_world_flush = time.perf_counter()
+        failed = np.flatnonzero(new.failed)
+        if len(failed):
+            text = [f"node {nodes[k].id} ({'/'.join(nodes[k].action_path)}) failed: "
+                    f"{nodes[k].reason}" for k in failed.tolist()]
+            unit = unit_offsets(len(failed))
             rec.send_columns(
-                S.FAILURES, indexes=self._index([f[0] for f in failed], [f[1] for f in failed]),
-                columns=rr.TextLog.columns(
-                    text=[f"node {n.id} ({'/'.join(n.action_path)}) failed: {n.reason}"
-                          for _, _, n in failed],
-                    level=["WARN"] * len(failed)))
-        index = self._index(block.its, block.times)
-        rec.send_columns(S.ITERATIONS, indexes=index, columns=_any_columns(
-            selected=block.selected, new_node=block.new, step_s=block.step_s))
-        self._counts.add_nodes(nodes, [(it, ids) for it, _, ids in self._locks])
-        stats = block_stats(block, np.asarray(self._graph.parents, dtype=np.int64), self._counts)
-        if len(stats.steps):
-            cols = stats.columns
-            rec.send_columns(
-                S.STATS, indexes=self._index(block.its[stats.steps], block.times[stats.steps]),
-                columns=_any_columns(
-                    node_id=cols["node_id"].astype(np.int32),
-                    **{k: v.astype(np.float32) for k, v in cols.items() if k != "node_id"},
-                ).partition(stats.lengths))
-        metrics = block_metrics(block, {n.id: n for n in nodes}, stats.root_mu, self._counts)
-        for name, values in metrics.items():
-            rec.send_columns(f"{S.METRICS}/{name}", indexes=index,
-                             columns=rr.Scalars.columns(scalars=values))
+                S.FAILURES, indexes=index(node_its[failed], node_times[failed]),
+                columns=[TEXT_LOG.column("text", pa.array(text), unit),
+                         TEXT_LOG.column("level", pa.array(["WARN"] * len(failed)), unit)])
+        its = index(block.its, block.times)
+        rec.send_columns(S.ITERATIONS, indexes=its, columns=any_columns(
+            selected=block.selected, new_node=block.new, step_s=block.step_s,
+            changes=block.change_counts))
+        changed = np.flatnonzero(block.change_counts > 0)
+        if len(changed):  # the raw (node, μ, σ) rows; the reader derives α, β, score, visits
+            offsets = offsets_of(block.change_counts[changed])
+            rec.send_columns(  # int32 ids, float32 values: what the workbench shows
+                S.STATS, indexes=index(block.its[changed], block.times[changed]),
+                columns=[any_column("node_id", block.changes[:, 0].astype(np.int32), offsets),
+                         any_column("mu", block.changes[:, 1].astype(np.float32), offsets),
+                         any_column("sigma", block.changes[:, 2].astype(np.float32),
+                                    offsets)])
+        first = int(new.ids[0]) if len(new.ids) else len(self._graph)
+        metrics = block_metrics(block, first, new.failed, new.depths, root_changes(block),
+                                self._counts)
+        # one entity, a row of the four series per iteration (named once, in _log_static)
+        values = np.column_stack([metrics[name] for name in S.METRIC_NAMES])
+        rec.send_columns(S.METRICS, indexes=its, columns=[SCALARS.column(
+            "scalars", values.ravel(), offsets_of(np.full(len(values), values.shape[1])))])
         if self._locks:
             for _, _, ids in self._locks:
                 self._graph.lock(ids)
             rec.send_columns(
                 S.LOCKS,
-                indexes=self._index([k[0] for k in self._locks],
-                                    [times.get(k[0], self._planning_time) for k in self._locks]),
-                columns=_any_columns(checkpoint=[c for _, c, _ in self._locks],
-                                     node_ids=[json.dumps(list(n)) for _, _, n in self._locks]))
-        for it, t, n in zip(block.its.tolist(), block.times.tolist(),
-                            metrics["nodes"].astype(int).tolist(), strict=True):
-            if self._graph.due(n):
-                self._graph.log_snapshot(rec, n, it, t)
+                indexes=index([k[0] for k in self._locks],
+                              block.times_of(np.array([k[0] for k in self._locks]))),
+                columns=any_columns(checkpoint=[c for _, c, _ in self._locks],
+                                    node_ids=[json.dumps(list(n)) for _, _, n in self._locks]))
+        due = [k for k, n in enumerate(metrics["nodes"].astype(int).tolist())
+               if self._graph.due(n)]
+        if due:
+            self._graph.log_snapshots(rec, metrics["nodes"][due].astype(int),
+                                      block.its[due], block.times[due])
         last, last_t = int(block.its[-1]), float(block.times[-1])
-        rec.flush()  # the block is on disk; its commit mark goes out with the next flush
-        rec.send_columns(S.COMMITTED, indexes=self._index([last], [last_t]),
-                         columns=_any_columns(committed=[last]))
+        # the block goes to the file ahead of anything sent later (rerun keeps the order of
+        # a flush and what follows it), so its commit mark, which the next flush writes,
+        # never lands before it; not waiting for the write keeps it off the planner's time
+        rec.flush(timeout_sec=0.0)
+        rec.send_columns(S.COMMITTED, indexes=index([last], [last_t]),
+                         columns=any_columns(committed=[last]))
         self._committed, self._committed_t = last, last_t
         self._reset_buffers()
         self._last_flush = time.perf_counter()
@@ -333,16 +317,17 @@ class RunRecorder:
         self._closed = True
         if self._tree is not None:
             self._flush()
-            n = len(self._tree)
-            self._graph.log_snapshot(self.rec, n, self._committed, self._committed_t)
+            if self._world is not None:
+                self._world.flush(self.rec)
+            self._graph.log_snapshots(self.rec, [len(self._graph)], [self._committed],
+                                      [self._committed_t])
             if result is not None:
                 self.rec.send_columns(
-                    S.RESULT, indexes=self._index([self._committed], [self._committed_t]),
-                    columns=_any_columns(
+                    S.RESULT, indexes=index([self._committed], [self._committed_t]),
+                    columns=any_columns(
                         solved=[result.solved], stopped_by=[result.stopped_by],
                         iterations=[result.iterations], planning_time_s=[result.planning_time_s],
                         solution=[json.dumps(list(result.solution))]))
-            self.rec.flush()
         self.rec.flush()
         self.rec.disconnect()
 

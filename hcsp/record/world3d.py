@@ -1,9 +1,11 @@
 """The 3-D scene of a recording: static geometry, the world at each new state, the solution.
 
-:func:`world_logger` picks the logger for a scene's domain. A logger buffers
-rows as the planner reaches states (:meth:`add_state`, cheap) and sends them
-as columns on :meth:`flush`; every pose is in the world frame (m, quaternions
-``xyzw``).
+:func:`world_logger` picks the logger for a scene's domain. At each of the
+recorder's flushes a logger gets the block's new nodes (:meth:`WorldLogger.add_block`,
+buffered); :meth:`WorldLogger.flush`, which the recorder calls less often (a
+manipulation world is one entity per robot geometry), sends the rows as columns,
+one ``send_columns`` per entity. Every pose is in the world frame (m,
+quaternions ``xyzw``).
 
 * **gates** (``world/walls``, ``world/openings``, ``world/start``): each new
   node's point goes to ``world/samples`` (green reached, red failed; a 3-D
@@ -13,8 +15,8 @@ as columns on :meth:`flush`; every pose is in the world frame (m, quaternions
   ``Mesh3D`` in their link frames under ``world/robot/<geometry>`` and
   ``world/bodies/<name>/<geometry>``; at each reached state, one
   ``Transform3D`` per robot geometry (forward kinematics of the composed URDF,
-  :class:`hcsp.domains.manipulation.urdf_kinematics.UrdfKinematics`) and per movable
-  object.
+  :class:`hcsp.domains.manipulation.urdf_kinematics.UrdfKinematics`, of the
+  block's states in one batch) and per movable object.
 
 Both log the solution on the ``solution_time`` timeline, frame by frame
 (:func:`hcsp.scene.frames.path_frames`).
@@ -28,13 +30,12 @@ import numpy as np
 import rerun as rr
 
 from hcsp.core.state import State
-from hcsp.core.tree import Node
-from hcsp.domains.manipulation.transforms import matrices_to_quats, quat_to_matrix
+from hcsp.domains.manipulation.transforms import matrices_to_quats
+from hcsp.record.columns import POINTS, TRANSFORM, duration_index, index, rgb_u32, unit_offsets
+from hcsp.record.node_columns import NodeBlock
 from hcsp.record.schema import (
     FAILED_RGB,
     GOAL_RGB,
-    ITERATION,
-    PLANNING_TIME,
     ROOT_RGB,
     SOLUTION_TIME,
     SUCCEEDED_RGB,
@@ -46,12 +47,21 @@ from hcsp.scene.loader import Scene
 WALL_RGB = (120, 120, 130)
 
 
-def _times(iterations: list[int], times: list[float]) -> list[rr.TimeColumn]:
-    nanos = np.round(np.asarray(times, dtype=float) * 1e9).astype("timedelta64[ns]")
-    return [
-        rr.TimeColumn(ITERATION, sequence=np.asarray(iterations, dtype=np.int64)),
-        rr.TimeColumn(PLANNING_TIME, duration=nanos),
-    ]
+def _points(xyz: np.ndarray, radius: float, rgb: np.ndarray | None = None) -> list[Any]:
+    """``Points3D`` columns of one point per row."""
+    offsets = unit_offsets(len(xyz))
+    columns = [POINTS.column("positions", xyz, offsets),
+               POINTS.column("radii", np.full(len(xyz), radius), offsets)]
+    if rgb is not None:
+        columns.append(POINTS.column("colors", rgb_u32(rgb), offsets))
+    return columns
+
+
+def _transforms(translations: np.ndarray, quaternions: np.ndarray) -> list[Any]:
+    """``Transform3D`` columns ``(n, 3)`` translations, ``(n, 4)`` quaternions ``xyzw``."""
+    offsets = unit_offsets(len(translations))
+    return [TRANSFORM.column("translation", translations, offsets),
+            TRANSFORM.column("quaternion", quaternions, offsets)]
 
 
 class WorldLogger:
@@ -60,11 +70,12 @@ class WorldLogger:
     def log_static(self, rec: rr.RecordingStream) -> None:
         """Log what never moves."""
 
-    def add_state(self, iteration: int, node: Node) -> None:
-        """Buffer the world at a node just added (succeeded or failed)."""
+    def add_block(self, block: NodeBlock, planning_time: np.ndarray) -> None:
+        """Buffer the world at a flush's new nodes (``block``; succeeded or failed), each
+        at its iteration and ``planning_time`` (s, one per node)."""
 
-    def flush(self, rec: rr.RecordingStream, planning_time: dict[int, float]) -> None:
-        """Send the buffered rows; ``planning_time`` maps iteration -> planning time (s)."""
+    def flush(self, rec: rr.RecordingStream) -> None:
+        """Send the buffered rows (one ``send_columns`` per entity)."""
 
     def log_solution(self, rec: rr.RecordingStream, frames: list[Frame]) -> None:
         """Log the solution's frames on the ``solution_time`` timeline."""
@@ -76,9 +87,8 @@ class GateWorldLogger(WorldLogger):
 
         self.geo = geo
         self.world = scene.world
-        self._its: list[int] = []
-        self._xy: list[np.ndarray] = []
-        self._rgb: list[tuple[int, int, int]] = []
+        # buffered rows: (iterations, planning times, xyz (k, 3), rgb (k, 3)) per block
+        self._rows: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
 
     def log_static(self, rec: rr.RecordingStream) -> None:
         centres, sizes = self.geo.blocked_boxes(self.world)
@@ -89,25 +99,26 @@ class GateWorldLogger(WorldLogger):
         rec.log(f"{WORLD}/start", rr.LineStrips3D(self.geo.start_segment(), colors=ROOT_RGB),
                 static=True)
 
-    def add_state(self, iteration: int, node: Node) -> None:
-        xy = self.geo.gate_point(node.state)
-        if xy is None:
+    def add_block(self, block: NodeBlock, planning_time: np.ndarray) -> None:
+        parts = [s.parts for s in block.states]
+        keep = np.array(["p" in p for p in parts], dtype=bool)  # not the root
+        if not keep.any():
             return
-        self._its.append(iteration)
-        self._xy.append(xy)
-        rgb = FAILED_RGB if node.failed else GOAL_RGB if node.is_goal else SUCCEEDED_RGB
-        self._rgb.append(rgb)
+        xy = np.array([(p["wall"].item(0), p["p"].item(0))
+                       for p, k in zip(parts, keep.tolist(), strict=True) if k])
+        rgb = np.where(block.failed[keep, None], FAILED_RGB,
+                       np.where(block.goal[keep, None], GOAL_RGB, SUCCEEDED_RGB))
+        self._rows.append((block.iterations[keep], planning_time[keep], self.geo.gate_xyz(xy),
+                           rgb))
 
-    def flush(self, rec: rr.RecordingStream, planning_time: dict[int, float]) -> None:
-        if not self._its:
+    def flush(self, rec: rr.RecordingStream) -> None:
+        if not self._rows:
             return
-        xyz = self.geo.gate_xyz(np.array(self._xy))
-        times = _times(self._its, [planning_time[i] for i in self._its])
-        columns = rr.Points3D.columns(positions=xyz, colors=self._rgb, radii=[0.03] * len(xyz))
-        rec.send_columns(f"{WORLD}/samples", indexes=times, columns=columns)
-        rec.send_columns(f"{WORLD}/state", indexes=times,
-                         columns=rr.Points3D.columns(positions=xyz, radii=[0.07] * len(xyz)))
-        self._its, self._xy, self._rgb = [], [], []
+        its, seconds, xyz, rgb = (np.concatenate(c) for c in zip(*self._rows, strict=True))
+        self._rows = []
+        times = index(its, seconds)
+        rec.send_columns(f"{WORLD}/samples", indexes=times, columns=_points(xyz, 0.03, rgb))
+        rec.send_columns(f"{WORLD}/state", indexes=times, columns=_points(xyz, 0.07))
 
     def log_solution(self, rec: rr.RecordingStream, frames: list[Frame]) -> None:
         pts = [self.geo.gate_point(f.state) for f in frames]
@@ -117,9 +128,8 @@ class GateWorldLogger(WorldLogger):
         xyz = self.geo.gate_xyz(np.array([p for _, p in rows]))
         rec.send_columns(
             f"{WORLD}/solution/state",
-            indexes=[rr.TimeColumn(SOLUTION_TIME, duration=np.array([t for t, _ in rows]))],
-            columns=rr.Points3D.columns(positions=xyz, colors=[GOAL_RGB] * len(xyz),
-                                        radii=[0.07] * len(xyz)),
+            indexes=duration_index(SOLUTION_TIME, [t for t, _ in rows]),
+            columns=_points(xyz, 0.07, np.tile(GOAL_RGB, (len(xyz), 1))),
         )
         rec.log(f"{WORLD}/solution/path", rr.LineStrips3D([xyz], colors=GOAL_RGB), static=True)
 
@@ -143,19 +153,21 @@ def _mesh_of(geometry: Any) -> rr.Mesh3D:
 
 class ManipulationWorldLogger(WorldLogger):
     def __init__(self, scene: Scene) -> None:
-        from hcsp.domains.manipulation.solution import joint_values
+        from hcsp.domains.manipulation.solution import joint_value_columns
         from hcsp.domains.manipulation.urdf_kinematics import UrdfKinematics
         from hcsp.domains.manipulation.urdf_models import load_urdf
 
         self.world = scene.world
-        self._joint_values = joint_values
+        self._joint_value_columns = joint_value_columns
         self.robot = load_urdf(self.world.robot.urdf_path, max_texture_px=64)
         self._kinematics = UrdfKinematics(self.robot)
         self._geometry_nodes = list(self.robot.scene.graph.nodes_geometry)
         self.movable = tuple(self.world.movable)
         self._bodies = {spec.name: spec for spec in self.world.bodies.values()}
-        # per entity path: (iterations, translations, rotations)
-        self._rows: dict[str, tuple[list[int], list[np.ndarray], list[np.ndarray]]] = {}
+        # buffered rows: the states shown, their iterations and planning times (s)
+        self._states: list[State] = []
+        self._its: list[np.ndarray] = []
+        self._seconds: list[np.ndarray] = []
 
     def _entity(self, node_name: str) -> str:
         return f"{WORLD}/robot/{node_name.replace('/', '_')}"
@@ -184,58 +196,48 @@ class ManipulationWorldLogger(WorldLogger):
                 rec.log(root, rr.Transform3D(translation=T[:3, 3], mat3x3=T[:3, :3]),
                         static=True)
 
-    def _poses(self, state: State) -> list[tuple[str, np.ndarray, np.ndarray]]:
-        """(entity, translation (3,), rotation (3, 3)) of every robot geometry and movable
-        object, in the world frame."""
-        transforms = self._kinematics.geometry_transforms(self._joint_values(self.world, state))
-        out = [(self._entity(node), T[:3, 3], T[:3, :3]) for node, T in transforms.items()]
+    def _transforms(self, states: list[State]) -> list[tuple[str, np.ndarray, np.ndarray]]:
+        """(entity, translations ``(n, 3)``, quaternions ``(n, 4)`` xyzw) of every robot
+        geometry and of each movable object that all ``states`` hold, in the world frame:
+        forward kinematics of all states at once, one quaternion conversion for all.
+        (Every state of a manipulation world holds every movable object's pose.)"""
+        n = len(states)
+        values = self._joint_value_columns(self.world, states)
+        transforms = self._kinematics.geometry_transforms_batch(values, n=n)
+        nodes = list(transforms)
+        if not nodes:
+            return []
+        T = np.stack([transforms[node] for node in nodes])  # (g, n, 4, 4)
+        quats = matrices_to_quats(T[:, :, :3, :3].reshape(-1, 3, 3)).reshape(len(nodes), n, 4)
+        out = [(self._entity(node), T[k, :, :3, 3], quats[k]) for k, node in enumerate(nodes)]
         for name in self.movable:
-            if name in state.parts:
-                pose = np.asarray(state[name], dtype=float)
-                out.append((f"{WORLD}/bodies/{name.replace('/', '_')}", pose[:3],
-                            quat_to_matrix(pose[3:])))
+            if all(name in s.parts for s in states):
+                poses = np.array([s[name] for s in states], dtype=float)
+                out.append((f"{WORLD}/bodies/{name.replace('/', '_')}", poses[:, :3],
+                            poses[:, 3:]))
         return out
 
-    def add_state(self, iteration: int, node: Node) -> None:
-        if node.failed and node.parent is not None:
-            return  # a failed edge's state may be an unreachable sample: not shown
-        for path, t, q in self._poses(node.state):
-            its, ts, qs = self._rows.setdefault(path, ([], [], []))
-            its.append(iteration)
-            ts.append(t)
-            qs.append(q)
+    def add_block(self, block: NodeBlock, planning_time: np.ndarray) -> None:
+        # a failed edge's state may be an unreachable sample: not shown
+        keep = np.flatnonzero(~block.failed | (block.parents < 0))
+        self._states += [block.states[k] for k in keep.tolist()]
+        self._its.append(block.iterations[keep])
+        self._seconds.append(planning_time[keep])
 
-    def flush(self, rec: rr.RecordingStream, planning_time: dict[int, float]) -> None:
-        for path, (its, ts, qs) in self._rows.items():
-            rec.send_columns(
-                path,
-                indexes=_times(its, [planning_time[i] for i in its]),
-                columns=rr.Transform3D.columns(translation=np.array(ts),
-                                               quaternion=matrices_to_quats(np.array(qs))),
-            )
-        self._rows = {}
+    def flush(self, rec: rr.RecordingStream) -> None:
+        if not self._states:
+            return
+        times = index(np.concatenate(self._its), np.concatenate(self._seconds))
+        states, self._states, self._its, self._seconds = self._states, [], [], []
+        for path, t, q in self._transforms(states):
+            rec.send_columns(path, indexes=times, columns=_transforms(t, q))
 
     def log_solution(self, rec: rr.RecordingStream, frames: list[Frame]) -> None:
         if not frames:
             return
-        index = [rr.TimeColumn(SOLUTION_TIME, duration=np.array([f.t for f in frames]))]
-        rows = [self._joint_values(self.world, f.state) for f in frames]
-        names = sorted({name for row in rows for name in row})
-        values = {name: np.array([row.get(name, 0.0) for row in rows]) for name in names}
-        transforms = self._kinematics.geometry_transforms_batch(values, n=len(frames))
-        for node, T in transforms.items():
-            rec.send_columns(self._entity(node), indexes=index, columns=rr.Transform3D.columns(
-                translation=T[:, :3, 3], quaternion=matrices_to_quats(T[:, :3, :3])))
-        for name in self.movable:
-            poses = [np.asarray(f.state[name], dtype=float) if name in f.state.parts else None
-                     for f in frames]
-            if any(p is None for p in poses):
-                continue
-            rec.send_columns(
-                f"{WORLD}/bodies/{name.replace('/', '_')}", indexes=index,
-                columns=rr.Transform3D.columns(
-                    translation=np.array([p[:3] for p in poses]),
-                    quaternion=np.array([p[3:] for p in poses])))
+        times = duration_index(SOLUTION_TIME, [f.t for f in frames])
+        for path, t, q in self._transforms([f.state for f in frames]):
+            rec.send_columns(path, indexes=times, columns=_transforms(t, q))
 
 
 def world_logger(scene: Scene) -> WorldLogger:
