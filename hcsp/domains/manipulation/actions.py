@@ -101,6 +101,7 @@ class ConfigurationPlanner:
             constraint=constraint,
             constraint_tol=constraint_tolerance,
             defer_shortening=defer_shortening and constraint is None,
+            free_filter=self.world.free_filter(source, self.group),
         )
         self.world.stats.motion_calls += 1
         self.world.stats.motion_seconds += time.perf_counter() - t0

@@ -193,6 +193,7 @@ def build_world(params: Mapping[str, Any], *, source: str = "") -> BuiltDomain:
         if workspace[0] >= workspace[1] or workspace[2] >= workspace[3]:
             raise ParamError("workspace", "expected xmin < xmax and ymin < ymax")
     world = ManipulationWorld(robot, bodies, collision, ik, settings, workspace)  # type: ignore[arg-type]
+    world.batch_checks = bool(motion["batch_checks"])
     if not robot.fixed_base:
         world.enclosures = frozenset(
             t.name for t in (world.surface(n) for n in bodies if not bodies[n].movable)

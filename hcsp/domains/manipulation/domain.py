@@ -157,6 +157,9 @@ class ManipulationWorld:
     #: outlines are not obstacles for :meth:`base_footprint_clear` (the exact check sees
     #: the walls themselves)
     enclosures: frozenset[str] = frozenset()
+    #: motion planning checks each edge's configurations with the sphere broad phase
+    #: first (:meth:`free_filter`); False: every configuration goes to pybullet
+    batch_checks: bool = False
     _objects: dict[str, ObjectInfo] = field(default_factory=dict)
     _surfaces: dict[str, Surface] = field(default_factory=dict)
 
@@ -277,6 +280,18 @@ class ManipulationWorld:
         one-line reason; it is what the motion planner calls.
         """
         return self.collision.group_checker(state, group)
+
+    def free_filter(self, state: State, group: str) -> Callable[[np.ndarray], np.ndarray] | None:
+        """The conservative batch test of ``group``'s configurations, the rest of ``state``
+        fixed (:class:`~hcsp.domains.manipulation.broad_phase.BroadPhase`): ``(k, d)`` ->
+        ``(k,)`` bool, True where :meth:`checker` certainly finds no collision. None when
+        :attr:`batch_checks` is off or the fixed parts are not clear of each other."""
+        if not self.batch_checks:
+            return None
+        from hcsp.domains.manipulation.broad_phase import broad_phase
+
+        bp = broad_phase(self.collision, state, group)
+        return bp.certainly_free if bp.enabled else None
 
     def tool_pose_problem(self, state: State, T_world_tool: np.ndarray,
                           rng: np.random.Generator, *, restarts: int = 4) -> str | None:

@@ -63,7 +63,14 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
-from hcsp.domains.manipulation.motion_checks import Checks, ConstraintFn, ValidityFn, released
+from hcsp.domains.manipulation.motion_checks import (
+    Checks,
+    ConstraintFn,
+    FreeFilter,
+    ValidityFn,
+    released,
+    states_valid,
+)
 from hcsp.domains.manipulation.motion_paths import (
     densify_checked,
     first_invalid,
@@ -255,6 +262,7 @@ def plan_motion(
     max_checks: int | None = None,
     defer_shortening: bool = False,
     planner_range: float | None = None,
+    free_filter: FreeFilter | None = None,
 ) -> MotionResult:
     """Plan a collision-free joint-space path from ``q_start`` to ``q_goal`` (both ``(dof,)``).
 
@@ -284,6 +292,14 @@ def plan_motion(
     ``"project"`` (real spaces only) plans on OMPL's ``ProjectedStateSpace``,
     which Newton-projects samples onto ``constraint = 0`` (for equality-like,
     zero-volume constraints; needs a smooth-ish distance).
+
+    ``free_filter(q)`` (optional; not used with a constraint or with planners
+    that read a motion's last valid state, e.g. the KPIECE ones): ``(k, dof)``
+    configurations -> ``(k,)`` bool, True only where ``invalid_reason`` certainly
+    returns None (a conservative broad phase). Each edge OMPL checks is then
+    handed to it at once and only the rest go to ``invalid_reason``, in OMPL's
+    order and counted as OMPL counts them: with a sound filter the result
+    (path, ``checks``) is the same as without it.
     """
     key = _check_args(
         planner, time_limit_s, resolution, max_step, simplify_time_s, constraint_tol, max_checks
@@ -300,7 +316,7 @@ def plan_motion(
     name = backend.PLANNER_CLASSES[key]
     budget = backend.Budget(deadline=math.inf, max_checks=max_checks)
 
-    checks = Checks(invalid_reason, constraint, constraint_tol, budget)
+    checks = Checks(invalid_reason, constraint, constraint_tol, budget, free_filter=free_filter)
     reason_of = checks.reason_of
 
     def fail(reason: str, t_plan: float = 0.0, t_simp: float = 0.0) -> MotionResult:
@@ -329,6 +345,8 @@ def plan_motion(
         resolution=resolution,
         constraint=constraint if projected else None,
         constraint_tol=constraint_tol,
+        check_states=(None if checks.free_filter is None or projected
+                      else lambda states: states_valid(checks, states)),
         planner_key=key,
         seed=seed,
         budget=budget,

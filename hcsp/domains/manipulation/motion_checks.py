@@ -7,12 +7,16 @@ exception raised inside such a callback.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 
 import numpy as np
 
 ValidityFn = Callable[[np.ndarray], "str | None"]
 ConstraintFn = Callable[[np.ndarray], float]
+FreeFilter = Callable[[np.ndarray], np.ndarray]
+"""``free(q)``: ``(k, dof)`` configurations -> ``(k,)`` bool, True only where the
+validity function certainly returns None (a conservative broad phase)."""
 
 
 class Checks:
@@ -30,13 +34,21 @@ class Checks:
     own path costs lookups, not collision checks. Every call still counts in
     ``budget.checks`` (the deterministic planning budget is unchanged);
     ``calls`` counts the validity function's real calls.
+
+    ``free_filter`` (optional, ignored with a constraint): a conservative
+    batch test used by :meth:`states_valid`; ``filtered`` counts the
+    configurations it answered, ``filter_seconds`` the time (s) inside it.
     """
 
     def __init__(self, invalid_reason: ValidityFn, constraint: ConstraintFn | None,
-                 constraint_tol: float, budget: object) -> None:
+                 constraint_tol: float, budget: object, *,
+                 free_filter: FreeFilter | None = None) -> None:
         self.invalid_reason, self.constraint, self.tol = invalid_reason, constraint, constraint_tol
         self.budget = budget
         self.calls = 0
+        self.filtered = 0
+        self.filter_seconds = 0.0
+        self.free_filter = free_filter if constraint is None else None
         self._known: dict[bytes, str | None] = {}
 
     def reason_of(self, q: np.ndarray) -> str | None:
@@ -68,6 +80,39 @@ class Checks:
         except BaseException as exc:  # incl. KeyboardInterrupt: re-raised once OMPL returned
             budget.error = exc  # type: ignore[attr-defined]
             return False
+
+
+def states_valid(checks: Checks, states: np.ndarray, *, min_batch: int = 4) -> bool:
+    """Are all ``states`` ``(k, dof)`` valid, checked one by one in order up to the first
+    invalid one? Answers and ``budget.checks`` as ``k`` calls of ``checks.ompl_valid``
+    stopping at the first False would give them: states the free filter clears count
+    as valid checks without calling the validity function.
+    """
+    budget = checks.budget
+    if budget.error is not None:  # type: ignore[attr-defined]
+        return False
+    try:
+        k = len(states)
+        filt = checks.free_filter
+        if filt is not None and k >= min_batch:
+            t0 = time.perf_counter()
+            free = filt(states)
+            checks.filter_seconds += time.perf_counter() - t0
+            unsure = np.flatnonzero(~free)
+            checks.filtered += k - len(unsure)
+        else:
+            unsure = range(k)
+        done = 0
+        for i in unsure:
+            budget.checks += int(i) - done  # type: ignore[attr-defined]
+            done = int(i) + 1
+            if checks.reason_of(states[i]) is not None:
+                return False
+        budget.checks += k - done  # type: ignore[attr-defined]
+        return True
+    except BaseException as exc:  # incl. KeyboardInterrupt: re-raised once OMPL returned
+        budget.error = exc  # type: ignore[attr-defined]
+        return False
 
 
 def released(exc: BaseException) -> BaseException:

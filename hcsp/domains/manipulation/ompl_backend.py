@@ -175,10 +175,14 @@ def build_problem(
     resolution: float,
     constraint: Callable[[np.ndarray], float] | None = None,
     constraint_tol: float = 1e-3,
+    check_states: Callable[[np.ndarray], bool] | None = None,
 ) -> OmplProblem:
     """Space, space information (checking edges every ``resolution`` per joint), start, goal.
 
-    ``is_valid(q)`` gets a ``(dof,)`` array and returns a bool. With
+    ``is_valid(q)`` gets a ``(dof,)`` array and returns a bool. ``check_states``
+    (not with a constraint): edges are checked by a
+    :class:`~hcsp.domains.manipulation.ompl_batch_motion.BatchMotionValidator`
+    handing it each edge's states at once, in OMPL's order. With
     ``constraint`` the space is OMPL's ``ProjectedStateSpace`` on
     ``constraint(q) = 0`` (real spaces only), projecting to ``constraint_tol / 2``.
     """
@@ -219,6 +223,12 @@ def build_problem(
 
     to_array = state_reader(kind, dof, projected)
     si.setStateValidityChecker(lambda s: is_valid(to_array(s)))
+    if check_states is not None and not projected:
+        from hcsp.domains.manipulation.ompl_batch_motion import BatchMotionValidator
+
+        validator = BatchMotionValidator(si, space, kind, dof, check_states)
+        si.setMotionValidator(validator)
+        keep.append(validator)
     si.setup()
     problem = OmplProblem(si, si.allocState(), si.allocState(), dof, kind, projected, keep)
     _set(kind, projected, problem.start, q_start)
@@ -384,8 +394,14 @@ def plan(
     """Seed, build the problem (``problem_args`` go to :func:`build_problem`), solve, simplify.
 
     ``budget.deadline`` is set to now + ``time_limit_s``; ``simplify_time_s``
-    None skips simplification. Serialized by a lock (global seed generator).
+    None skips simplification. A ``check_states`` problem argument is dropped for
+    planners outside :data:`~hcsp.domains.manipulation.ompl_batch_motion.BATCH_PLANNERS`.
+    Serialized by a lock (global seed generator).
     """
+    from hcsp.domains.manipulation.ompl_batch_motion import BATCH_PLANNERS
+
+    if PLANNER_CLASSES[planner_key] not in BATCH_PLANNERS:
+        problem_args.pop("check_states", None)
     with _LOCK:
         seed_ompl(seed)
         t0 = time.perf_counter()

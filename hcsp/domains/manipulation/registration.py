@@ -104,6 +104,9 @@ _MOTION_FIELDS = (
               doc="edge collision-check step (rad or m)"),
     ParamSpec("max_step", "float", default=0.05, minimum=0.0, exclusive_minimum=True,
               doc="largest joint change between trajectory waypoints (rad or m)"),
+    ParamSpec("batch_checks", "bool", default=False,
+              doc="check each edge's configurations in one batch with a conservative sphere "
+                  "broad phase first (pybullet decides the rest; same answers)"),
 )
 
 
