@@ -87,6 +87,9 @@ class BatchFK:
         for joint in self._by_child.values():
             if joint.name in self._moving:
                 self.anchor(joint.child)
+        self._cols = np.array([st[6] for st in self._steps], dtype=int)
+        self._ga = np.array([st[7] for st in self._steps], dtype=float)
+        self._gb = np.array([st[8] for st in self._steps], dtype=float)
 
     def anchor(self, link: str) -> tuple[int, np.ndarray]:
         """``(slot, T)``: ``link``'s frame is ``slot``'s frame (world for -1) times ``T`` (4x4)."""
@@ -129,21 +132,24 @@ class BatchFK:
         m = len(self._steps)
         R = np.empty((n, m, 3, 3))
         p = np.empty((n, m, 3))
-        for k, (slot, C, kind, A, B, axis_c, col, a, b) in enumerate(self._steps):
-            v = q[:, col] if (a == 1.0 and b == 0.0) else a * q[:, col] + b
+        if m == 0:
+            return R, p
+        V = q[:, self._cols] * self._ga + self._gb  # (n, m) joint values
+        S, C1 = np.sin(V), 1.0 - np.cos(V)
+        for k, (slot, C, kind, A, B, axis_c, _col, _a, _b) in enumerate(self._steps):
             Rc, pc = C[:3, :3], C[:3, 3]
             if kind == "prismatic":
                 Rj = np.broadcast_to(Rc, (n, 3, 3))
-                pj = pc + v[:, None] * axis_c
+                pj = pc + V[:, k, None] * axis_c
             else:
-                s, c1 = np.sin(v)[:, None, None], (1.0 - np.cos(v))[:, None, None]
-                Rj = Rc + s * A + c1 * B
-                pj = np.broadcast_to(pc, (n, 3))
+                Rj = Rc + S[:, k, None, None] * A + C1[:, k, None, None] * B
+                pj = pc
             if slot < 0:
                 R[:, k] = Rj
                 p[:, k] = pj
             else:
                 Rp = R[:, slot]
                 R[:, k] = Rp @ Rj
-                p[:, k] = p[:, slot] + np.einsum("nij,nj->ni", Rp, pj)
+                p[:, k] = p[:, slot] + Rp @ pj if pj.ndim == 1 else (
+                    p[:, slot] + (Rp @ pj[..., None])[..., 0])
         return R, p

@@ -39,8 +39,14 @@ from hcsp.domains.manipulation.collision_model import (
     matrix,
     robot_spheres,
 )
+from hcsp.domains.manipulation.pair_tables import PairTable, PairTables, TableSet
 from hcsp.domains.manipulation.quiet_pybullet import pb
 from hcsp.domains.manipulation.sphere_cover import Spheres
+
+#: static pairs must be this far apart in pybullet's exact distance (m)
+EXACT_MARGIN = 5e-4
+#: a tabulated self-pair's lower bound must exceed this (m)
+TABLE_MARGIN = 1e-3
 
 
 @dataclass
@@ -62,11 +68,11 @@ def _part(name: str, slot: int, T_slot_link: np.ndarray, balls: Spheres) -> _Par
 
 def _sphere_obstacle_distance(x: np.ndarray, r: np.ndarray, ob: Obstacle) -> np.ndarray:
     """Least signed distance ``(...,)`` of balls (centres ``x`` ``(..., k, 3)``, radii
-    ``r`` ``(k,)``) to an obstacle's geometry (m), over the k balls."""
+    ``r`` ``(k,)`` or ``(..., k)``) to an obstacle's geometry (m), over the k balls."""
     best = np.full(x.shape[:-2], np.inf)
     if len(ob.spheres):
         d = np.linalg.norm(x[..., :, None, :] - ob.spheres.centers, axis=-1)
-        d = d - r[:, None] - ob.spheres.radii
+        d = d - r[..., None] - ob.spheres.radii
         best = np.minimum(best, d.min(axis=(-1, -2)))
     for c, R, h in ob.boxes:
         local = np.abs((x - c) @ R) - h
@@ -138,16 +144,23 @@ class BroadPhase:
         obstacles = [bl.as_obstacle.transformed(_com_pose(cid, world.body_ids[name], bl.link))
                      for name, links in geo.bodies.items() if name not in held for bl in links]
         self.parts, self.obstacles = parts, obstacles
-        self._pairs(world, robot, held, geo.parent_child)
-        q0 = np.concatenate([np.atleast_1d(np.asarray(state[group], dtype=float))])
-        self.enabled = (world.limit_violation(rest) is None
-                        and bool(self._static_clear(q0[: self.dof][None])))
+        self._ids = [(rid, world.link_index[p.name]) if p.name not in held
+                     else (world.body_ids[p.name], None) for p in parts]
+        self._obstacle_ids = [(world.body_ids[name], bl.link) for name, links
+                              in geo.bodies.items() if name not in held for bl in links]
+        self._pairs(world, robot, held, geo)
+        self._moving_map, self._values = moving, values
+        self.tables = [(t, self._table_columns(t)) for t in self._table_list]
+        self._grid = TableSet(self.tables, self.dof) if self.tables else None
+        self.enabled = (world.limit_violation(rest) is None and self._static_clear(cid))
         self._prepare()
 
     # -- which pairs -------------------------------------------------------------------
 
-    def _pairs(self, world, robot, held: dict, parent_child: frozenset) -> None:
+    def _pairs(self, world, robot, held: dict, geo: _Geometry) -> None:
         allowed = {frozenset(p) for p in world.allowed_pairs}
+        parent_child = geo.parent_child
+        self._table_list: list[PairTable] = []
         holding = set(robot.gripper_links)
         names = [p.name for p in self.parts]
         pp = []
@@ -160,6 +173,11 @@ class BroadPhase:
                         continue
                 elif frozenset((a, b)) in allowed or frozenset((a, b)) in parent_child:
                     continue
+                elif not (self._static(i, j) or (self._static(i) and self._static(j))):
+                    table = geo.tables.table(*sorted((a, b)))
+                    if table is not None:
+                        self._table_list.append(table)
+                        continue
                 pp.append((i, j))
         self.part_pairs = pp
         self.obstacle_pairs = [(i, k) for i in range(len(self.parts))
@@ -169,30 +187,24 @@ class BroadPhase:
         si = self.parts[i].slot
         return si < 0 if j is None else (si == self.parts[j].slot)
 
-    def _static_clear(self, q: np.ndarray) -> bool:
-        """Are the pairs that do not change with the group clear (at ``q`` ``(1, d)``)?"""
-        R, p = self.fk.frames(q)
-        for i, j in self.part_pairs:
-            if self._static(i, j) or (self._static(i) and self._static(j)):
-                xi, ri = self._world_balls(i, R, p)
-                xj, rj = self._world_balls(j, R, p)
-                d = np.linalg.norm(xi[0][:, None] - xj[0][None], axis=-1) - ri[:, None] - rj
-                if d.min() <= self.margin:
-                    return False
-        for i, k in self.obstacle_pairs:
-            if self._static(i):
-                xi, ri = self._world_balls(i, R, p)
-                if _sphere_obstacle_distance(xi, ri, self.obstacles[k]).min() <= self.margin:
-                    return False
-        return True
+    def _table_columns(self, table: PairTable) -> list[tuple[int, float, float]]:
+        """Per table joint ``(column, a, b)``: its value is ``a * q[:, column] + b``
+        (column -1: the constant ``b``)."""
+        return [self._moving_map.get(j, (-1, 0.0, self._values.get(j, 0.0)))
+                for j in table.joints]
 
-    def _world_balls(self, i: int, R: np.ndarray, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        part = self.parts[i]
-        c = part.balls.centers
-        if part.slot < 0:
-            return np.broadcast_to(c, (len(R), *c.shape)), part.balls.radii
-        Rs, ps = R[:, part.slot], p[:, part.slot]
-        return np.einsum("nij,kj->nki", Rs, c) + ps[:, None, :], part.balls.radii
+    def _static_clear(self, client: int) -> bool:
+        """Are the pairs that do not change with the group clear? pybullet's exact
+        distances (the state is placed), more than :data:`EXACT_MARGIN` apart."""
+        queries = [(self._ids[i], self._ids[j]) for i, j in self.part_pairs
+                   if self._static(i, j) or (self._static(i) and self._static(j))]
+        queries += [(self._ids[i], self._obstacle_ids[k]) for i, k in self.obstacle_pairs
+                    if self._static(i)]
+        for (ba, la), (bb, lb) in queries:
+            links = {k: v for k, v in (("linkIndexA", la), ("linkIndexB", lb)) if v is not None}
+            if pb.getClosestPoints(ba, bb, EXACT_MARGIN, physicsClientId=client, **links):
+                return False
+        return True
 
     # -- the batch test ------------------------------------------------------------------
 
@@ -234,7 +246,22 @@ class BroadPhase:
                 level2.append(("o", i, k))
         self._a, self._b = np.array(a, dtype=int), np.array(b, dtype=int)
         self._rab = radii[self._a] + radii[self._b] if a else np.zeros(0)
-        self._level2 = level2
+        self._l_obstacle = np.array([k == "o" for k, _, _ in level2], dtype=bool)
+        self._l_i = np.array([i for _, i, _ in level2], dtype=int)
+        self._l_j = np.array([j for _, _, j in level2], dtype=int)
+        # every part's balls, padded to one count: padding balls sit 1 km away, with
+        # radius -1e6 against obstacles (_br) and 0 against other parts (_br0)
+        k_max = max((len(part.balls) for part in self.parts), default=1)
+        self._bc = np.full((len(self.parts), k_max, 3), 1e3)
+        self._br = np.full((len(self.parts), k_max), -1e6)
+        self._br0 = np.zeros((len(self.parts), k_max))
+        for i, part in enumerate(self.parts):
+            self._bc[i, : len(part.balls)] = part.balls.centers
+            self._br[i, : len(part.balls)] = part.balls.radii
+            self._br0[i, : len(part.balls)] = part.balls.radii
+        # a fixed part's balls are in the world frame: slot `slots` is the identity
+        self._p_slot = np.array([part.slot if part.slot >= 0 else self.fk.slots
+                                 for part in self.parts], dtype=int)
 
     def certainly_free(self, q: np.ndarray) -> np.ndarray:
         """``(n,)`` bool for group configurations ``q`` ``(n, d)``: True = pybullet finds
@@ -249,29 +276,44 @@ class BroadPhase:
             if inside.any():
                 out[inside] = self.certainly_free(q[inside])
             return out
-        if not len(self._a):
-            return np.ones(n, dtype=bool)
+        free = self._grid.clear(q, TABLE_MARGIN) if self._grid is not None else np.ones(n, bool)
+        if not len(self._a) or not free.any():
+            return free
         R, p = self.fk.frames(q[:, : self.dof])
         Rs = R[:, self._m_slots]
-        mc = np.einsum("nkij,kj->nki", Rs, self._m_centers) + p[:, self._m_slots]
+        mc = (Rs @ self._m_centers[:, :, None])[..., 0] + p[:, self._m_slots]
         allc = np.concatenate([mc, np.broadcast_to(self._fixed_c, (n, *self._fixed_c.shape))],
                               axis=1)
         d1 = np.linalg.norm(allc[:, self._a] - allc[:, self._b], axis=-1) - self._rab
-        near = d1 <= self.margin
-        free = np.ones(n, dtype=bool)
-        for c in np.flatnonzero(near.any(axis=0)):
-            rows = np.flatnonzero(near[:, c] & free)
-            if not len(rows):
-                continue
-            kind, i, j = self._level2[c]
-            xi, ri = self._world_balls(i, R[rows], p[rows])
-            if kind == "o":
-                d = _sphere_obstacle_distance(xi, ri, self.obstacles[j])
-            else:
-                xj, rj = self._world_balls(j, R[rows], p[rows])
-                dd = np.linalg.norm(xi[:, :, None] - xj[:, None], axis=-1)
-                d = (dd - ri[:, None] - rj).min(axis=(1, 2))
-            free[rows[d <= self.margin]] = False
+        near = (d1 <= self.margin) & free[:, None]
+        rows, cols = np.nonzero(near)
+        if not len(rows):
+            return free
+        Rx = np.concatenate([R, np.broadcast_to(np.eye(3), (n, 1, 3, 3))], axis=1)
+        px = np.concatenate([p, np.zeros((n, 1, 3))], axis=1)
+        pairs = ~self._l_obstacle[cols]
+        parts = np.unique(np.concatenate([self._l_i[cols], self._l_j[cols[pairs]]]))
+        slots = self._p_slot[parts]
+        W = np.zeros((n, len(self.parts), *self._bc.shape[1:]))
+        W[:, parts] = (self._bc[parts][None] @ Rx[:, slots].transpose(0, 1, 3, 2)
+                       + px[:, slots, None, :])  # (n, parts, balls, 3) world centres
+        obst = self._l_obstacle[cols]
+        if not obst.all():
+            c, i, j = rows[~obst], self._l_i[cols[~obst]], self._l_j[cols[~obst]]
+            o = W[c, i, :1]  # a local origin (a real ball of i) against rounding
+            X, Y = W[c, i] - o, W[c, j] - o
+            d2 = ((X * X).sum(axis=-1)[:, :, None] + (Y * Y).sum(axis=-1)[:, None, :]
+                  - 2.0 * (X @ Y.transpose(0, 2, 1)))  # squared centre distances (m^2)
+            rr = self._br0[i][:, :, None] + self._br0[j][:, None, :] + self.margin
+            free[c[(d2 <= rr * rr).any(axis=(1, 2))]] = False
+        if obst.any():
+            rows, cols = rows[obst], cols[obst]
+            ks = self._l_j[cols]
+            for k in np.unique(ks):
+                sel = ks == k
+                c, i = rows[sel], self._l_i[cols[sel]]
+                d = _sphere_obstacle_distance(W[c, i], self._br[i], self.obstacles[int(k)])
+                free[c[d <= self.margin]] = False
         return free
 
 
@@ -283,6 +325,7 @@ class _Geometry:
     robot: dict[str, Spheres]
     bodies: dict[str, list[BodyLink]]
     parent_child: frozenset
+    tables: PairTables
 
 
 _GEOMETRY: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
@@ -294,12 +337,15 @@ def _geometry(world) -> _Geometry:
         robot, cid = world.robot, world.client_id
         with open(robot.urdf_path, encoding="utf-8") as f:
             text = f.read()
+        joints = urdf_joints(text)
         geo = _Geometry(
             text,
             robot_spheres(cid, world.robot_id, robot.urdf_path, world.link_index),
             {name: body_links(cid, body, name) for name, body in world.body_ids.items()},
-            frozenset(frozenset((j.parent, j.child)) for j in urdf_joints(text).values()),
+            frozenset(frozenset((j.parent, j.child)) for j in joints.values()),
+            PairTables(robot.urdf_path, text, joints, robot.joint_limits),
         )
+        weakref.finalize(world, geo.tables.close)
         _GEOMETRY[world] = geo
     return geo
 

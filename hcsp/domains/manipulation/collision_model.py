@@ -45,7 +45,7 @@ from hcsp.domains.manipulation.sphere_cover import (
 )
 
 #: Bump when the covering changes, so cached robot models are recomputed.
-SPHERES_VERSION = 2
+SPHERES_VERSION = 4
 #: Bullet's collision margin around convex hulls from URDF meshes (m).
 HULL_MARGIN = 1e-3
 #: Grid cell (m) and most balls per shape of the robot's covers.
@@ -67,7 +67,8 @@ class Shape:
 
     ``kind``: "box" (``size`` = half extents), "sphere" (``size[0]`` radius),
     "cylinder" / "capsule" (``size`` = (radius, length), axis z), "mesh"
-    (``points`` the vertices; ``faces`` ``(f, 3)`` vertex indices when the
+    (``points``: the vertices of every piece of the file, whose hull holds
+    what pybullet collides; ``faces`` ``(f, 3)`` vertex indices when the
     mesh is concave, None for a convex hull), "plane" (normal z through the
     frame's origin). ``T``: the shape's frame in the COM frame (identity for
     meshes: their points are in the COM frame).
@@ -96,10 +97,15 @@ def link_geometry(client: int, body: int, link: int) -> list[Shape]:
             with silenced():  # it prints "?" for a concave mesh
                 _, verts = pb.getMeshData(body, link, collisionShapeIndex=k,
                                           physicsClientId=client)
-            if verts:
-                out.append(Shape("mesh", np.eye(4), points=np.array(verts, dtype=float)))
+            what = f"body {body} link {link}"
+            if verts:  # a convex hull: pybullet reports the first piece's vertices only,
+                # so the file's pieces (a V-HACD .obj has many) are added
+                pts = np.array(verts, dtype=float)
+                if Path(d[4].decode(errors="replace")).is_file():
+                    pts = np.concatenate([pts, _concave_mesh(d[4], dims, T, what).points])
+                out.append(Shape("mesh", np.eye(4), points=pts))
             else:  # a concave (triangle) mesh: pybullet does not report its vertices
-                out.append(_concave_mesh(d[4], dims, T, f"body {body} link {link}"))
+                out.append(_concave_mesh(d[4], dims, T, what))
         elif geom == pb.GEOM_PLANE:
             out.append(Shape("plane", T))
         else:

@@ -22,6 +22,7 @@ State layout (the parts of a :class:`~hcsp.core.state.State`):
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -118,6 +119,9 @@ class BackendStats:
             ends, while the unshortened path passes the re-check.
         ik_calls, ik_seconds: IK queries and wall time (s), their collision
             checks included.
+        filter_configs, filter_free, filter_seconds: configurations handed to
+            the broad phase (:meth:`ManipulationWorld.free_filter`), those it
+            found free (no pybullet query), and the time inside it (s).
     """
 
     motion_calls: int = 0
@@ -125,10 +129,14 @@ class BackendStats:
     simplify_seconds: float = 0.0
     ik_calls: int = 0
     ik_seconds: float = 0.0
+    filter_configs: int = 0
+    filter_free: int = 0
+    filter_seconds: float = 0.0
 
     def reset(self) -> None:
-        self.motion_calls = self.ik_calls = 0
+        self.motion_calls = self.ik_calls = self.filter_configs = self.filter_free = 0
         self.motion_seconds = self.simplify_seconds = self.ik_seconds = 0.0
+        self.filter_seconds = 0.0
 
 
 @dataclass
@@ -290,8 +298,22 @@ class ManipulationWorld:
             return None
         from hcsp.domains.manipulation.broad_phase import broad_phase
 
+        t0 = time.perf_counter()
         bp = broad_phase(self.collision, state, group)
-        return bp.certainly_free if bp.enabled else None
+        stats = self.stats
+        stats.filter_seconds += time.perf_counter() - t0
+        if not bp.enabled:
+            return None
+
+        def free(q: np.ndarray) -> np.ndarray:
+            t1 = time.perf_counter()
+            out = bp.certainly_free(q)
+            stats.filter_configs += len(out)
+            stats.filter_free += int(out.sum())
+            stats.filter_seconds += time.perf_counter() - t1
+            return out
+
+        return free
 
     def tool_pose_problem(self, state: State, T_world_tool: np.ndarray,
                           rng: np.random.Generator, *, restarts: int = 4) -> str | None:

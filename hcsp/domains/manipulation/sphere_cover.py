@@ -162,10 +162,31 @@ def cover_convex(points: np.ndarray, *, cell: float = 0.06, max_spheres: int = 1
                     pz = clip(clip(pz, 2, edges_z[iz], False), 2, edges_z[iz + 1], True)
                 if not len(pz):
                     continue
-                c = 0.5 * (pz.min(axis=0) + pz.max(axis=0))
+                c, r = enclosing_ball(pz)
                 centers.append(mean + R @ c)
-                radii.append(float(np.max(np.linalg.norm(pz - c, axis=1))))
+                radii.append(r)
     return Spheres(np.array(centers), np.array(radii) + 1e-9)
+
+
+def enclosing_ball(points: np.ndarray, *, iterations: int = 200) -> tuple[np.ndarray, float]:
+    """A small ball ``(centre (3,), radius)`` holding every point of ``points`` ``(m, 3)``.
+
+    The centre is Badoiu and Clarkson's iteration towards the smallest enclosing
+    ball (from the box centre, each step a shrinking move towards the farthest
+    point); whatever centre it ends at, the radius is the largest distance to a
+    point, so the ball holds them all.
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    c = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+    best_c, best_r = c, float(np.max(np.linalg.norm(pts - c, axis=1)))
+    if len(pts) > 1:
+        for i in range(1, iterations + 1):
+            d = np.linalg.norm(pts - c, axis=1)
+            k = int(np.argmax(d))
+            if d[k] < best_r:
+                best_c, best_r = c, float(d[k])
+            c = c + (pts[k] - c) / (i + 1)
+    return best_c, float(np.max(np.linalg.norm(pts - best_c, axis=1)))
 
 
 def box_points(half: np.ndarray) -> np.ndarray:
@@ -252,8 +273,7 @@ def cover_triangles(vertices: np.ndarray, faces: np.ndarray, *, cell: float = 0.
                         pieces.setdefault((ix, iy, iz), []).append(poly)
     centers, radii = [], []
     for key in sorted(pieces):
-        pts = np.concatenate(pieces[key])
-        c = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+        c, r = enclosing_ball(np.concatenate(pieces[key]))
         centers.append(c)
-        radii.append(float(np.max(np.linalg.norm(pts - c, axis=1))))
+        radii.append(r)
     return Spheres(np.array(centers), np.array(radii) + 1e-9)
