@@ -80,6 +80,10 @@ class PickPlaceConfig:
         collision_configs: random arm configurations of the collision-rate
             comparison (0 skips it).
         collision_repeats: times each collision rate is measured (the best is kept).
+        batch_trials: seeds planned with the sphere broad phase on and off, in this
+            process (:func:`~hcsp.bench.batch_checks.compare_batch_checks`; 0 skips it).
+        batch_size: configurations per broad-phase call in the rate comparison
+            (about one planned edge's worth).
     """
 
     trials: int = 30
@@ -91,6 +95,8 @@ class PickPlaceConfig:
     workers: int | None = None
     collision_configs: int = 3000
     collision_repeats: int = 5
+    batch_trials: int = 0
+    batch_size: int = 25
 
     def validate(self) -> None:
         """Raise ValueError with a one-line message on a bad setting."""
@@ -107,6 +113,10 @@ class PickPlaceConfig:
             raise ValueError(f"--rate-configs must be >= 0 (got {self.collision_configs})")
         if self.collision_repeats < 1:
             raise ValueError(f"--rate-repeats must be >= 1 (got {self.collision_repeats})")
+        if self.batch_trials < 0:
+            raise ValueError(f"--batch-trials must be >= 0 (got {self.batch_trials})")
+        if self.batch_size < 1:
+            raise ValueError(f"--batch-size must be >= 1 (got {self.batch_size})")
         if not self.strategies:
             raise ValueError("--strategies needs at least one strategy")
         for name in self.strategies:
@@ -227,7 +237,7 @@ def _strategy_json(trials: list[PickPlaceTrial], budget: int, grid: list[int]) -
 
 def measure_collision_rates(
     scene: Any, *, configs: int = 3000, repeats: int = 5, seed: int = 0,
-    progress: ProgressFn | None = None,
+    progress: ProgressFn | None = None, batch_size: int = 25,
 ) -> dict[str, Any]:
     """Collision queries per second: a bare pybullet loop vs our checker.
 
@@ -241,7 +251,12 @@ def measure_collision_rates(
     * ``checked``: :func:`~hcsp.bench.collision_rates.checked_query_rate` on
       states (limits, placement, allowed-collision filtering);
     * ``group_checker``: ``PybulletWorld.group_checker(start, "arm")``, what
-      the motion planner calls.
+      the motion planner calls without the broad phase;
+    * ``batched``: the broad phase first, ``batch_size`` configurations per call
+      (:meth:`~hcsp.domains.manipulation.domain.ManipulationWorld.free_filter`),
+      the group checker for the configurations it does not clear: what the
+      motion planner calls with ``batch_checks`` on; ``broad_phase`` the broad
+      phase alone (``broad_phase_free`` the fraction it clears).
 
     Each rate is measured ``repeats`` times, interleaved, and the best (largest)
     is reported, because the machine is noisy; every repeat is kept too.
@@ -264,11 +279,28 @@ def measure_collision_rates(
             check(q)
         return len(rows) / (time.perf_counter() - t0)
 
+    free_filter = world.free_filter_of(start, "arm")
+    cleared = [0]
+
+    def batched_rate(alone: bool = False) -> float:
+        check = col.group_checker(start, "arm")
+        t0 = time.perf_counter()
+        for i in range(0, len(Q), batch_size):
+            chunk = Q[i:i + batch_size]
+            free = free_filter(chunk)
+            cleared[0] = cleared[0] + int(free.sum()) if alone else cleared[0]
+            if not alone:
+                for q in chunk[~free]:
+                    check(q)
+        return len(Q) / (time.perf_counter() - t0)
+
     measures: dict[str, Callable[[], float]] = {
         "raw": lambda: raw_query_rate(col, Q),
         "raw_batched": lambda: raw_query_rate(col, Q, batched=True),
         "checked": lambda: checked_query_rate(col, states),
         "group_checker": group_rate,
+        "batched": batched_rate,
+        "broad_phase": lambda: batched_rate(alone=True),
     }
     runs: dict[str, list[float]] = {k: [] for k in measures}
     colliding = sum(col.collision(s) is not None for s in states)  # also warms up
@@ -291,6 +323,11 @@ def measure_collision_rates(
         "raw_batched_per_s": best["raw_batched"],
         "checked_per_s": best["checked"],
         "group_checker_per_s": best["group_checker"],
+        "batched_per_s": best["batched"],
+        "broad_phase_per_s": best["broad_phase"],
+        "broad_phase_free": cleared[0] / (repeats * configs),
+        "batch_size": batch_size,
+        "batched_vs_group_checker": best["batched"] / best["group_checker"],
         "checked_vs_raw": best["checked"] / best["raw"],
         "group_checker_vs_raw": best["group_checker"] / best["raw"],
         "checked_vs_raw_batched": best["checked"] / best["raw_batched"],
@@ -338,7 +375,16 @@ def run_pick_place(
         rates = measure_collision_rates(
             cached_scene(config.scene), configs=config.collision_configs,
             repeats=config.collision_repeats, seed=config.seed, progress=progress,
+            batch_size=config.batch_size,
         )
+    batch = None
+    t2 = time.perf_counter()
+    if config.batch_trials:
+        from hcsp.bench.batch_checks import compare_batch_checks
+
+        batch = compare_batch_checks(
+            cached_scene(config.scene), trials=config.batch_trials, strategy=names[0],
+            seed=config.seed, budget=config.budget, time_limit_s=config.time_limit_s)
     settings = asdict(config)
     del settings["strategies"]  # their names are the keys of "strategies" below
     settings.update(scene=display_path(config.scene), workers=workers)
@@ -351,5 +397,7 @@ def run_pick_place(
         "ratio": ratio,
         "thesis": THESIS_PICK_PLACE,
         "collision_rate": rates,
-        "wall_time_s": {"trials": trials_wall, "collision_rate": time.perf_counter() - t1},
+        "batch_checks": batch,
+        "wall_time_s": {"trials": trials_wall, "collision_rate": t2 - t1,
+                        "batch_checks": time.perf_counter() - t2},
     }

@@ -45,8 +45,17 @@ what is measured:
   raw = a bare pybullet loop (resetJointState per joint, performCollisionDetection,
   getContactPoints, no filtering), raw batched = one resetJointStatesMultiDof,
   checked = PybulletWorld.collision(state), group checker = what the motion
-  planner calls. Each is measured --rate-repeats times, interleaved, and the best
-  is kept (the machine is noisy). Target: checked >= 0.8 x raw.
+  planner calls, batched = the sphere broad phase on --batch-size configurations
+  at a time, then the group checker for those it does not clear (what the motion
+  planner calls with the scene's motion.batch_checks on), broad phase = the
+  broad phase alone. Each is measured --rate-repeats times, interleaved, and the
+  best is kept (the machine is noisy). Target: checked >= 0.8 x raw.
+
+  Then, with --batch-trials N, N seeds of the first strategy planned in this
+  process with the broad phase on and off (interleaved per seed): median planning
+  time, configurations checked per second inside planning (decided by pybullet
+  or by the broad phase alone, over the time inside both), and how many seeds
+  grew the same tree both ways.
 
 output:
   DIR/pick_place.json (all of the above, per-trial columns included) and
@@ -92,6 +101,11 @@ def _register_pick_place(sub: argparse._SubParsersAction) -> None:
                    "(default 3000; 0 skips it)")
     p.add_argument("--rate-repeats", type=int, default=5, metavar="N",
                    help="measurements of each collision rate; the best is kept (default 5)")
+    p.add_argument("--batch-trials", type=int, default=0, metavar="N",
+                   help="seeds planned with the broad phase on and off (default 0: skip)")
+    p.add_argument("--batch-size", type=int, default=25, metavar="N",
+                   help="configurations per broad-phase call in the rate comparison "
+                   "(default 25, about one edge)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_run_pick_place)
 
@@ -104,6 +118,7 @@ def _run_pick_place(args: argparse.Namespace) -> int:
         budget=args.budget, time_limit_s=args.time_limit, seed=args.seed,
         scene=str(DEFAULT_SCENE) if args.scene is None else args.scene, workers=args.workers,
         collision_configs=args.rate_configs, collision_repeats=args.rate_repeats,
+        batch_trials=args.batch_trials, batch_size=args.batch_size,
     ))
     out_dir = Path(args.out)
     if not out_dir.is_dir():
@@ -173,6 +188,8 @@ def _print_pick_place(data: dict, *, elapsed: float) -> None:
     rates = data["collision_rate"]
     if rates is not None:
         _print_rates(out, rates)
+    if data.get("batch_checks"):
+        _print_batch(out, data["batch_checks"])
     wall = data["wall_time_s"]
     out.print(f"{elapsed:.1f} s wall time ({wall['trials']:.1f} s trials on {data['workers']} "
               f"worker(s), {wall['collision_rate']:.1f} s collision rates)")
@@ -192,9 +209,37 @@ def _print_rates(out, rates: dict) -> None:
         table.add_column(col, justify="left" if col == "measurement" else "right", no_wrap=True)
     raw = f"raw (resetJointState × {rates.get('arm_joints', 7)})"
     rows = ((raw, "raw"), ("raw batched", "raw_batched"),
-            ("checked: collision(state)", "checked"), ("group checker (arm)", "group_checker"))
+            ("checked: collision(state)", "checked"), ("group checker (arm)", "group_checker"),
+            (f"batched (broad phase × {rates.get('batch_size', 25)}, then group checker)",
+             "batched"),
+            (f"broad phase alone (clears {100 * rates.get('broad_phase_free', 0):.0f} %)",
+             "broad_phase"))
     for label, key in rows:
-        rate = rates[f"{key}_per_s"]
+        rate = rates.get(f"{key}_per_s")
+        if rate is None:
+            continue
         table.add_row(label, fmt(rate, 0), f"{rate / rates['raw_per_s']:.2f}",
                       f"{rate / rates['raw_batched_per_s']:.2f}")
     out.print(table)
+
+
+def _print_batch(out, batch: dict) -> None:
+    from rich.table import Table
+
+    table = Table(
+        title=f"Broad phase on / off: {batch['trials']} seeds ({batch['strategy']}), "
+        f"{batch['same_tree']} with the same tree",
+        caption="configurations checked per second inside planning: decided by pybullet or "
+        "by the broad phase alone, over the time inside both",
+    )
+    for col in ("batch_checks", "solved", "median time (s)", "configs/s", "pybullet checks",
+                "broad-phase free"):
+        table.add_column(col, justify="left" if col == "batch_checks" else "right")
+    for arm in ("on", "off"):
+        a = batch["arms"][arm]
+        table.add_row(arm, f"{a['solved']}/{batch['trials']}", fmt(a["median_planning_time_s"], 3),
+                      fmt(a["configs_per_s"], 0), f"{a['pybullet_checks']:,}",
+                      f"{a['filter_free']:,} / {a['filter_configs']:,}")
+    out.print(table)
+    out.print(f"median planning time off / on: {fmt(batch['planning_time_ratio_off_on'], 2)}; "
+              f"configs/s on / off: {fmt(batch['configs_per_s_ratio_on_off'], 2)}")
