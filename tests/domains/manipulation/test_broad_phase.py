@@ -139,3 +139,26 @@ def test_never_free_among_primitives_and_a_concave_mesh() -> None:
                                             seed=3), min_free=0.1)
     finally:
         scene.world.collision.close()
+
+
+@pytest.mark.slow
+def test_the_same_tree_with_batch_checks_on_and_off() -> None:
+    import yaml
+
+    from hcsp.scene import scene_from_dict
+
+    data = yaml.safe_load((REPO / "scenes" / "pick_and_place.yaml").read_text())
+    trees = {}
+    for flag in (True, False):
+        data["domain"]["params"].setdefault("motion", {})["batch_checks"] = flag
+        scene = scene_from_dict(data, source=str(REPO / "scenes" / "pick_and_place.yaml"))
+        try:
+            assert scene.world.batch_checks is flag
+            planner = scene.planner(strategy="mcts", seed=4)
+            planner.run(budget=14, until_solved=False)
+            trees[flag] = planner.tree.signature()
+            if flag:
+                assert scene.world.stats.filter_free > 0  # the broad phase did answer
+        finally:
+            scene.world.collision.close()
+    assert trees[True] == trees[False]
