@@ -279,7 +279,8 @@ def measure_collision_rates(
             check(q)
         return len(rows) / (time.perf_counter() - t0)
 
-    free_filter = world.free_filter_of(start, "arm")
+    free_filter = world.free_filter(start, "arm", force=True) or (
+        lambda q: np.zeros(len(q), dtype=bool))
     cleared = [0]
 
     def batched_rate(alone: bool = False) -> float:

@@ -289,22 +289,14 @@ class ManipulationWorld:
         """
         return self.collision.group_checker(state, group)
 
-    def free_filter_of(self, state: State, group: str) -> Callable[[np.ndarray], np.ndarray]:
-        """:meth:`free_filter` whatever :attr:`batch_checks` says (all False when the
-        broad phase is disabled for ``state``)."""
-        flag, self.batch_checks = self.batch_checks, True
-        try:
-            out = self.free_filter(state, group)
-        finally:
-            self.batch_checks = flag
-        return out if out is not None else (lambda q: np.zeros(len(q), dtype=bool))
-
-    def free_filter(self, state: State, group: str) -> Callable[[np.ndarray], np.ndarray] | None:
+    def free_filter(self, state: State, group: str, *,
+                    force: bool = False) -> Callable[[np.ndarray], np.ndarray] | None:
         """The conservative batch test of ``group``'s configurations, the rest of ``state``
         fixed (:class:`~hcsp.domains.manipulation.broad_phase.BroadPhase`): ``(k, d)`` ->
         ``(k,)`` bool, True where :meth:`checker` certainly finds no collision. None when
-        :attr:`batch_checks` is off or the fixed parts are not clear of each other."""
-        if not self.batch_checks:
+        :attr:`batch_checks` is off (and not ``force``) or the fixed parts are not clear of
+        each other. Counted in :attr:`stats` (its construction included)."""
+        if not (self.batch_checks or force):
             return None
         from hcsp.domains.manipulation.broad_phase import broad_phase
 
