@@ -16,11 +16,18 @@ finds in collision, because
   (parent/child pairs excepted, as pybullet does), held objects against the
   bodies, the robot links other than the holding links, and each other;
 * pairs whose relative pose does not change with the group (both fixed, or
-  on the same moving frame) are checked once at construction: if one of them
-  is not clear, :attr:`BroadPhase.enabled` is False and every answer is False.
+  on the same moving frame) are decided once at construction by pybullet's
+  exact distance (more than :data:`EXACT_MARGIN` apart): if one of them is not
+  clear, :attr:`BroadPhase.enabled` is False and every answer is False;
+* robot self-pairs whose relative pose depends on at most two joints use
+  pybullet's distances on a joint grid with a Lipschitz bound in between
+  (:mod:`.pair_tables`), clear above :data:`TABLE_MARGIN`;
+* configurations outside the group's joint limits are never free (pybullet's
+  checker rejects them).
 
-Two levels: one bounding ball per part and obstacle for all pairs, then the
-parts' balls for the pairs and configurations the first level did not clear.
+The ball pairs are tested in two levels: one bounding ball per part and
+obstacle for all pairs, then the parts' balls for the pairs and configurations
+the first level did not clear.
 """
 
 from __future__ import annotations

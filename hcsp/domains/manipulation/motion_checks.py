@@ -100,6 +100,9 @@ def states_valid(checks: Checks, states: np.ndarray, *, min_batch: int = 4) -> b
             checks.filter_seconds += time.perf_counter() - t0
             unsure = np.flatnonzero(~free)
             checks.filtered += k - len(unsure)
+            known = checks._known  # cleared states are valid: the path's re-check looks them up
+            for q in states[free]:
+                known[q.tobytes()] = None
         else:
             unsure = range(k)
         done = 0
