@@ -32,7 +32,7 @@ DETERMINISTIC = ("index", "seed", "solved", "iterations", "steps", "stopped_by",
 @pytest.fixture(scope="module")
 def lib() -> dict:
     config = PickPlaceConfig(trials=TRIALS, budget=BUDGET, workers=1, collision_configs=200,
-                             collision_repeats=2)
+                             collision_repeats=2, batch_trials=2)
     return run_pick_place(config)
 
 
@@ -134,6 +134,20 @@ def test_collision_rates(lib: dict) -> None:
     assert r["checked_vs_raw"] == pytest.approx(r["checked_per_s"] / r["raw_per_s"])
     assert r["group_checker_vs_raw_batched"] == pytest.approx(
         r["group_checker_per_s"] / r["raw_batched_per_s"])
+    for key in ("batched", "broad_phase"):  # the broad phase's paths, same configurations
+        assert r[f"{key}_per_s"] == max(r["runs"][key]) > 0
+    assert 0.0 < r["broad_phase_free"] <= 1.0 - r["colliding_fraction"]
+
+
+@pytest.mark.slow
+def test_batch_checks_on_and_off_grow_the_same_trees(lib: dict) -> None:
+    b = lib["batch_checks"]
+    assert (b["trials"], b["strategy"], b["same_tree"]) == (2, "mcts", 2)
+    on, off = b["arms"]["on"], b["arms"]["off"]
+    assert on["trials"]["iterations"] == off["trials"]["iterations"]
+    assert on["filter_free"] > 0 and off["filter_configs"] == 0
+    assert on["pybullet_checks"] < off["pybullet_checks"]  # the broad phase answered some
+    assert on["configs_per_s"] > 0 and off["configs_per_s"] > 0
 
 
 @pytest.mark.slow
@@ -168,6 +182,8 @@ def test_cli_writes_png_and_prints_tables(cli) -> None:
         (["--strategies", "mcts,mcts"], "twice"),
         (["--workers", "0"], "--workers must be >= 1"),
         (["--time-limit", "0"], "--time-limit must be > 0"),
+        (["--batch-trials", "-1"], "--batch-trials must be >= 0"),
+        (["--batch-size", "0"], "--batch-size must be >= 1"),
         (["--scene", "missing.yaml"], "no such file missing.yaml"),
         (["--out", "no/such/dir"], "not a directory"),
     ],
