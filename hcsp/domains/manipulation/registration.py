@@ -106,7 +106,8 @@ _MOTION_FIELDS = (
               doc="largest joint change between trajectory waypoints (rad or m)"),
     ParamSpec("batch_checks", "bool", default=False,
               doc="check each edge's configurations in one batch with a conservative sphere "
-                  "broad phase first (pybullet decides the rest; same answers)"),
+                  "broad phase first (pybullet decides the rest; the same trees; not yet "
+                  "faster, see docs/experiments/pick-and-place.md)"),
 )
 
 
