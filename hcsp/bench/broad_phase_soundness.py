@@ -121,7 +121,7 @@ def near_contact(world: Any, check: Any, group: str, rng: np.random.Generator, n
 
 
 def compare_with_pybullet(world: Any, state: State, group: str, *, random: int = 60_000,
-                          near: int = 40_000, seed: int = 0, batch: int = 512) -> Soundness:
+                          near: int = 40_000, seed: int = 0, batch: int = 64) -> Soundness:
     """Compare the broad phase with pybullet on ``random + near`` configurations of
     ``group`` (the rest as in ``state``) of a
     :class:`~hcsp.domains.manipulation.domain.ManipulationWorld`; ``batch``

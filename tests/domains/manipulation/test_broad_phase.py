@@ -112,6 +112,7 @@ def test_never_free_where_pybullet_collides(robot: str) -> None:
                                        random=60_000, near=40_000, seed=0)
     finally:
         scene.world.collision.close()
+    print(robot, result)  # the counts, with pytest -s
     assert result.random + result.near >= 100_000
     _assert_sound(result, min_free=0.2)
 
