@@ -6,6 +6,7 @@ import os
 import re
 import shutil
 import signal
+import struct
 import subprocess
 import sys
 import time
@@ -13,9 +14,26 @@ from pathlib import Path
 
 import pytest
 
+from hcsp.record.rrd_file import HEADER_BYTES, MESSAGE_HEADER_BYTES
 from tests.cli_runner import REPO, run_hcsp
 
 GATES = REPO / "scenes" / "gates_3.yaml"
+
+
+def _payload_at(data: bytes, byte: int) -> int:
+    """Where the payload of the Rerun message holding ``byte`` of an .rrd file starts.
+
+    Rerun files carry no checksums: garbage in the middle of a payload can decode
+    to other numbers, which in the tree's data only ``hcsp replay --check``
+    (re-planning, compared node for node) notices; garbage over a message's
+    framing is what a reader can always tell."""
+    pos = HEADER_BYTES
+    while True:
+        _, length = struct.unpack_from("<QQ", data, pos)
+        end = pos + MESSAGE_HEADER_BYTES + length
+        if end > byte:
+            return pos + MESSAGE_HEADER_BYTES
+        pos = end
 
 
 def _one_line_error(proc: subprocess.CompletedProcess[str], *fragments: str) -> None:
@@ -138,10 +156,14 @@ def test_bad_files_give_one_line(tmp_path: Path, gate_run: Path) -> None:
 
     corrupt = tmp_path / "corrupt.rrd"
     data = bytearray(gate_run.read_bytes())
-    mid = len(data) // 2
-    data[mid: mid + 64] = bytes(range(64))
+    start = _payload_at(data, len(data) // 2)  # garbage over the framing of a middle message
+    data[start: start + 64] = bytes(range(64))
     corrupt.write_bytes(bytes(data))
     _one_line_error(run_hcsp("replay", corrupt), "corrupt")
+    data = bytearray(gate_run.read_bytes())
+    data[start - MESSAGE_HEADER_BYTES: start] = bytes(range(16))  # and over its header
+    corrupt.write_bytes(bytes(data))
+    _one_line_error(run_hcsp("replay", corrupt), "corrupt Rerun file: bad message header")
 
     png = tmp_path / "picture.rrd"
     png.write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(200))
