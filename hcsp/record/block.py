@@ -94,21 +94,16 @@ class StepBuffer:
         iteration) plus the running sum of ``step_s``, added one by one as a
         running total of the steps would be (``np.cumsum`` adds sequentially).
         """
-        def ints(buf: array) -> np.ndarray:
-            out = np.frombuffer(buf, dtype=np.int64).copy() if len(buf) else \
-                np.zeros(0, dtype=np.int64)
+        def take(buf: array) -> np.ndarray:
+            out = np.frombuffer(buf, dtype=np.int64 if buf.typecode == "q" else np.float64)
+            out = out.copy()  # the view released before the buffer is emptied
             del buf[:]
             return out
 
-        def floats(buf: array) -> np.ndarray:
-            out = np.frombuffer(buf, dtype=np.float64).copy() if len(buf) else np.zeros(0)
-            del buf[:]
-            return out
-
-        step_s = floats(self.step_s)
+        step_s = take(self.step_s)
         times = np.cumsum(np.concatenate([[planning_time_s], step_s]))[1:]
-        return Block(ints(self.its), times, ints(self.selected), ints(self.new), step_s,
-                     ints(self.change_counts), floats(self.changes).reshape(-1, 3))
+        return Block(take(self.its), times, take(self.selected), take(self.new), step_s,
+                     take(self.change_counts), take(self.changes).reshape(-1, 3))
 
 
 @dataclass

@@ -55,10 +55,8 @@ class Timeline:
 def index(iterations: Sequence[int] | np.ndarray, seconds: Sequence[float] | np.ndarray,
           ) -> list[Timeline]:
     """The ``iteration`` (sequence) and ``planning_time`` (duration, s) index columns."""
-    nanos = np.round(np.asarray(seconds, dtype=float) * 1e9).astype(np.int64)
     return [Timeline(ITERATION, pa.array(np.asarray(iterations, dtype=np.int64))),
-            Timeline(PLANNING_TIME, pa.array(nanos.view("timedelta64[ns]"),
-                                             type=pa.duration("ns")))]
+            *duration_index(PLANNING_TIME, seconds)]
 
 
 def duration_index(name: str, seconds: Sequence[float] | np.ndarray) -> list[Timeline]:

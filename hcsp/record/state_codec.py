@@ -26,6 +26,7 @@ import pyarrow as pa
 
 from hcsp.core.state import Attachment, State
 from hcsp.core.trajectory import Trajectory
+from hcsp.record.columns import offsets_of
 
 STATE_COLUMNS = ("state_layout", "state_values", "state_extra")
 TRAJECTORY_COLUMNS = ("trajectory_group", "trajectory_virtual", "trajectory_duration_s",
@@ -50,9 +51,7 @@ def _layout(names: tuple[str, ...], shapes: tuple[tuple[int, ...], ...]) -> tupl
 def _list_array(flat: list[np.ndarray], sizes: list[int]) -> pa.Array:
     """A list<float64> array with rows of ``sizes`` values from the concatenated ``flat``."""
     values = np.concatenate(flat) if flat else np.zeros(0)
-    offsets = np.zeros(len(sizes) + 1, dtype=np.int32)
-    np.cumsum(sizes, out=offsets[1:])
-    return pa.ListArray.from_arrays(pa.array(offsets), pa.array(values, type=pa.float64()))
+    return pa.ListArray.from_arrays(offsets_of(sizes), pa.array(values, type=pa.float64()))
 
 
 def _extra(state: State) -> str:

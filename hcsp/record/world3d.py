@@ -100,12 +100,11 @@ class GateWorldLogger(WorldLogger):
                 static=True)
 
     def add_block(self, block: NodeBlock, planning_time: np.ndarray) -> None:
-        parts = [s.parts for s in block.states]
-        keep = np.array(["p" in p for p in parts], dtype=bool)  # not the root
+        points = [self.geo.gate_point(s) for s in block.states]
+        keep = np.array([p is not None for p in points], dtype=bool)  # not the root
         if not keep.any():
             return
-        xy = np.array([(p["wall"].item(0), p["p"].item(0))
-                       for p, k in zip(parts, keep.tolist(), strict=True) if k])
+        xy = np.array([p for p in points if p is not None])
         rgb = np.where(block.failed[keep, None], FAILED_RGB,
                        np.where(block.goal[keep, None], GOAL_RGB, SUCCEEDED_RGB))
         self._rows.append((block.iterations[keep], planning_time[keep], self.geo.gate_xyz(xy),

@@ -18,10 +18,14 @@ import tempfile
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 
 from hcsp.domains.manipulation.transforms import xyzrpy_to_matrix
+
+#: a drive value: one float, or an array of them
+G = TypeVar("G", float, np.ndarray)
 
 
 def cache_dir() -> Path:
@@ -154,8 +158,9 @@ class RobotModel:
                 f"({self.gripper_joints[0]} of {self.name!r}; open {self.gripper_open:g}, "
                 f"closed {self.gripper_closed:g})")
 
-    def gripper_values(self, g: float) -> dict[str, float]:
-        """Every gripper joint's value for the drive value ``g``."""
+    def gripper_values(self, g: G) -> dict[str, G]:
+        """Every gripper joint's value for the drive value ``g`` (a float, or an array of
+        drive values: arrays of the same shape)."""
         return {n: a * g + b for n, (a, b) in zip(self.gripper_joints, self.gripper_map,
                                                    strict=True)}
 

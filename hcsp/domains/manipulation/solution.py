@@ -51,20 +51,11 @@ def _path_text(path: str) -> str:
 
 def joint_values(world: ManipulationWorld, state: State) -> dict[str, float]:
     """URDF joint name -> value for the robot parts of ``state``."""
-    r = world.robot
-    out: dict[str, float] = {}
-    for names, part in ((r.base_joints, "base"), (r.arm_joints, "arm")):
-        if names:
-            for name, v in zip(names, state[part], strict=True):
-                out[name] = float(v)
-    out.update(r.gripper_values(float(state["gripper"][0])))
-    return out
+    return {name: float(v[0]) for name, v in joint_value_columns(world, [state]).items()}
 
 
 def joint_value_columns(world: ManipulationWorld, states: list[State]) -> dict[str, np.ndarray]:
-    """URDF joint name -> its value in each of ``states`` ``(n,)``: :func:`joint_values`
-    of many states at once (the same numbers, read part by part instead of state by
-    state)."""
+    """URDF joint name -> its value in each of ``states`` ``(n,)``, read part by part."""
     r = world.robot
     n = len(states)
     out: dict[str, np.ndarray] = {}
@@ -73,9 +64,7 @@ def joint_value_columns(world: ManipulationWorld, states: list[State]) -> dict[s
             block = np.array([s[part] for s in states], dtype=float).reshape(n, len(names))
             for k, name in enumerate(names):
                 out[name] = block[:, k]
-    g = np.array([s["gripper"][0] for s in states], dtype=float).reshape(n)
-    for name, (a, b) in zip(r.gripper_joints, r.gripper_map, strict=True):
-        out[name] = a * g + b
+    out.update(r.gripper_values(np.array([s["gripper"][0] for s in states], dtype=float)))
     return out
 
 
