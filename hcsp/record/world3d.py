@@ -12,11 +12,14 @@ quaternions ``xyzw``).
   view with an accumulating time range shows every sample so far) and
   ``world/state``.
 * **manipulation**: the robot's and each body's visual meshes, once, as
-  ``Mesh3D`` in their link frames under ``world/robot/<geometry>`` and
-  ``world/bodies/<name>/<geometry>``; at each reached state, one
-  ``Transform3D`` per robot geometry (forward kinematics of the composed URDF,
+  ``Mesh3D`` with their static pose in their link's frame, under
+  ``world/robot/<link>/<geometry>`` and ``world/bodies/<name>/<geometry>``; at
+  each reached state, one ``Transform3D`` per robot link that carries a mesh
+  (``world/robot/<link>``: forward kinematics of the composed URDF,
   :class:`hcsp.domains.manipulation.urdf_kinematics.UrdfKinematics`, of the
-  block's states in one batch) and per movable object.
+  block's states in one batch) and per movable object. A link's meshes follow
+  it through Rerun's entity hierarchy, so a link of many meshes moves with one
+  column.
 
 Both log the solution on the ``solution_time`` timeline, frame by frame
 (:func:`hcsp.scene.frames.path_frames`).
@@ -100,11 +103,9 @@ class GateWorldLogger(WorldLogger):
                 static=True)
 
     def add_block(self, block: NodeBlock, planning_time: np.ndarray) -> None:
-        points = [self.geo.gate_point(s) for s in block.states]
-        keep = np.array([p is not None for p in points], dtype=bool)  # not the root
+        keep, xy = self.geo.gate_points(block.states)  # not the root
         if not keep.any():
             return
-        xy = np.array([p for p in points if p is not None])
         rgb = np.where(block.failed[keep, None], FAILED_RGB,
                        np.where(block.goal[keep, None], GOAL_RGB, SUCCEEDED_RGB))
         self._rows.append((block.iterations[keep], planning_time[keep], self.geo.gate_xyz(xy),
@@ -120,14 +121,14 @@ class GateWorldLogger(WorldLogger):
         rec.send_columns(f"{WORLD}/state", indexes=times, columns=_points(xyz, 0.07))
 
     def log_solution(self, rec: rr.RecordingStream, frames: list[Frame]) -> None:
-        pts = [self.geo.gate_point(f.state) for f in frames]
-        rows = [(f.t, p) for f, p in zip(frames, pts, strict=True) if p is not None]
-        if not rows:
+        keep, xy = self.geo.gate_points([f.state for f in frames])
+        if not keep.any():
             return
-        xyz = self.geo.gate_xyz(np.array([p for _, p in rows]))
+        xyz = self.geo.gate_xyz(xy)
         rec.send_columns(
             f"{WORLD}/solution/state",
-            indexes=duration_index(SOLUTION_TIME, [t for t, _ in rows]),
+            indexes=duration_index(SOLUTION_TIME, [f.t for f, k in zip(frames, keep.tolist(),
+                                                                       strict=True) if k]),
             columns=_points(xyz, 0.07, np.tile(GOAL_RGB, (len(xyz), 1))),
         )
         rec.log(f"{WORLD}/solution/path", rr.LineStrips3D([xyz], colors=GOAL_RGB), static=True)
@@ -160,7 +161,9 @@ class ManipulationWorldLogger(WorldLogger):
         self._joint_value_columns = joint_value_columns
         self.robot = load_urdf(self.world.robot.urdf_path, max_texture_px=64)
         self._kinematics = UrdfKinematics(self.robot)
-        self._geometry_nodes = list(self.robot.scene.graph.nodes_geometry)
+        # the links that carry a mesh, in the URDF's order, and each mesh's pose in its link
+        self._geometry = self._kinematics.geometry
+        self._links = list(dict.fromkeys(link for link, _ in self._geometry.values()))
         self.movable = tuple(self.world.movable)
         self._bodies = {spec.name: spec for spec in self.world.bodies.values()}
         # buffered rows: the states shown, their iterations and planning times (s)
@@ -168,18 +171,22 @@ class ManipulationWorldLogger(WorldLogger):
         self._its: list[np.ndarray] = []
         self._seconds: list[np.ndarray] = []
 
-    def _entity(self, node_name: str) -> str:
-        return f"{WORLD}/robot/{node_name.replace('/', '_')}"
+    def _entity(self, link: str, geometry: str | None = None) -> str:
+        """``world/robot/<link>``, or with ``geometry`` the entity of one of its meshes."""
+        entity = f"{WORLD}/robot/{link.replace('/', '_')}"
+        return entity if geometry is None else f"{entity}/{geometry.replace('/', '_')}"
 
     def log_static(self, rec: rr.RecordingStream) -> None:
         from hcsp.domains.manipulation.transforms import pose_to_matrix
         from hcsp.domains.manipulation.urdf_models import load_urdf
 
         graph = self.robot.scene.graph
-        for node_name in self._geometry_nodes:
+        for node_name, (link, T_link_geom) in self._geometry.items():
             _, geometry_name = graph.get(node_name)
-            mesh = _mesh_of(self.robot.scene.geometry[geometry_name])
-            rec.log(self._entity(node_name), mesh, static=True)
+            entity = self._entity(link, node_name)
+            rec.log(entity, rr.Transform3D(translation=T_link_geom[:3, 3],
+                                           mat3x3=T_link_geom[:3, :3]), static=True)
+            rec.log(entity, _mesh_of(self.robot.scene.geometry[geometry_name]), static=True)
         for name, spec in self._bodies.items():
             body = load_urdf(spec.urdf, scale=spec.scale, max_texture_px=64)
             root = f"{WORLD}/bodies/{name.replace('/', '_')}"
@@ -197,18 +204,19 @@ class ManipulationWorldLogger(WorldLogger):
 
     def _transforms(self, states: list[State]) -> list[tuple[str, np.ndarray, np.ndarray]]:
         """(entity, translations ``(n, 3)``, quaternions ``(n, 4)`` xyzw) of every robot
-        geometry and of each movable object that all ``states`` hold, in the world frame:
-        forward kinematics of all states at once, one quaternion conversion for all.
-        (Every state of a manipulation world holds every movable object's pose.)"""
+        link that carries a mesh and of each movable object that all ``states`` hold, in the
+        world frame: forward kinematics of all states at once, one quaternion conversion for
+        all. (Every state of a manipulation world holds every movable object's pose.)"""
         n = len(states)
-        values = self._joint_value_columns(self.world, states)
-        transforms = self._kinematics.geometry_transforms_batch(values, n=n)
-        nodes = list(transforms)
-        if not nodes:
-            return []
-        T = np.stack([transforms[node] for node in nodes])  # (g, n, 4, 4)
-        quats = matrices_to_quats(T[:, :, :3, :3].reshape(-1, 3, 3)).reshape(len(nodes), n, 4)
-        out = [(self._entity(node), T[k, :, :3, 3], quats[k]) for k, node in enumerate(nodes)]
+        out: list[tuple[str, np.ndarray, np.ndarray]] = []
+        if self._links:
+            values = self._joint_value_columns(self.world, states)
+            transforms = self._kinematics.link_transforms_batch(values, n=n)
+            T = np.stack([transforms[link] for link in self._links])  # (links, n, 4, 4)
+            quats = matrices_to_quats(T[:, :, :3, :3].reshape(-1, 3, 3)).reshape(
+                len(self._links), n, 4)
+            out = [(self._entity(link), T[k, :, :3, 3], quats[k])
+                   for k, link in enumerate(self._links)]
         for name in self.movable:
             if all(name in s.parts for s in states):
                 poses = np.array([s[name] for s in states], dtype=float)

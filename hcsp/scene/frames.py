@@ -90,8 +90,9 @@ def _manipulation_frames(scene: Scene, tree: TrajectoryTree, ids: Sequence[int])
             group = node.trajectory.group  # type: ignore[union-attr]
             steps = np.abs(np.diff(rows, axis=0, prepend=state[group][None, :])).max(axis=1)
             times = t + np.cumsum(steps) / SPEED
-            for q, tq in zip(rows[:-1], times[:-1], strict=True):
-                frames.append(Frame(float(tq), world.with_group(state, group, q), node_id, label))
+            states = world.states_along(state, group, rows[:-1])
+            frames += [Frame(tq, s, node_id, label)
+                       for tq, s in zip(times[:-1].tolist(), states, strict=True)]
             t = float(times[-1])
         frames.append(Frame(t, node.state, node_id, label))
         state = node.state

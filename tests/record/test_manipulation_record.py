@@ -39,7 +39,8 @@ def test_rerun_verifies_it(pick_run: Path) -> None:
 
 
 def test_the_robot_moves_in_the_recorded_scene(pick_run: Path) -> None:
-    """Meshes are static; each reached node and each solution frame moves the links."""
+    """Meshes are static children of their links; each reached node and each solution
+    frame moves the links."""
     import pyarrow as pa
     import rerun.chunk as rrc
 
@@ -57,24 +58,28 @@ def test_the_robot_moves_in_the_recorded_scene(pick_run: Path) -> None:
         names = batch.schema.names
         if chunk.is_static and any(n.startswith("Mesh3D:vertex_positions") for n in names):
             meshes.add(entity)
-        if "Transform3D:translation" in names:
+        if "Transform3D:translation" in names and not chunk.is_static:
             timeline = "iteration" if "iteration" in names else "solution_time"
             moves.setdefault((entity, timeline), 0)
             moves[(entity, timeline)] += batch.num_rows
             if "hand" in entity and timeline == "solution_time":
                 hand = pa.concat_arrays([batch.column("Transform3D:translation")])
     assert len(meshes) >= 10  # base, arm links, hand, fingers
-    for entity in meshes:
-        assert moves.get((entity, "iteration"), 0) == len(reached)
-        assert moves.get((entity, "solution_time"), 0) > 20
+    links = {mesh.rpartition("/")[0] for mesh in meshes}
+    assert len(links) >= 10 and all(link.count("/") == 2 for link in links)
+    assert {entity for entity, _ in moves} == links  # only links move, each with its meshes
+    for link in links:
+        assert moves.get((link, "iteration"), 0) == len(reached)
+        assert moves.get((link, "solution_time"), 0) > 20
     assert hand is not None
     xs = [row[0][0] for row in hand.to_pylist()]
     assert max(xs) - min(xs) > 1.0  # the hand travelled with the base
 
 
 def test_recorded_link_poses_are_the_robot_forward_kinematics(pick_run: Path) -> None:
-    """Translation and rotation (a quaternion) of the hand at each reached node equal
-    yourdfpy's forward kinematics of that node's state."""
+    """Translation and rotation (a quaternion) of the hand link at each reached node,
+    composed with a hand mesh's static pose in it, equal yourdfpy's forward kinematics of
+    that mesh at that node's state."""
     import numpy as np
     import rerun.chunk as rrc
 
@@ -89,12 +94,19 @@ def test_recorded_link_poses_are_the_robot_forward_kinematics(pick_run: Path) ->
     urdf = load_urdf(scene.world.robot.urdf_path, max_texture_px=16)
     names = list(urdf.actuated_joint_names)
     node = next(n for n in urdf.scene.graph.nodes_geometry if n.startswith("hand"))
-    entity = f"world/robot/{node}"
-    rows = []
+    entity = f"world/robot/{urdf.scene.graph.transforms.parents[node]}"
+    rows, T_link_mesh = [], None
     for chunk in rrc.RrdReader(pick_run).stream():
+        batch = chunk.to_record_batch()
+        if chunk.entity_path.lstrip("/") == f"{entity}/{node}" and chunk.is_static and (
+                "Transform3D:mat3x3" in batch.schema.names):
+            T_link_mesh = np.eye(4)
+            T_link_mesh[:3, 3] = batch.column("Transform3D:translation").to_pylist()[0][0]
+            # rerun's Mat3x3 is column-major
+            T_link_mesh[:3, :3] = np.reshape(
+                batch.column("Transform3D:mat3x3").to_pylist()[0][0], (3, 3)).T
         if chunk.entity_path.lstrip("/") != entity or chunk.is_static:
             continue
-        batch = chunk.to_record_batch()
         if "iteration" not in batch.schema.names:
             continue
         for it, t, m in zip(batch.column("iteration").to_pylist(),
@@ -102,13 +114,16 @@ def test_recorded_link_poses_are_the_robot_forward_kinematics(pick_run: Path) ->
                             batch.column("Transform3D:quaternion").to_pylist(), strict=True):
             rows.append((it, np.array(t[0]), quat_to_matrix(m[0])))
     reached = {r.iteration: r for r in run.nodes if r.status == "succeeded"}
-    assert len(rows) == len(reached)
+    assert len(rows) == len(reached) and T_link_mesh is not None
     for it, t, R in rows:
         values = joint_values(scene.world, reached[it].state())
         urdf.update_cfg(np.array([values.get(n, 0.0) for n in names]))
         T = urdf.scene.graph.get(node)[0]
-        np.testing.assert_allclose(t, T[:3, 3], atol=1e-5)
-        np.testing.assert_allclose(R, T[:3, :3], atol=1e-5)
+        T_world_link = np.eye(4)
+        T_world_link[:3, :3], T_world_link[:3, 3] = R, t
+        T_recorded = T_world_link @ T_link_mesh
+        np.testing.assert_allclose(T_recorded[:3, 3], T[:3, 3], atol=1e-5)
+        np.testing.assert_allclose(T_recorded[:3, :3], T[:3, :3], atol=1e-5)
 
 
 def test_batched_joint_values_are_joint_values(pick_run: Path) -> None:

@@ -8,6 +8,8 @@ point ``(wall, p)`` just above the walls.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from hcsp.core.state import State
@@ -54,6 +56,16 @@ def gate_point(state: State) -> np.ndarray | None:
     if "p" not in state.parts:
         return None
     return np.array([state.scalar("wall"), state.scalar("p")])
+
+
+def gate_points(states: Sequence[State]) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`gate_point` of many states: which have one (bool ``(n,)``) and their
+    ``(wall, p)`` rows ``(k, 2)``, in order."""
+    have = np.array(["p" in s.parts for s in states], dtype=bool).reshape(len(states))
+    points = np.array([(s["wall"][0], s["p"][0]) for s, h in zip(states, have.tolist(),
+                                                                   strict=True) if h],
+                      dtype=float).reshape(-1, 2)
+    return have, points
 
 
 def gate_xyz(points: np.ndarray) -> np.ndarray:

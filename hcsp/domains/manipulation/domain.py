@@ -37,6 +37,7 @@ from hcsp.domains.manipulation.robot import RobotModel
 from hcsp.domains.manipulation.tool_contacts import blocked_at_tool_pose
 from hcsp.domains.manipulation.transforms import (
     invert,
+    matrices_to_quats,
     matrix_to_pose,
     pose_to_matrix,
     se2_to_matrix,
@@ -257,6 +258,43 @@ class ManipulationWorld:
     def with_group(self, state: State, group: str, q: np.ndarray) -> State:
         """``state`` with ``group`` at ``q`` and held objects following the hand."""
         return self.refresh_attached(state.with_parts(**{group: np.asarray(q, dtype=float)}))
+
+    def states_along(self, state: State, group: str, rows: np.ndarray) -> list[State]:
+        """:meth:`with_group` of ``state`` at each row of ``rows`` ``(k, dof)``: the
+        tool's forward kinematics of all rows at once for the held objects."""
+        rows = np.array(rows, dtype=np.float64).reshape(len(rows), -1)
+        rows.setflags(write=False)  # each state shares its row
+        held = list(state.attachments.items())
+        poses: dict[str, np.ndarray] = {}
+        if held:
+            T_world_tool = self._T_world_tool_along(state, group, rows)
+            for name, att in held:
+                T = T_world_tool @ (self.T_tool_link(att.link) @ att.T_link_obj)
+                pose = np.concatenate([T[:, :3, 3], matrices_to_quats(T[:, :3, :3])], axis=1)
+                pose.setflags(write=False)
+                poses[name] = pose
+        base = dict(state.parts)
+        out = []
+        for k in range(len(rows)):
+            parts = dict(base)
+            parts[group] = rows[k]
+            for name, pose in poses.items():
+                parts[name] = pose[k]
+            out.append(State(parts, state.facts, state.attachments))
+        return out
+
+    def _T_world_tool_along(self, state: State, group: str, rows: np.ndarray) -> np.ndarray:
+        """``(k, 4, 4)`` world tool poses with ``group`` at each row of ``rows``."""
+        if group == "arm":
+            return self.T_world_arm(state) @ self.ik.fk_batch(rows)
+        T_arm_tool = self.ik.fk(np.asarray(state["arm"]))
+        if group == "base" and not self.robot.fixed_base:
+            T = np.zeros((len(rows), 4, 4))
+            c, s = np.cos(rows[:, 2]), np.sin(rows[:, 2])
+            T[:, 0, 0], T[:, 0, 1], T[:, 1, 0], T[:, 1, 1] = c, -s, s, c
+            T[:, 0, 3], T[:, 1, 3], T[:, 2, 2], T[:, 3, 3] = rows[:, 0], rows[:, 1], 1.0, 1.0
+            return (T @ self.robot.T_base_arm) @ T_arm_tool
+        return np.broadcast_to(self.T_world_arm(state) @ T_arm_tool, (len(rows), 4, 4))
 
     def frame_pose(self, state: State, frame: str) -> np.ndarray:
         """4x4 world pose of a named frame in ``state``: ``"world"`` (identity), a

@@ -120,6 +120,11 @@ class ArmIK:
         """4x4 tool pose in the arm's base frame for arm joints ``q`` (rad)."""
         return self._chain.fk(q) @ self.T_hand_tool
 
+    def fk_batch(self, q: np.ndarray) -> np.ndarray:
+        """``(n, 4, 4)`` tool poses in the arm's base frame for the rows of ``q``
+        ``(n, dof)`` (rad)."""
+        return self._chain.fk_batch(q) @ self.T_hand_tool
+
     def _errors(self, q: np.ndarray, T_target: np.ndarray,
                 T_arm_hand: np.ndarray | None = None) -> tuple[float, float]:
         """Position (m) and rotation (rad) error of the tool at ``q`` from ``T_target``

@@ -110,6 +110,19 @@ class SerialChain:
         ``(dof,)``."""
         return self._products(q)[-1] @ self._tail
 
+    def fk_batch(self, q: np.ndarray) -> np.ndarray:
+        """``(n, 4, 4)``: :meth:`fk` of each row of ``q`` ``(n, dof)``, in one pass."""
+        q = np.asarray(q, dtype=float).reshape(-1, self.dof)
+        a, b = np.sin(q), 1.0 - np.cos(q)
+        if self._any_prismatic:
+            a = np.where(self._prismatic, q, a)
+            b = np.where(self._prismatic, 0.0, b)
+        M = self._M0 + a[:, :, None, None] * self._M1 + b[:, :, None, None] * self._M2
+        T = M[:, 0]
+        for i in range(1, self.dof):
+            T = T @ M[:, i]
+        return T @ self._tail
+
     def fk_jacobian(self, q: np.ndarray, point: np.ndarray | None = None,
                     ) -> tuple[np.ndarray, np.ndarray]:
         """The tip's pose (4×4, base frame) and the geometric Jacobian ``(6, dof)`` at

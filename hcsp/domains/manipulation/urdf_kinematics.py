@@ -96,10 +96,3 @@ class UrdfKinematics:
         """Visual geometry node -> 4×4 world transform for joint ``values``."""
         links = self.link_transforms(values)
         return {node: links[link] @ T for node, (link, T) in self.geometry.items()}
-
-    def geometry_transforms_batch(self, values: Mapping[str, np.ndarray], *,
-                                  n: int) -> dict[str, np.ndarray]:
-        """Visual geometry node -> ``(n, 4, 4)`` world transforms (see
-        :meth:`link_transforms_batch`)."""
-        links = self.link_transforms_batch(values, n=n)
-        return {node: links[link] @ T for node, (link, T) in self.geometry.items()}
