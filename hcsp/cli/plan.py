@@ -8,6 +8,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from hcsp.cli import UserError, one_line_errors
 from hcsp.cli.arguments import add_plugin_argument, positive_int, positive_seconds, seed_int
 from hcsp.cli.parallel_flags import (
@@ -17,6 +19,7 @@ from hcsp.cli.parallel_flags import (
     refuse_schedule_without_workers,
     run_parallel,
 )
+from hcsp.core.failure_summary import FailureSummary, failure_summary
 from hcsp.core.search import RunResult
 from hcsp.core.state import State
 from hcsp.core.tree import EdgeStatus, TrajectoryTree
@@ -153,7 +156,8 @@ def run(args: argparse.Namespace) -> int:
         refuse_schedule_without_workers(args)
         result, planner, par_info = _run_serial(args, scene, strategy, seed, budget,
                                                 time_limit)
-    report = plan_report(planner.tree, result)
+    values = planner.policy.value_arrays() if hasattr(planner, "policy") else None
+    report = plan_report(planner.tree, result, mu=None if values is None else values[0])
     report = {
         "scene": scene.name,
         "source": scene.source,
@@ -214,8 +218,11 @@ def _recorder(path: Path, scene, strategy: str, seed: int, budget: int,
         raise UserError(f"{path}: cannot record: {exc}") from None
 
 
-def plan_report(tree: TrajectoryTree, result: RunResult) -> dict[str, Any]:
-    """The outcome of a run as plain data (the JSON of ``--json`` minus the scene part)."""
+def plan_report(tree: TrajectoryTree, result: RunResult, *,
+                mu: np.ndarray | None = None) -> dict[str, Any]:
+    """The outcome of a run as plain data (the JSON of ``--json`` minus the scene part);
+    ``mu``: the policy's posterior success by node id, for the failure summary's
+    estimates."""
     counts = tree.edges_by_status()
     solution = [
         {
@@ -236,6 +243,7 @@ def plan_report(tree: TrajectoryTree, result: RunResult) -> dict[str, Any]:
         "failed": counts[EdgeStatus.FAILED],
         "succeeded": counts[EdgeStatus.SUCCEEDED],
         "solution": solution,
+        "failure_summary": failure_summary(tree, mu).to_json(),
     }
 
 
@@ -277,7 +285,13 @@ def format_summary(report: dict[str, Any]) -> str:
             )
     else:
         lines.append("solution    none")
+    lines += summary_lines(report["failure_summary"])
     return "\n".join(lines)
+
+
+def summary_lines(actions: list[dict[str, Any]]) -> list[str]:
+    """The failure summary (its ``to_json`` form) as text lines."""
+    return FailureSummary.from_json(actions).lines()
 
 
 if __name__ == "__main__":  # pragma: no cover

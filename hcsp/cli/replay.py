@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from hcsp.cli import UserError, one_line_errors
+from hcsp.core.failure_summary import FailureSummary
 
 DESCRIPTION = """\
 Read a planning run recorded with `hcsp plan SCENE --record RUN.rrd` (rerun's
@@ -100,6 +101,7 @@ def run(args: argparse.Namespace) -> int:
                           + " -> ".join(map(str, summary["solution"]))
                           if summary["solved"] else "no"),
     ]
+    lines += FailureSummary.from_json(summary["failure_summary"]).lines()
     out: dict[str, Any] = {"recording": args.recording, "complete": recorded.complete,
                            "committed": recorded.committed, **summary}
     code = 0

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from hcsp.core.failure_summary import failure_summary
 from hcsp.core.state import State
 from hcsp.core.trajectory import Trajectory
 from hcsp.core.tree import EdgeStatus, TrajectoryTree
@@ -166,6 +167,7 @@ class RecordedRun:
         tree = self.tree_at(iteration)
         counts = tree.edges_by_status()
         solution = tree.solution()
+        mu = self.stats_at(iteration)["mu"]
         return {
             "iteration": self.committed if iteration is None else min(iteration, self.committed),
             "nodes": len(tree),
@@ -175,6 +177,9 @@ class RecordedRun:
             "solved": tree.solved,
             "solution": solution,
             "solution_steps": max(len(solution) - 1, 0),
+            # the policy's estimates from the recorded μ (none when it logged no values)
+            "failure_summary": failure_summary(
+                tree, mu if np.isfinite(mu).any() else None).to_json(),
         }
 
 

@@ -38,6 +38,7 @@ from hcsp.core.events import (
     SolutionFound,
     StepFinished,
 )
+from hcsp.core.failure_summary import failure_summary
 from hcsp.core.search import Planner, RunResult
 from hcsp.core.tree import Node, TrajectoryTree
 from hcsp.record import schema as S
@@ -285,6 +286,16 @@ class RunRecorder:
         self._reset_buffers()
         self._last_flush = time.perf_counter()
 
+    def _log_failure_summary(self) -> None:
+        """The tree's failures by action (:mod:`hcsp.core.failure_summary`), a markdown
+        table at the last committed iteration."""
+        assert self._tree is not None
+        values = self._policy.value_arrays() if self._policy is not None else None
+        table = failure_summary(self._tree, None if values is None else values[0]).markdown()
+        self.rec.send_columns(
+            S.FAILURE_SUMMARY, indexes=index([self._committed], [self._committed_t]),
+            columns=rr.TextDocument.columns(text=[table], media_type=["text/markdown"]))
+
     def _send_blueprint(self) -> None:
         import rerun.blueprint as rrb
 
@@ -293,6 +304,8 @@ class RunRecorder:
             start=rrb.TimeRangeBoundary.infinite(),
             end=rrb.TimeRangeBoundary.cursor_relative(),
         )
+        # opens on the iteration timeline, its cursor following the newest data: the whole
+        # tree, every failure and the failure summary of the run's last iteration
         self.rec.send_blueprint(rrb.Blueprint(
             rrb.Horizontal(
                 rrb.Vertical(
@@ -302,11 +315,15 @@ class RunRecorder:
                 ),
                 rrb.Vertical(
                     rrb.GraphView(origin=S.GRAPH, name="trajectory tree"),
-                    rrb.TimeSeriesView(origin=S.METRICS, name="metrics"),
-                    rrb.TextDocumentView(origin=S.META_SCENE, name="scene"),
-                    row_shares=[3, 2, 1],
+                    rrb.Tabs(
+                        rrb.TextDocumentView(origin=S.FAILURE_SUMMARY, name="failure summary"),
+                        rrb.TimeSeriesView(origin=S.METRICS, name="metrics"),
+                        rrb.TextDocumentView(origin=S.META_SCENE, name="scene"),
+                    ),
+                    row_shares=[3, 2],
                 ),
             ),
+            rrb.TimePanel(timeline=S.ITERATION, play_state="following"),
             collapse_panels=False,
         ))
 
@@ -321,6 +338,7 @@ class RunRecorder:
                 self._world.flush(self.rec)
             self._graph.log_snapshots(self.rec, [len(self._graph)], [self._committed],
                                       [self._committed_t])
+            self._log_failure_summary()
             if result is not None:
                 self.rec.send_columns(
                     S.RESULT, indexes=index([self._committed], [self._committed_t]),

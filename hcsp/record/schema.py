@@ -21,6 +21,7 @@ LOCKS = "tree/locks"
 ITERATIONS = "run/iterations"
 COMMITTED = "run/committed"
 RESULT = "run/result"
+FAILURE_SUMMARY = "run/failure_summary"
 FAILURES = "log/failures"
 METRICS = "metrics"
 #: the series of ``metrics`` (one ``Scalars`` row of these per iteration), in order.
