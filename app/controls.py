@@ -15,8 +15,10 @@ wires their callbacks to the session.
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import viser
 
@@ -83,10 +85,13 @@ class Controls:
         gui: where to add them (``server.gui``).
         settings: the session's current settings (initial values).
         scenes: dropdown label -> scene file (:func:`scene_choices`).
+        settings_parent: the container of the Settings folder (e.g. a tab; None: after
+            the Planner folder).
     """
 
     def __init__(
-        self, gui: viser.GuiApi, settings: SessionSettings, scenes: dict[str, Path]
+        self, gui: viser.GuiApi, settings: SessionSettings, scenes: dict[str, Path], *,
+        settings_parent: Any = None,
     ) -> None:
         self.scenes = scenes
         with gui.add_folder("Planner"):
@@ -98,7 +103,7 @@ class Controls:
                 "Step iterations", 1, min=1, max=1_000_000, step=1,
                 hint="How many iterations one press of Step plans",
             )
-        with gui.add_folder("Settings"):
+        with settings_parent or contextlib.nullcontext(), gui.add_folder("Settings"):
             self.scene = gui.add_dropdown(
                 "Scene", tuple(scenes), initial_value=scene_label(scenes, settings.scene_path)
             )

@@ -272,7 +272,7 @@ class RenderLoop:
                             s.done, self.updates + 1, s.settings.budget,
                             in_flight=len(in_flight), workers=s.workers,
                             backend=s.backend_name, schedule=s.schedule)
-        tree_key = (tree, version, shown, mode, b.tree_view.panel)
+        tree_key = (tree, version, shown, mode, b.tree_view.panel, b.highlighted)
         tree_snap = None
         if self._changed("tree", tree_key, every=every_3d):
             tree_snap = self._arrays.snapshot()
@@ -285,6 +285,9 @@ class RenderLoop:
         if self._changed("candidates", (tree, version), every=every_text):
             candidates = selection_markdown(tree, s.last_selection, iteration=planner.iteration,
                                             policy_name=planner.policy.name)
+        if self._changed("failures", (tree, version),
+                         every=b.failures.every_s(n) if s.running else 0.0):
+            b.failures.take(tree, planner.policy)  # a copy; summarized outside the lock
         view = self.scene_view
         if (view is not None and view.scene is s.scene
                 and self._changed("samples", (tree, version), every=every_3d)):
@@ -325,8 +328,9 @@ class RenderLoop:
         if snap.tree is not None:
             b.tree_view.update(snap.tree, solution=snap.solution, selected=snap.shown,
                                shade=snap.shade, shade_key=snap.shade_key,
-                               in_flight=snap.in_flight)
+                               in_flight=snap.in_flight, highlighted=b.highlighted)
         b.execution.draw()
+        b.failures.draw()
         if snap.inspector is not None:
             b.inspector.content = snap.inspector
         if snap.candidates is not None:

@@ -6,8 +6,9 @@ expansion on a worker in parallel search, drawn as a placeholder child of its
 source with a dashed orange edge), the solution path (green),
 or, with **Shading** on, one of :data:`SHADE_BINS` bins of the policy's μ or
 σ. Each layer is one point cloud of one colour, each edge status one line
-segments node of one colour, plus a thicker line for the solution path and a
-ring on the node inspected — about a dozen scene nodes whatever the tree's
+segments node of one colour, plus a thicker line for the solution path, a
+ring on the node inspected and magenta rings on the nodes a Failures row
+selected — about a dozen scene nodes whatever the tree's
 size. Beyond ``thin_above`` nodes, each layer draws one point per cell half a
 point wide (:func:`thinned`): points drawn on top of each other show nothing
 more, and the browser pays for every one of them on every frame (picking still
@@ -56,6 +57,8 @@ STATUS_COLORS = np.array([(45, 45, 45), (220, 40, 40), (165, 165, 165), (250, 14
                          dtype=np.uint8)
 SOLUTION_COLOR = np.array((20, 170, 70), dtype=np.uint8)
 SELECTED_COLOR = np.array((30, 110, 255), dtype=np.uint8)
+#: the nodes a Failures row selected (a ring each, under the inspected node's)
+HIGHLIGHT_COLOR = np.array((255, 0, 200), dtype=np.uint8)
 SOLUTION_LAYER = 4
 #: Dashes per in-flight edge (each connector is cut into this many segments).
 DASHES = 5
@@ -257,6 +260,7 @@ class TreeView:
         shade: np.ndarray | None = None,
         shade_key: object = None,
         in_flight: Sequence[int] = (),
+        highlighted: Sequence[int] = (),
     ) -> bool:
         """Redraw when anything differs from the last call; True when it sent something.
 
@@ -266,7 +270,8 @@ class TreeView:
         a dashed orange edge (ids ``len(snap)``, ``len(snap) + 1``, ... in order).
         """
         key = (len(snap), tuple(solution), selected,
-               shade_key if shade is not None else None, self.panel, tuple(in_flight))
+               shade_key if shade is not None else None, self.panel, tuple(in_flight),
+               tuple(highlighted))
         if key == self._key:
             return False
         real = len(snap)
@@ -304,6 +309,9 @@ class TreeView:
                 self._points(f"nodes_{layer}", pos[(layers == layer) & drawn], color, size)
             ring = pos[[selected]] if selected is not None and 0 <= selected < len(pos) else None
             self._points("selected", ring, SELECTED_COLOR, 2.5 * size)
+            marked = np.array([i for i in highlighted if 0 <= i < real], dtype=int)
+            self._points("highlighted", pos[marked] if len(marked) else None,
+                         HIGHLIGHT_COLOR, 1.8 * size)
         with self._lock:
             self._positions, self._point_size, self._edges = pos, size, edges
             self._real = real

@@ -20,6 +20,7 @@ import logging
 import socket
 import threading
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -32,6 +33,7 @@ from hcsp.scene import Scene, SceneError
 from hcsp_app.charts import Charts
 from hcsp_app.controls import Controls, scene_choices
 from hcsp_app.execution_view import ExecutionView
+from hcsp_app.failure_panel import FailurePanel
 from hcsp_app.inspector import selection_markdown
 from hcsp_app.playback import Scrubber
 from hcsp_app.render import RenderLoop
@@ -40,6 +42,13 @@ from hcsp_app.tree_layout import project_to_screen
 from hcsp_app.tree_view import SHADINGS, TreeView
 
 log = logging.getLogger(__name__)
+
+TABS = (("Plan", viser.Icon.ADJUSTMENTS), ("Inspect", viser.Icon.ZOOM_QUESTION),
+        ("Build", viser.Icon.HIERARCHY), ("Replay", viser.Icon.PLAYER_PLAY),
+        ("Execute", viser.Icon.ROBOT))
+"""The tabs below the Planner folder, in order, with their icons."""
+TABS_ORDER = 1e9
+"""The tab group's place in the panel: after the Planner folder, made after it."""
 
 LEGEND = (
     "Colours: dark grey succeeded, red failed, light grey pending, orange (dashed) an "
@@ -133,6 +142,7 @@ class Workbench:
         scene_path = Path(scene_path)
         self.notices: list[str] = []
         self._selected: int | None = None
+        self._highlighted: tuple[int, ...] = ()
         self._settings_lock = threading.Lock()
         self._closed = False
         wake = threading.Event()
@@ -173,7 +183,11 @@ class Workbench:
         gui = self.server.gui
         with self.session.lock:
             settings = self.session.settings
-        self.controls = c = Controls(gui, settings, self.scenes)
+        # the Planner folder (status, Run/Pause/Step) stays on top; every other tool is
+        # one click away in a tab
+        tab_group = gui.add_tab_group(order=TABS_ORDER)  # below the Planner folder
+        self.tabs = {name: tab_group.add_tab(name, icon) for name, icon in TABS}
+        self.controls = c = Controls(gui, settings, self.scenes, settings_parent=self.tabs["Plan"])
         c.run.on_click(lambda _: self._command("run"))
         c.pause.on_click(lambda _: self.session.pause())
         c.step.on_click(lambda _: self._command("step"))
@@ -183,7 +197,7 @@ class Workbench:
         for handle, key in ((c.scene, "scene"), (c.strategy, "strategy"), (c.seed, "seed"),
                             (c.budget, "budget")):
             handle.on_update(self._setting_changed(key))
-        with gui.add_folder("Tree"):
+        with self.tabs["Plan"], gui.add_folder("Tree", expand_by_default=False):
             self.shading = gui.add_dropdown(
                 "Shading", SHADINGS, initial_value="none",
                 hint="Colour nodes by the MCTS posterior mean μ or its uncertainty σ "
@@ -193,22 +207,26 @@ class Workbench:
                 "Shadows", False,
                 hint="Cast shadows in the 3-D view (off by default: a software renderer "
                 "draws every frame about a quarter slower with them)")
-            self.select_input = gui.add_number("Select node", 0, step=1,
-                                               hint="Type a node id to inspect it")
             gui.add_markdown(LEGEND)
         self.shading.on_update(lambda _: self.render.wake())
         self.shadows.on_update(lambda _: self.server.scene.configure_default_lights(
             True, cast_shadow=bool(self.shadows.value)))
         self.server.scene.configure_default_lights(True, cast_shadow=False)
-        self.select_input.on_update(self._on_select_input)
-        self.execution = ExecutionView(self)  # the Execution folder (hcsp_app.execution_view)
-        with gui.add_folder("Inspector"):
-            self.inspector = gui.add_markdown("No node selected.")
-        with gui.add_folder("Last selection", expand_by_default=True):
-            self.candidates = gui.add_markdown(selection_markdown(None, None, iteration=0))
-        with gui.add_folder("Charts"):
-            self.charts = Charts(gui)
-        self.scrubber = Scrubber(gui, on_frame=self._on_scrub_frame)
+        with self.tabs["Inspect"]:
+            self.failures = FailurePanel(gui, self.select_nodes)
+            with gui.add_folder("Inspector"):
+                self.select_input = gui.add_number("Select node", 0, step=1,
+                                                   hint="Type a node id to inspect it")
+                self.inspector = gui.add_markdown("No node selected.")
+            self.select_input.on_update(self._on_select_input)
+            with gui.add_folder("Last selection", expand_by_default=False):
+                self.candidates = gui.add_markdown(selection_markdown(None, None, iteration=0))
+            with gui.add_folder("Charts", expand_by_default=False):
+                self.charts = Charts(gui)
+        with self.tabs["Replay"]:
+            self.scrubber = Scrubber(gui, on_frame=self._on_scrub_frame)
+        with self.tabs["Execute"]:
+            self.execution = ExecutionView(self)  # the Execution folder (execution_view)
         self.server.scene.on_click()(self._on_scene_click)
 
     def _build_extensions(self, project_dir: str | Path | None, anywhere: bool) -> None:
@@ -219,8 +237,10 @@ class Workbench:
         from hcsp_app.replay_view import ReplayPanel
 
         root = Path(project_dir) if project_dir is not None else REPO
-        self.builder = BuilderPanel(self, files=FilePolicy(root, anywhere=anywhere))
-        self.replay = ReplayPanel(self)
+        with self.tabs["Build"]:
+            self.builder = BuilderPanel(self, files=FilePolicy(root, anywhere=anywhere))
+        with self.tabs["Replay"]:
+            self.replay = ReplayPanel(self)
 
     def _command(self, what: str) -> None:
         self.render.scrubbing = False
@@ -322,10 +342,28 @@ class Workbench:
                 raise ValueError(f"no node {node_id}: the tree has nodes 0 to {n - 1}")
             node_id = int(node_id)
         self._selected = node_id
+        self._highlighted = ()
         self.render.scrubbing = False
         if node_id is not None and self.select_input.value != node_id:
             self.select_input.value = node_id
         self.render.wake()
+
+    def select_nodes(self, node_ids: Sequence[int]) -> None:
+        """Highlight ``node_ids`` in the tree (a ring each) and inspect the first (the
+        Failures folder's buttons call this).
+
+        Raises:
+            ValueError: one of them is not in the current tree.
+        """
+        ids = tuple(int(i) for i in node_ids)
+        self.select_node(ids[0] if ids else None)
+        self._highlighted = ids
+        self.render.wake()
+
+    @property
+    def highlighted(self) -> tuple[int, ...]:
+        """The nodes highlighted by :meth:`select_nodes` (cleared by :meth:`select_node`)."""
+        return self._highlighted
 
     @property
     def selected(self) -> int | None:

@@ -198,9 +198,46 @@ def wait_for_layout(page: Page, *, timeout: float = 10.0) -> None:
 # -- controls -------------------------------------------------------------------------
 
 
+TABS = ("Plan", "Inspect", "Build", "Replay", "Execute")
+"""The workbench's tabs below the Planner folder (:data:`hcsp_app.workbench.TABS`)."""
+
+
+def open_tab(page: Page, name: str) -> None:
+    """Click the tab ``name`` (its folders are in the page only while it is open)."""
+    page.get_by_role("tab", name=name, exact=True).click()
+    page.wait_for_function(
+        "(n) => [...document.querySelectorAll('[role=tab]')].some("
+        "t => t.textContent.trim() === n && t.getAttribute('aria-selected') === 'true')",
+        arg=name, timeout=5000)
+
+
+def ensure_tab(page: Page, name: str) -> None:
+    """Open the tab ``name`` unless it is open."""
+    if page.get_by_role("tab", name=name, exact=True).get_attribute("aria-selected") != "true":
+        open_tab(page, name)
+
+
+def reveal(page: Page, find: Callable[[], Locator]) -> Locator:
+    """``find()``'s control, opening the tab that holds it when it is not shown (a tab
+    once opened stays in the page, hidden, while another is open), as a user looks
+    through the tabs."""
+    def shown(found: Locator) -> bool:
+        return bool(found.count()) and found.first.is_visible()
+
+    found = find()
+    if shown(found):
+        return found
+    for name in TABS:
+        open_tab(page, name)
+        found = find()
+        if shown(found):
+            return found
+    return found
+
+
 def button(page: Page, label: str) -> Locator:
-    """The button whose text is exactly ``label``."""
-    return page.get_by_role("button", name=label, exact=True)
+    """The button whose text is exactly ``label`` (in whichever tab holds it)."""
+    return reveal(page, lambda: page.get_by_role("button", name=label, exact=True))
 
 
 def click_button(page: Page, label: str) -> None:
@@ -209,8 +246,10 @@ def click_button(page: Page, label: str) -> None:
 
 
 def labelled(page: Page, label: str) -> Locator:
-    """The control that the GUI label ``label`` (exact text) names."""
-    lab = page.locator("label").filter(has_text=re.compile(rf"^\s*{re.escape(label)}\s*$"))
+    """The control that the GUI label ``label`` (exact text) names (in whichever tab
+    holds it)."""
+    lab = reveal(page, lambda: page.locator("label").filter(
+        has_text=re.compile(rf"^\s*{re.escape(label)}\s*$")))
     assert lab.count() == 1, f"{lab.count()} GUI labels read {label!r}"
     target = lab.get_attribute("for")
     assert target, f"label {label!r} names no control"

@@ -61,7 +61,8 @@ _ROW_INPUT_JS = """(text) => {
 
 
 def text_box(page: Page, label: str):
-    """The text input in the GUI row labelled ``label``."""
+    """The text input in the GUI row labelled ``label`` (in the Build tab)."""
+    b.ensure_tab(page, "Build")
     box = page.locator(f"xpath=//label[normalize-space(.)='{label}']"
                        "/ancestor::div[.//input][1]//input")
     assert box.count() == 1, f"{box.count()} text inputs labelled {label!r}"
@@ -76,6 +77,7 @@ def type_text(page: Page, label: str, text: str) -> None:
 
 def control_id(page: Page, label: str) -> str | None:
     """The GUI element id the label ``label`` names (None: no single such label)."""
+    b.ensure_tab(page, "Build")
     return page.evaluate(
         """(text) => { const l = [...document.querySelectorAll('label')]
             .filter(l => l.textContent.trim() === text); return l.length === 1 ?
@@ -93,6 +95,7 @@ def wait_new_form(page: Page, old: str | None, *, label: str = "Name") -> None:
 
 
 def tree_button(page: Page, name: str):
+    b.ensure_tab(page, "Build")
     return page.get_by_role("button", name=re.compile(rf"^(✖ )?{re.escape(name)} · \w+$"))
 
 

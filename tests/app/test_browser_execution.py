@@ -41,7 +41,8 @@ def wait_until(check: Any, *, timeout: float = 15.0, what: str = "condition") ->
 
 
 def robot_text(page: Page) -> dict[str, str]:
-    """The Execution folder's fields as the page shows them."""
+    """The Execution folder's fields as the page shows them (in the Execute tab)."""
+    b.ensure_tab(page, "Execute")
     text = b.page_text(page)
     out: dict[str, str] = {}
     for name, pattern in (("Robot", r"Robot: ([^·\n]+)"), ("Phase", r"Phase: ([^·\n]+)"),

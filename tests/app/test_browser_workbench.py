@@ -334,6 +334,7 @@ def test_clicking_a_tree_node_shows_it_in_the_inspector(
     b.click_button(page, "Step")
     b.wait_for_status(page, lambda s: s.get("Iteration") == 12, what="Iteration 12")
     settle(page, r"(Updates: \d+)")
+    b.open_tab(page, "Inspect")
     shown = int(b.wait_for_text(page, r"Node (\d+)").group(1))
     assert shown == len(bench.session.planner.tree) - 1  # the newest node, before a click
 
