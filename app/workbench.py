@@ -50,6 +50,24 @@ TABS = (("Plan", viser.Icon.ADJUSTMENTS), ("Inspect", viser.Icon.ZOOM_QUESTION),
 TABS_ORDER = 1e9
 """The tab group's place in the panel: after the Planner folder, made after it."""
 
+# viser 1.1.1's text input leaves its <input> without the id its <label for=...> names
+# (number inputs and dropdowns have it), so a screen reader, or get_by_label, cannot find
+# "Name" or "Scene file". Until viser sets it, the page gives each such input the id its
+# label names: a script in an image's error handler (markdown/HTML scripts do not run),
+# re-applied as the panel changes.
+LABEL_IDS_HTML = (
+    '<img src="data:," alt="" style="display:none" onerror="if (!window.hcspLabelIds) {'
+    "window.hcspLabelIds = true; const fix = () => {"
+    "document.querySelectorAll('label[for]').forEach((label) => {"
+    "const id = label.htmlFor; if (!id || document.getElementById(id)) return;"
+    "let row = label.parentElement;"
+    "while (row && !row.querySelector('input, textarea')) row = row.parentElement;"
+    "const box = row && row.querySelector('input:not([type=hidden]), textarea');"
+    "if (box) box.id = id; }); };"
+    'new MutationObserver(fix).observe(document.body, {childList: true, subtree: true});'
+    'fix(); }">'
+)
+
 LEGEND = (
     "Colours: dark grey succeeded, red failed, light grey pending, orange (dashed) an "
     "expansion on a worker (--workers), green the solution path, blue ring the node "
@@ -188,6 +206,7 @@ class Workbench:
         tab_group = gui.add_tab_group(order=TABS_ORDER)  # below the Planner folder
         self.tabs = {name: tab_group.add_tab(name, icon) for name, icon in TABS}
         self.controls = c = Controls(gui, settings, self.scenes, settings_parent=self.tabs["Plan"])
+        gui.add_html(LABEL_IDS_HTML)
         c.run.on_click(lambda _: self._command("run"))
         c.pause.on_click(lambda _: self.session.pause())
         c.step.on_click(lambda _: self._command("step"))

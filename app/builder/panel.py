@@ -8,11 +8,15 @@ Its parts (labels are the public surface; browser tests use them):
 * **Selected action** — its **Name** and one input per parameter, generated from
   the registry's schemas (:mod:`hcsp_app.builder.fields`);
 * **Edit** — dropdown **Action type** (every registered type of the scene's
-  domain) with buttons **Add child** and **Wrap in**; **Move up**, **Move down**,
+  domain) with buttons **Add child** (**Add root** while the hierarchy is empty)
+  and **Wrap in**; **Move up**, **Move down**,
   **Delete**; **New hierarchy** (the same world, an empty hierarchy);
 * **Scene file** — text **Scene file**, buttons **Save** and **Load**.
 
-Every edit is validated at once by the scene loader (:class:`Validator`); a
+A dropdown or checkbox is an edit when changed; typing into **Name** or a text or
+number input is one edit when Enter is pressed, **Apply edits** clicked or
+anything else done in the builder. Every edit is validated at once by the scene
+loader (:class:`Validator`; its errors say what to do next); a
 valid hierarchy goes straight to the planning session — the tree starts
 afresh, so **Run** and **Step** plan what was built. While a run is in
 progress a modal asks first (**Apply and reset** or **Undo edit**). An invalid
@@ -136,7 +140,9 @@ class BuilderPanel:
             self._adopt(scene, path)
 
     def select(self, uid: int | None) -> None:
-        """Select action ``uid`` (its form opens)."""
+        """Select action ``uid`` (its form opens; what was typed in the last one is
+        applied first)."""
+        self.form.commit()
         with self._lock:
             self.selected = uid
             self._redraw()
@@ -146,6 +152,9 @@ class BuilderPanel:
         if self.selected is not None and self.selected not in {n.uid for n in h}:
             self.selected = None
         self.tree.draw(h, self.selected, v.node_uid if not v.ok else None)
+        label = "Add root" if h.root is None else "Add child"
+        if self.add_child.label != label:
+            self.add_child.label = label
         row = h.row(self.selected) if self.selected is not None else None
         self.form.draw(row.node if row else None, row.display_name if row else "", self.ctx)
         self.status.content = self._status_text()
@@ -167,7 +176,9 @@ class BuilderPanel:
     # -- edits ------------------------------------------------------------------------
 
     def _edit(self, change: Callable[[], None]) -> None:
-        """Make one edit, validate, redraw, and plan the result when valid."""
+        """Make one edit, validate, redraw, and plan the result when valid (what was typed
+        in the form and not applied yet goes first, as its own edit)."""
+        self.form.commit()
         with self._lock:
             before = self.draft.snapshot()
             try:
@@ -192,6 +203,11 @@ class BuilderPanel:
         if parent is None and h.root is not None:
             parent = h.root.uid
         node = h.add(parent, tname, starter_params(tname, self.ctx))
+        taken = {r.display_name for r in h.rows()} | {r.node.name for r in h.rows()}
+        name, k = tname, 2
+        while name in taken:  # named after its type unless the user names it
+            name, k = f"{tname}_{k}", k + 1
+        h.rename(node.uid, name)
         self.selected = node.uid
 
     def _wrap(self) -> None:
@@ -338,6 +354,7 @@ class BuilderPanel:
 
     def save_to(self, text: str) -> Path | None:
         """Save the hierarchy with its world to the file ``text`` names; the path saved."""
+        self.form.commit()
         with self._lock:
             try:
                 if not self.verdict.ok:

@@ -12,6 +12,7 @@ never loses its focus.
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 from typing import Any
 
@@ -31,15 +32,18 @@ class _Rebuilt:
     """A folder made afresh (at the same place: ``order`` in ``parent``) on every rebuild."""
 
     def __init__(self, gui: viser.GuiApi, parent: viser.GuiFolderHandle, label: str,
-                 order: float) -> None:
+                 order: float, *, form: bool = False) -> None:
         self.gui, self.parent, self.label, self.order = gui, parent, label, order
+        self.form = form
         self.folder: viser.GuiFolderHandle | None = None
 
     def fresh(self) -> viser.GuiFolderHandle:
+        """The new folder (a viser form, whose Enter key submits, with ``form``)."""
         if self.folder is not None:
             self.folder.remove()
         with self.parent:
-            self.folder = self.gui.add_folder(self.label, order=self.order)
+            add = self.gui.add_form if self.form else self.gui.add_folder
+            self.folder = add(self.label, order=self.order)
         return self.folder
 
 
@@ -77,7 +81,7 @@ class TreeWidget:
         with self._box.fresh():
             if hierarchy.root is None:
                 self.gui.add_markdown(
-                    "*Empty: choose an **Action type** and press **Add child**.*")
+                    "*Empty: choose an **Action type** and press **Add root**.*")
             else:
                 self._add(hierarchy.root, names)
 
@@ -96,22 +100,44 @@ class TreeWidget:
 
 
 class FormWidget:
-    """The selected action's name and parameter inputs in a folder **Selected action**.
+    """The selected action's name and parameter inputs in a form **Selected action**.
 
-    ``on_name(uid, text)`` and ``on_field(uid, field, value)`` are called when
-    the user changes an input (not when Python sets one).
+    ``on_name(uid, text)`` and ``on_field(uid, field, value)`` are called when the
+    user commits an input (not when Python sets one). A dropdown or checkbox commits
+    when changed; a text or number input (**Name** included) when the user presses
+    Enter in the form, clicks **Apply edits**, or does anything else in the builder
+    (:meth:`commit`), so typing a name is one edit, not one per key. (viser reports
+    neither key presses nor leaving a field; its form's submit on Enter is the
+    signal there is.) Each field's hint states its default.
     """
 
     def __init__(self, gui: viser.GuiApi, parent: viser.GuiFolderHandle, order: float, *,
                  on_name: Callable[[int, str], None],
                  on_field: Callable[[int, Field, Any], None]) -> None:
         self.gui = gui
-        self._box = _Rebuilt(gui, parent, "Selected action", order)
+        self._box = _Rebuilt(gui, parent, "Selected action", order, form=True)
         self.on_name = on_name
         self.on_field = on_field
         self._key: tuple | None = None
         self._header: Any = None
         self.inputs: dict[str, Any] = {}
+        # typed inputs: label -> (handle, the value last committed, how to commit a value)
+        self._typed: dict[str, tuple[Any, Any, Callable[[Any], None]]] = {}
+        self._commit_lock = threading.Lock()
+
+    def commit(self) -> bool:
+        """Commit every typed input whose text differs from what was last committed;
+        True when one did. (Reads the inputs' current values: viser has stored a
+        client's typing before it runs any callback.)"""
+        with self._commit_lock:
+            due = [(label, h.value, call) for label, (h, last, call) in self._typed.items()
+                   if h.value != last]
+            for label, value, _ in due:
+                h, _, call = self._typed[label]
+                self._typed[label] = (h, value, call)
+        for _, value, call in due:
+            call(value)
+        return bool(due)
 
     def invalidate(self) -> None:
         """Rebuild on the next :meth:`draw` (e.g. after an undo)."""
@@ -129,21 +155,31 @@ class FormWidget:
             return
         self._key = key
         self.inputs = {}
-        with self._box.fresh():
+        with self._commit_lock:
+            self._typed = {}
+        with self._box.fresh() as form:
             if node is None:
                 self._header = None
                 self.gui.add_markdown("No action selected.")
                 return
             self._header = self.gui.add_markdown(header)
-            name = self.gui.add_text("Name", node.name or "",
-                                     hint=f"unique in the scene; blank: {display_name}")
-            name.on_update(lambda e, uid=node.uid, h=name: self._user(
-                e, lambda: self.on_name(uid, h.value)))
+            name = self.gui.add_text("Name", node.name or "", hint=(
+                f"unique in the scene; blank: {display_name}; Enter applies"))
+            self._typed["Name"] = (name, name.value,
+                                   lambda v, uid=node.uid: self.on_name(uid, v))
             for f in fields:
                 handle = self._input(f)
-                handle.on_update(lambda e, uid=node.uid, f=f, h=handle: self._user(
-                    e, lambda: self.on_field(uid, f, h.value)))
                 self.inputs[f.label] = handle
+                if f.widget in ("choice", "bool"):  # a choice is made at once
+                    handle.on_update(lambda e, uid=node.uid, f=f, h=handle: self._user(
+                        e, lambda: self.on_field(uid, f, h.value)))
+                else:
+                    self._typed[f.label] = (handle, handle.value,
+                                            lambda v, uid=node.uid, f=f: self.on_field(uid, f, v))
+            apply = self.gui.add_button("Apply edits", icon=viser.Icon.CHECK,
+                                        hint="apply what was typed (as Enter does)")
+        apply.on_click(lambda _: self.commit())
+        form.on_submit(lambda _: self.commit())
 
     @staticmethod
     def _user(event: viser.GuiEvent, call: Callable[[], None]) -> None:

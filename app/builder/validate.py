@@ -11,6 +11,7 @@ holds the error's key path).
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 
 from hcsp.scene import BuiltDomain, Scene, SceneError, scene_from_dict
@@ -37,10 +38,36 @@ class Verdict:
 
     @property
     def message(self) -> str:
-        """The problem without the file name ("" when valid)."""
+        """The problem without the file name, as what to do next where the builder can
+        say it (:func:`advice`), after its key path ("" when valid)."""
         if self.error is None:
             return ""
-        return ": ".join(p for p in (self.error.key_path, self.error.message) if p)
+        text = advice(self.error.key_path, self.error.message)
+        return ": ".join(p for p in (self.error.key_path, text) if p)
+
+
+_MISSING_KEY = re.compile(r"missing required key of action type '(?P<type>[^']+)'")
+_TOO_FEW = re.compile(r"number of actions must be >= (?P<n>\d+), got \d+")
+_MISSING_PARAM = re.compile(r"missing required parameter of action type '(?P<type>[^']+)'")
+
+
+def advice(key_path: str, message: str) -> str:
+    """The loader's ``message`` at ``key_path`` said as the builder's next step, e.g.
+    "a repetition needs a child: choose an action type and press Add child"; other
+    messages unchanged."""
+    key = key_path.rpartition(".")[2]
+    if m := _MISSING_KEY.fullmatch(message):
+        what = "a child" if key == "child" else "sub-actions" if key == "children" else \
+            f"its {key!r}"
+        return (f"a {m['type']} needs {what}: select it, choose an action type and press "
+                "Add child")
+    if (m := _TOO_FEW.fullmatch(message)) and key == "children":
+        return (f"needs at least {m['n']} sub-action{'s' if m['n'] != '1' else ''}: select "
+                "it, choose an action type and press Add child")
+    if m := _MISSING_PARAM.fullmatch(message):
+        return (f"a {m['type']} needs {key!r}: fill it in under Selected action (its hint "
+                "says what it takes)")
+    return message
 
 
 class Validator:
@@ -63,7 +90,7 @@ class Validator:
         data = draft.to_data()
         if data.get("hierarchy") is None:
             error = SceneError(self.source, "hierarchy",
-                               "empty: add a root action from the palette")
+                               "empty: choose an action type and press Add root")
             return Verdict(None, error, None)
         built = self._built if data.get("domain") == self._domain else None
         try:

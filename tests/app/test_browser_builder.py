@@ -125,7 +125,8 @@ def add(page: Page, type_name: str, name: str) -> None:
     """Add a ``type_name`` under the selected action (or as the root) and name it."""
     old = control_id(page, "Name")
     b.choose_option(page, "Action type", type_name)
-    b.click_button(page, "Add child")
+    empty = page.get_by_role("button", name="Add root", exact=True).count() > 0  # empty: its root
+    b.click_button(page, "Add root" if empty else "Add child")
     wait_new_form(page, old)
     rename(page, name, type_name)
 
@@ -218,7 +219,7 @@ def test_build_pick_and_place_from_an_empty_hierarchy_save_reload_and_solve(
     open_bench(page, bench.url)
     t0 = time.monotonic()
     b.click_button(page, "New hierarchy")
-    b.wait_for_text(page, r"empty: add a root action")
+    b.wait_for_text(page, r"empty: choose an action type and press Add root")
     build_pick_and_place(page, bench)
     b.wait_for_text(page, r"Hierarchy: valid")
     built_s = time.monotonic() - t0
@@ -242,7 +243,7 @@ def test_build_pick_and_place_from_an_empty_hierarchy_save_reload_and_solve(
 
         # reload it: back from the file, into the builder and the planner
         b.click_button(page, "New hierarchy")
-        b.wait_for_text(page, r"empty: add a root action")
+        b.wait_for_text(page, r"empty: choose an action type and press Add root")
         assert bench.builder.unsaved
         b.click_button(page, "Load")  # the emptied hierarchy is not saved: asked first
         b.wait_for_text(page, r"drops the edits made in the Builder")

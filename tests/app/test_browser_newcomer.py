@@ -108,3 +108,62 @@ def test_failure_summary_matches_the_tree_and_selects_its_nodes(page: Page,
     assert bench.selected == ids[0]
     b.wait_for_text(page, rf"Node {ids[0]}\b")
     b.screenshot(page, "failure_summary_selected")
+
+
+# -- the builder: an edit is committed on Enter, not per key -----------------------------
+
+
+def _count_plans(bench) -> list[object]:
+    """Every hierarchy the builder hands to the planner from now on (its ``_plan``)."""
+    plans: list[object] = []
+    real = bench.builder._plan
+
+    def counted(scene):
+        plans.append(scene)
+        return real(scene)
+
+    bench.builder._plan = counted
+    return plans
+
+
+def _name_box(page: Page) -> Locator:
+    b.ensure_tab(page, "Build")
+    box = page.get_by_label("Name", exact=True)  # tied to its label (issue 27)
+    box.wait_for(timeout=10_000)
+    return box
+
+
+def test_typing_a_name_plans_once_on_enter(page: Page, workbench) -> None:
+    bench = workbench(SCENES / "gates_3.yaml", seed=0)
+    open_bench(page, bench.url)
+    box = _name_box(page)
+    plans = _count_plans(bench)
+    box.fill("")
+    box.press_sequentially("traverse_2", delay=40)  # ten keys, one message each
+    page.wait_for_timeout(600)
+    assert plans == [] and bench.builder.draft.hierarchy.root.name == "traverse"
+    box.press("Enter")
+    wait_until(lambda: len(plans) == 1, what="the name planned once")
+    page.wait_for_timeout(600)
+    assert len(plans) == 1
+    assert bench.builder.draft.hierarchy.root.name == "traverse_2"
+    assert bench.session.scene.normalized["hierarchy"]["name"] == "traverse_2"
+
+
+def test_typing_during_a_run_asks_only_on_enter(page: Page, workbench, tmp_path) -> None:
+    from hcsp_app.bench_workbench import never_solving_scene
+
+    bench = workbench(never_solving_scene(tmp_path), seed=0)
+    open_bench(page, bench.url)
+    box = _name_box(page)
+    b.click_button(page, "Run")
+    wait_until(lambda: bench.session.running, what="the run")
+    box.fill("")
+    box.press_sequentially("traverse_2", delay=40)
+    page.wait_for_timeout(600)
+    assert "A run is in progress" not in b.page_text(page)
+    assert bench.session.running
+    box.press("Enter")
+    b.wait_for_text(page, "A run is in progress")
+    b.click_button(page, "Undo edit")
+    assert bench.session.running

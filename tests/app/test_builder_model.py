@@ -123,7 +123,9 @@ def test_invalid_edits_name_the_action_and_the_problem(pick_scene) -> None:
     for kid in list(place.children()):
         h.remove(kid.uid)
     bad = validator.check(draft)
-    assert bad.node_uid == place.uid and "must be >= 1, got 0" in bad.message
+    assert bad.node_uid == place.uid
+    assert bad.message == ("hierarchy.children[4].children: needs at least 1 sub-action: "
+                           "select it, choose an action type and press Add child")
 
     h.rename(place.uid, "tuck_arm")
     assert "duplicate action name 'tuck_arm'" in validator.check(draft).message
@@ -263,3 +265,18 @@ def test_rebasing_file_refs_touches_only_relative_file_names(tmp_path: Path) -> 
     assert second.params["problem"].startswith("; comment")
     assert rebase_file_refs(h, b, b) == []  # the same folder: nothing to do
     assert rebase_file_refs(h, b, a) == ["x/d.pddl"]  # and back
+
+
+def test_errors_say_what_to_do_and_keep_the_key_path() -> None:
+    from hcsp_app.builder.validate import advice
+
+    assert advice("hierarchy.child", "missing required key of action type 'repetition'") == (
+        "a repetition needs a child: select it, choose an action type and press Add child")
+    assert advice("hierarchy.children[0].children",
+                  "missing required key of action type 'sequence'").startswith(
+        "a sequence needs sub-actions: ")
+    assert advice("hierarchy.params.until",
+                  "missing required parameter of action type 'repetition'").startswith(
+        "a repetition needs 'until': fill it in under Selected action")
+    other = "unknown key 'bogus' (allowed: name, params, type)"
+    assert advice("hierarchy.bogus", other) == other
