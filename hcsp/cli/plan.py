@@ -65,8 +65,13 @@ exit status: 0 solved, 1 not solved within the budget/time limit,
 2 bad input (the scene file or a flag; one line on stderr).
 
 --json FILE writes {scene, strategy, seed, solved, iterations, planning_time_s,
-nodes, edges, failed, succeeded, solution: [{node, action_path, state}, ...]}
-(the solution runs from the root, node 0, to the goal node).
+nodes, edges, failed, succeeded, solution: [{node, action_path, state}, ...],
+failure_summary: [{action_path, attempts, failures, planning_time_s, estimate,
+reasons: [{pattern, count, example, node_ids}]}, ...]} (the solution runs from
+the root, node 0, to the goal node; the failure summary has one entry per
+action tried, most failures first, each failure grouped by its reason with the
+numbers as #; estimate: the policy's mean success μ of the attempts, null
+without values). The text output ends with the actions that failed.
 
 For manipulation scenes `solution` is instead a record an outside program can
 replay: {robot_urdf, world: [{name, urdf, pose, scale, movable} for URDF bodies,
