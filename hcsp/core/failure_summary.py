@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from hcsp.core.tree import Node, TrajectoryTree
+from hcsp.core.tree import EdgeStatus, Node, TrajectoryTree
 
 #: a number standing on its own (not part of a name such as ``panda_link3``)
 _NUMBER = re.compile(r"(?<![\w.])[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?(?![\w])")
@@ -180,29 +180,32 @@ def failure_summary(tree: TrajectoryTree | Sequence[Node],
     nodes = tree.nodes if isinstance(tree, TrajectoryTree) else list(tree)
     by_action: dict[tuple[str, ...], list[Node]] = {}
     for node in nodes:
-        if node.parent is None:
-            continue
-        by_action.setdefault(tuple(node.action_path), []).append(node)
+        if node.parent is not None:
+            by_action.setdefault(tuple(node.action_path), []).append(node)
+    values = None if mu is None else np.asarray(mu, dtype=float)
     actions = []
     for path, attempts in by_action.items():
+        failed_mask = np.array([n.status is EdgeStatus.FAILED for n in attempts], dtype=bool)
+        failed = [n for n, f in zip(attempts, failed_mask.tolist(), strict=True) if f]
         groups: dict[str, list[Node]] = {}
-        for node in attempts:
-            if node.failed:
-                groups.setdefault(reason_pattern(node.reason), []).append(node)
+        for node in failed:
+            groups.setdefault(reason_pattern(node.reason), []).append(node)
         reasons = sorted(
-            (ReasonGroup(p, g[0].reason, tuple(n.id for n in g)) for p, g in groups.items()),
+            (ReasonGroup(p, g[0].reason, tuple([n.id for n in g])) for p, g in groups.items()),
             key=lambda g: (-g.count, g.node_ids[0]))
-        ids = tuple(n.id for n in attempts)
+        ids = np.array([n.id for n in attempts], dtype=np.int64)
         estimate = None
-        if mu is not None:
-            values = [0.0 if n.failed else float(mu[n.id]) if n.id < len(mu) else np.nan
-                      for n in attempts]
-            finite = [v for v in values if np.isfinite(v)]
-            estimate = float(np.mean(finite)) if finite else None
+        if values is not None:  # a failed attempt counts 0; a node without a value, not
+            known = ids < len(values)
+            v = np.where(known, values[np.minimum(ids, max(len(values) - 1, 0))]
+                         if len(values) else np.nan, np.nan)
+            v[failed_mask] = 0.0
+            finite = v[np.isfinite(v)]
+            estimate = float(finite.mean()) if len(finite) else None
         actions.append(ActionSummary(
-            action_path=path, node_ids=ids,
-            failed_ids=tuple(n.id for n in attempts if n.failed), reasons=tuple(reasons),
-            planning_time_s=float(sum(n.planning_time_s for n in attempts)),
+            action_path=path, node_ids=tuple(ids.tolist()),
+            failed_ids=tuple([n.id for n in failed]), reasons=tuple(reasons),
+            planning_time_s=float(sum([n.planning_time_s for n in attempts])),
             estimate=estimate))
     actions.sort(key=lambda a: (-a.failures, -a.attempts, a.action_path))
     return FailureSummary(tuple(actions))
