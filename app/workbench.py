@@ -97,14 +97,18 @@ def _check_listen(host: str, port: int) -> None:
 class Workbench:
     """The web workbench for one scene.
 
-    The GUI's labels (browser tests use them): buttons **Run**, **Pause**,
+    The Planner folder is always shown; the rest sits in the tabs :data:`TABS` (a
+    tab's folders are in the page only once it was opened). The GUI's labels (browser
+    tests use them): buttons **Run**, **Pause**,
     **Step**, **Reset**, **Play**, **Pause playback**; number inputs **Step
     iterations**, **Seed**, **Budget**, **Select node**, **Speed**; dropdowns
     **Scene**, **Strategy**, **Shading**; slider **Scrub**; the status text
     (``State:``, ``Iteration:``, ``Nodes:``, ``Failed:``, ``Solved:``,
     ``Updates:``) and the inspector's ``### Node <id>``; the Execution folder
     (:mod:`hcsp_app.execution_view`): checkbox **Execute while planning**, dropdown
-    **Traversal policy**, numbers **Fixed b**, **Execution speed**, text ``Robot:``.
+    **Traversal policy**, numbers **Fixed b**, **Execution speed**, text ``Robot:``;
+    the Failures folder (:mod:`hcsp_app.failure_panel`): a button
+    ``<action>: <failed>/<tried> failed`` per failing action.
 
     Args:
         scene_path: the scene file to open.
