@@ -364,13 +364,14 @@ def set_slider(page: Page, label: str, value: float) -> float:
 # -- screenshots ----------------------------------------------------------------------
 
 
-def screenshot(page: Page, name: str) -> np.ndarray:
-    """Save a screenshot as ``screenshots/<name>.png`` and return it as an RGB array."""
+def screenshot(page: Page, name: str, *, timeout_s: float | None = None) -> np.ndarray:
+    """Save a screenshot as ``screenshots/<name>.png`` and return it as an RGB array
+    (``timeout_s``: how long the page may take to render it; None: the default)."""
     from PIL import Image
 
     SCREENSHOTS.mkdir(parents=True, exist_ok=True)
     path = SCREENSHOTS / f"{name}.png"
-    page.screenshot(path=str(path))
+    page.screenshot(path=str(path), timeout=None if timeout_s is None else timeout_s * 1000)
     with Image.open(io.BytesIO(path.read_bytes())) as image:
         return np.asarray(image.convert("RGB"))
 

@@ -12,8 +12,10 @@ blueprint), that part is empty.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
+import signal
 import socket
 import subprocess
 import sys
@@ -46,9 +48,9 @@ def _serve(path: Path, log: Path) -> tuple[subprocess.Popen, str]:
     rerun = Path(sys.executable).with_name("rerun")
     grpc, web = _free_port(), _free_port()
     out = log.open("w")
-    proc = subprocess.Popen(
+    proc = subprocess.Popen(  # its own process group: the `rerun` script runs a binary
         [str(rerun), "--serve-web", str(path), "--port", str(grpc), "--web-viewer-port",
-         str(web)], stdout=out, stderr=subprocess.STDOUT,
+         str(web)], stdout=out, stderr=subprocess.STDOUT, start_new_session=True,
         env={**os.environ, "RERUN_ANALYTICS": "false"})
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
@@ -59,8 +61,15 @@ def _serve(path: Path, log: Path) -> tuple[subprocess.Popen, str]:
         if proc.poll() is not None:
             break
         time.sleep(0.2)
-    proc.kill()
+    _stop(proc)
     raise AssertionError(f"rerun --serve-web did not start: {log.read_text()[-2000:]}")
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    """Kill the server and the viewer binary it started (the whole process group)."""
+    with contextlib.suppress(ProcessLookupError):
+        os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=10)
 
 
 def tree_pixels(shot: np.ndarray) -> tuple[int, int]:
@@ -86,7 +95,7 @@ def test_a_recording_opens_on_the_whole_tree(page: Page, tmp_path: Path) -> None
         deadline, counts, shot = time.monotonic() + 90, (0, 0), None
         while time.monotonic() < deadline:  # the wasm viewer loads, then draws the data
             page.wait_for_timeout(2000)
-            shot = b.screenshot(page, "rerun_web_viewer")
+            shot = b.screenshot(page, "rerun_web_viewer", timeout_s=60)  # a wasm app
             counts = tree_pixels(shot)
             if counts[0] > 300 and counts[1] > 20:
                 break
@@ -94,5 +103,4 @@ def test_a_recording_opens_on_the_whole_tree(page: Page, tmp_path: Path) -> None
         assert green > 300, f"the tree view shows no reached nodes ({green} green pixels)"
         assert red > 20, f"the tree view shows no failed nodes ({red} red pixels)"
     finally:
-        server.kill()
-        server.wait(timeout=10)
+        _stop(server)
