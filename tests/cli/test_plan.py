@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -49,7 +50,11 @@ def test_plan_gates_3_with_json(tmp_path: Path) -> None:
     assert f"iterations  {report['iterations']}" in text
     assert f"{report['succeeded']} succeeded, {report['failed']} failed" in text
     assert "solution    3 steps" in text
-    assert text.count("traverse/move") == 3
+    steps = [ln for ln in text.splitlines() if re.match(r"\s+\d+\. node ", ln)]
+    assert len(steps) == 3 and all("traverse/move" in ln for ln in steps)
+    # then the failures by action: every failed move, one reason pattern
+    assert f"failures    {report['failed']} of {report['edges']} attempts" in text
+    assert f"{report['failed']} × p=# hits wall #" in text
     assert f"wrote {out}" in text
 
 
