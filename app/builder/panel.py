@@ -13,8 +13,8 @@ Its parts (labels are the public surface; browser tests use them):
   **Delete**; **New hierarchy** (the same world, an empty hierarchy);
 * **Scene file** — text **Scene file**, buttons **Save** and **Load**.
 
-A dropdown or checkbox is an edit when changed; typing into **Name** or a text or
-number input is one edit when Enter is pressed, **Apply edits** clicked or
+A dropdown, checkbox or number is an edit when changed; typing into **Name** or a
+text input is one edit when Enter is pressed, **Apply edits** clicked or
 anything else done in the builder. Every edit is validated at once by the scene
 loader (:class:`Validator`; its errors say what to do next); a
 valid hierarchy goes straight to the planning session — the tree starts

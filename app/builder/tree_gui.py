@@ -108,8 +108,8 @@ class FormWidget:
     """The selected action's name and parameter inputs in a form **Selected action**.
 
     ``on_name(uid, text)`` and ``on_field(uid, field, value)`` are called when the
-    user commits an input (not when Python sets one). A dropdown or checkbox commits
-    when changed; a text or number input (**Name** included) when the user presses
+    user commits an input (not when Python sets one). A dropdown, checkbox or number
+    commits when changed; a text input (**Name** included) when the user presses
     Enter in the form, clicks **Apply edits**, or does anything else in the builder
     (:meth:`commit`), so typing a name is one edit, not one per key. (viser reports
     neither key presses nor leaving a field; its form's submit on Enter is the
@@ -176,7 +176,7 @@ class FormWidget:
             for f in fields:
                 handle = self._input(f)
                 self.inputs[f.label] = handle
-                if f.widget in ("choice", "bool"):  # a choice is made at once
+                if f.widget in ("choice", "bool", "int", "float"):  # made at once
                     handle.on_update(lambda e, uid=node.uid, f=f, h=handle: self._user(
                         e, lambda: self.on_field(uid, f, h.value)))
                 else:
