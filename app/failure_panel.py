@@ -25,7 +25,7 @@ import viser
 from hcsp.core.failure_summary import ActionSummary, FailureSummary, failure_summary
 
 MAX_ROWS = 12
-"""Most action buttons shown (the table lists every action)."""
+"""Most action buttons shown (the list above them names every failing action)."""
 
 
 def panel_markdown(summary: FailureSummary, *, reasons_per_action: int = 3) -> str:
@@ -84,7 +84,7 @@ class FailurePanel:
     @staticmethod
     def every_s(n_nodes: int) -> float:
         """Seconds between summaries of an ``n_nodes`` tree while planning (≥ 0.5 s; a
-        summary costs ~10 µs per node)."""
+        summary costs ~1.5 µs per node, so this keeps it under a tenth of a second)."""
         return max(0.5, n_nodes * 20e-6)
 
     def take(self, tree: Any, policy: Any) -> None:

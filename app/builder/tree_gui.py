@@ -12,9 +12,7 @@ never loses its focus.
 
 from __future__ import annotations
 
-import math
 import threading
-import time
 from collections.abc import Callable
 from typing import Any
 
@@ -23,9 +21,6 @@ import viser
 from hcsp.scene import ACTIONS
 from hcsp_app.builder.fields import Field, FieldContext, choice_text, fields_for
 from hcsp_app.builder.model import ActionNode, Hierarchy
-
-LATE_VALUE_S = 1.0
-"""How long after Enter a typed input's value from the client still commits."""
 
 
 def row_label(name: str, type_name: str, *, error: bool) -> str:
@@ -129,7 +124,6 @@ class FormWidget:
         # typed inputs: label -> (handle, the value last committed, how to commit a value)
         self._typed: dict[str, tuple[Any, Any, Callable[[Any], None]]] = {}
         self._commit_lock = threading.Lock()
-        self._submitted_at = -math.inf
 
     def commit(self) -> bool:
         """Commit every typed input whose text differs from what was last committed;
@@ -184,20 +178,8 @@ class FormWidget:
                                             lambda v, uid=node.uid, f=f: self.on_field(uid, f, v))
             apply = self.gui.add_button("Apply edits", icon=viser.Icon.CHECK,
                                         hint="apply what was typed (as Enter does)")
-        apply.on_click(lambda _: self._submit())
-        form.on_submit(lambda _: self._submit())
-        for handle, _, _ in list(self._typed.values()):
-            handle.on_update(lambda e: self._user(e, self._late_value))
-
-    def _submit(self) -> None:
-        self._submitted_at = time.monotonic()
-        self.commit()
-
-    def _late_value(self) -> None:
-        """A typed value that reaches the server just after Enter (the client sends
-        values and the submit separately) still belongs to that submit."""
-        if time.monotonic() - self._submitted_at < LATE_VALUE_S:
-            self.commit()
+        apply.on_click(lambda _: self.commit())
+        form.on_submit(lambda _: self.commit())
 
     @staticmethod
     def _user(event: viser.GuiEvent, call: Callable[[], None]) -> None:

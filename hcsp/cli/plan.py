@@ -66,8 +66,8 @@ exit status: 0 solved, 1 not solved within the budget/time limit,
 
 --json FILE writes {scene, strategy, seed, solved, iterations, planning_time_s,
 nodes, edges, failed, succeeded, solution: [{node, action_path, state}, ...],
-failure_summary: [{action_path, attempts, failures, planning_time_s, estimate,
-reasons: [{pattern, count, example, node_ids}]}, ...]} (the solution runs from
+failure_summary: [{action_path, attempts, node_ids, failures, planning_time_s,
+estimate, reasons: [{pattern, count, example, node_ids}]}, ...]} (the solution runs from
 the root, node 0, to the goal node; the failure summary has one entry per
 action tried, most failures first, each failure grouped by its reason with the
 numbers as #; estimate: the policy's mean success μ of the attempts, null
@@ -161,7 +161,7 @@ def run(args: argparse.Namespace) -> int:
         refuse_schedule_without_workers(args)
         result, planner, par_info = _run_serial(args, scene, strategy, seed, budget,
                                                 time_limit)
-    values = planner.policy.value_arrays() if hasattr(planner, "policy") else None
+    values = planner.policy.value_arrays()
     report = plan_report(planner.tree, result, mu=None if values is None else values[0])
     report = {
         "scene": scene.name,

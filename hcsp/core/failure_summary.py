@@ -93,6 +93,7 @@ class ActionSummary:
         return {
             "action_path": list(self.action_path),
             "attempts": self.attempts,
+            "node_ids": list(self.node_ids),
             "failures": self.failures,
             "planning_time_s": self.planning_time_s,
             "estimate": self.estimate,
@@ -127,7 +128,7 @@ class FailureSummary:
                             for g in a["reasons"])
             failed = tuple(i for g in reasons for i in g.node_ids)
             actions.append(ActionSummary(
-                action_path=tuple(a["action_path"]), node_ids=tuple(range(a["attempts"])),
+                action_path=tuple(a["action_path"]), node_ids=tuple(a["node_ids"]),
                 failed_ids=tuple(sorted(failed)), reasons=reasons,
                 planning_time_s=float(a["planning_time_s"]), estimate=a["estimate"]))
         return cls(tuple(actions))
